@@ -1,6 +1,6 @@
 """Benchmark of ``ocp.batch.solve_many``: 200 cart-pole swing-ups on three executors.
 
-The problem is P1 of shared/benchmarks/PROBLEMS.md (multiple shooting, one RK4 step per
+The problem is P1 of benchmarks/PROBLEMS.md (multiple shooting, one RK4 step per
 interval, N = 100, T = 2 s, P1's linear initial guess, IPOPT with MUMPS, tol = 1e-8) built by
 ``examples/batch_factories.swingup``: the force limit |F| <= u_max is a problem parameter (a
 path constraint) and the pole mass m2 a model parameter. The 200 parameter sets are the grid

@@ -1,4 +1,4 @@
-"""Benchmark P2 (shared/benchmarks/PROBLEMS.md): closed-loop MPC of the upright cart-pole,
+"""Benchmark P2 (benchmarks/PROBLEMS.md): closed-loop MPC of the upright cart-pole,
 plus a quadrotor tracking case (nx = 13, nu = 4, horizon 20).
 
 P2 exactly: N = 20 intervals of 0.05 s, one RK4 step per interval, x_0 = x_measured,

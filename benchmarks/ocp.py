@@ -1,4 +1,4 @@
-"""Benchmark P1 (shared/benchmarks/PROBLEMS.md): cart-pole swing-up, minimum effort.
+"""Benchmark P1 (benchmarks/PROBLEMS.md): cart-pole swing-up, minimum effort.
 
 Multiple shooting, one RK4 step per interval, N = 100, T = 2 s, the specified initial guess
 (states linear from x(0) to x(T), u = 0), IPOPT with MUMPS and tol = 1e-8, other solvers with

@@ -1,4 +1,4 @@
-"""Benchmark P3 (/work/shared/benchmarks/PROBLEMS.md): time-optimal parametrisation of the
+"""Benchmark P3 (benchmarks/PROBLEMS.md): time-optimal parametrisation of the
 6-DOF spline path with joint velocity and acceleration limits, 100 and 1000 grid points.
 
 Tools, all in this one run (same machine, same load):
@@ -39,7 +39,7 @@ sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
 from ocp.paths import SplinePath  # noqa: E402
 from ocp.timing import parametrize, time_optimal_nlp  # noqa: E402
 
-# P3 constants (PROBLEMS.md / topp_path.py)
+# P3 constants (benchmarks/PROBLEMS.md, benchmarks/common/cartpole.py)
 S_WAYPOINTS = np.linspace(0.0, 1.0, 5)
 WAYPOINTS = np.array([
     [0.411, -0.691, -1.377, -1.450, 0.940, 1.238],

@@ -1,6 +1,6 @@
 """Cart-pole swing-up over a grid of pole masses and force limits (``ocp.batch.solve_many``).
 
-The problem is P1 of the shared benchmarks (Kelly 2017; multiple shooting, one RK4 step per
+The problem is P1 of benchmarks/PROBLEMS.md (Kelly 2017; multiple shooting, one RK4 step per
 interval, N = 100, T = 2 s, min ∫ F² dt from hanging at q1 = 0 to upright at rest at q1 = 1 m,
 |q1| <= 2 m), built by ``examples/batch_factories.swingup``: the force limit |F| <= u_max is a
 problem parameter in a path constraint and the pole mass is the model parameter m2. The grid

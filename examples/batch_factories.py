@@ -4,7 +4,7 @@
 name), so factories live at module level in an importable module: this one. With Dask, make
 it importable on the workers with ``client.upload_file(batch_factories.__file__)``.
 
-* ``swingup``: the cart-pole swing-up P1 of the shared benchmarks (Kelly 2017; multiple
+* ``swingup``: the cart-pole swing-up P1 of benchmarks/PROBLEMS.md (Kelly 2017; multiple
   shooting, one RK4 step per interval, N = 100, T = 2 s, x(0) = 0, x(T) = (1 m, π, 0, 0),
   min ∫ F² dt, states guessed linearly between the boundary values, F = 0, |q1| <= 2 m) with
   the force limit |F| <= ``u_max`` as a problem parameter in a path constraint and the pole

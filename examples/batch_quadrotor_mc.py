@@ -12,7 +12,7 @@ built for the nominal 1.5 kg and no wind. The plant (RK4, 4 substeps per sample)
 
 A run succeeds when the quadrotor stays within 0.25 m of the waypoint over the last second of
 the 5 s run, every MPC step solved, and the thrust stayed within its bounds. The success rate
-is the Monte Carlo estimate of the reliability (seed 000): the probability that the task is
+is the Monte Carlo estimate of the reliability (Mustafa 2015): the probability that the task is
 completed under the stated conditions, reported with its exact (Clopper-Pearson) 95 %
 confidence interval. The MPC has no integral action, so a heavier plant sags and the wind
 pushes it off: the failures are real, not numerical.

@@ -4,7 +4,7 @@ Model: ``models.cartpole`` with Kelly's (2017, SIAM Review 59(4), Appendix E) pa
 cart 1 kg, pole point mass 0.3 kg, pole 0.5 m, g = 9.81 m/s², |F| <= 20 N, |q1| <= 2 m.
 x(0) = 0, x(2 s) = (1 m, π, 0, 0). Transcription: multiple shooting, one RK4 step per interval,
 N = 100, the states' guess interpolated linearly between the boundary values and F = 0 (the
-shared benchmark P1, /work/shared/benchmarks/PROBLEMS.md, whose tools all reach
+problem P1 of benchmarks/PROBLEMS.md, benchmarks/PROBLEMS.md, whose tools all reach
 J* = 58.888336 N² s). The same problem is then solved with Hermite-Simpson collocation and
 FATROP for comparison (a different discretisation, so a slightly different optimum).
 

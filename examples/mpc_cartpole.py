@@ -1,11 +1,13 @@
-"""MPC stabilisation of Kelly's (2017) cart-pole from 0.2 rad off upright (shared benchmark P2).
+"""MPC stabilisation of Kelly's (2017) cart-pole from 0.2 rad off upright.
+
+The problem is P2 of benchmarks/PROBLEMS.md.
 
 Horizon N = 20 stages of 0.05 s, stage cost (x - x_ref)' Q (x - x_ref) + R u², Q = diag(1, 10,
 0.1, 0.1), R = 0.01, terminal weight 10 Q, |F| <= 20 N, |q1| <= 2 m; 100 closed-loop steps
-against a plant integrated by RK4 with 10 substeps. Every tool of the shared benchmark
-(/work/shared/benchmarks/PROBLEMS.md) reaches the closed-loop cost 5.1857170 and the final
-error 0.00386. Run with each scheme of ``ocp.MPC``: the real-time iteration (RTI, one
-Gauss-Newton QP per step), SQP to convergence, and the full NLP with IPOPT and FATROP.
+against a plant integrated by RK4 with 10 substeps. Every tool in benchmarks/PROBLEMS.md
+reaches the closed-loop cost 5.1857170 and the final error 0.00386. Run with each scheme of
+``ocp.MPC``: the real-time iteration (RTI, one Gauss-Newton QP per step), SQP to
+convergence, and the full NLP with IPOPT and FATROP.
 
 Run: .venv/bin/python examples/mpc_cartpole.py [OUTDIR]
      -> OUTDIR/mpc_cartpole.png (default examples/out/)
@@ -29,8 +31,9 @@ def main(outdir: Path) -> int:
             cartpole_stabilisation("nlp", solver="fatrop")]
     for r in runs:
         print("\n".join(r.summary()))
-    print(f"reference closed-loop cost {P2_COST} (PROBLEMS.md P2)")
-    fig = runs[0].log.plot(outdir / "mpc_cartpole.png", title="cart-pole P2, RTI")
+    print(f"reference closed-loop cost {P2_COST} (benchmarks/PROBLEMS.md, P2)")
+    fig = runs[0].log.plot(outdir / "mpc_cartpole.png",
+                           title="Cart-pole stabilised from 0.2 rad by RTI MPC (closed loop)")
     plt.close(fig)
     print(f"figure: {outdir / 'mpc_cartpole.png'}")
     return 0 if all(r.ok for r in runs) else 1

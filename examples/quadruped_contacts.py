@@ -1,4 +1,4 @@
-"""A Solo12 quadruped on hard point contacts: seed 001's table, standing, and a foot impact.
+"""A Solo12 quadruped on hard point contacts: Hutter 2017's table, standing, and a foot impact.
 
 Run from the repository root:
 
@@ -9,7 +9,7 @@ The robot (example-robot-data's ``solo12.urdf``, floating base) starts in a bent
 all four feet held by hard contacts (support-consistent dynamics, ``models.floating``). A joint
 PD controller holds the stance while the body sags under gravity and settles. The script
 
-1. prints seed 001's table of constraints and uncontrollable base DoFs for 0..4 feet;
+1. prints Hutter 2017's table of constraints and uncontrollable base DoFs for 0..4 feet;
 2. simulates the stance (CVODES) and reports the drift of the feet and how the vertical ground
    forces approach the robot's weight;
 3. lets the fourth foot strike the ground at 0.5 m/s while three feet stand, applies the impact

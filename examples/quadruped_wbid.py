@@ -1,4 +1,4 @@
-"""Solo12 takes one step under prioritised whole-body inverse dynamics (seed 002).
+"""Solo12 takes one step under prioritised whole-body inverse dynamics (Hutter 2018).
 
 The scenario lives in ``ocp.demos.wbid`` (see its docstring); this script runs it:
 

@@ -11,8 +11,8 @@ Parameters p = (m1, m2, l, g):
     ddq2 = -( l m2 cos(q2) sin(q2) dq2² + u cos(q2) + (m1 + m2) g sin(q2) )
            / ( l m1 + l m2 (1 - cos² q2) )
 
-Nominal values (Kelly 2017, Appendix E; the shared benchmark problems P1/P2,
-/work/shared/benchmarks/PROBLEMS.md): m1 = 1.0 kg, m2 = 0.3 kg, l = 0.5 m, g = 9.81 m/s²;
+Nominal values (Kelly 2017, Appendix E; the benchmark problems P1/P2 of
+benchmarks/PROBLEMS.md): m1 = 1.0 kg, m2 = 0.3 kg, l = 0.5 m, g = 9.81 m/s²;
 bounds |u| <= 20 N and |q1| <= 2 m (the track).
 
 Reference: M. Kelly, "An Introduction to Trajectory Optimization: How to Do Your Own Direct

@@ -18,16 +18,16 @@ Coordinates (the ETH "Robot Dynamics" convention of seeds 001/002):
 Dynamics: M(q) u̇ + b(q, u) + g(q) = Sᵀ τ + J_cᵀ F_c, with F_c (3 n_c) the forces the ground
 exerts on the robot at the contact points, world axes. Point contact c at ``frame`` with
 ``offset`` (3,) in that frame: J_c (3, nu) maps u to the point's world velocity; for the base
-columns J = [I₃, -C_IB [ᴮr_BC]ₓ] (seed 001).
+columns J = [I₃, -C_IB [ᴮr_BC]ₓ] (Hutter 2017).
 
 - Support-consistent (hard-contact) dynamics: J_c u̇ + J̇_c u = 0 gives
   F_c = -Λ (J_c M⁻¹ (Sᵀτ - b - g) + J̇_c u), Λ = (J_c M⁻¹ J_cᵀ)⁻¹, and
-  u̇ = M⁻¹ (Sᵀτ - b - g + J_cᵀ F_c) (seed 002 prints F_c without the minus sign: there F_c
+  u̇ = M⁻¹ (Sᵀτ - b - g + J_cᵀ F_c) (Hutter 2018 prints F_c without the minus sign: there F_c
   acts on the ground). Solved with explicit LDLᵀ factors of M and of Λ⁻¹, which needs J_c of
   full row rank 3 n_c (point feet of a quadruped away from leg singularities).
 - Impacts (perfectly inelastic): u⁺ = N_c u⁻, N_c = I - M⁻¹ J_cᵀ Λ J_c; kinetic energy change
   ΔE = -½ Δuᵀ M Δu (Δu = u⁺ - u⁻).
-- Controllability (seed 001): rank(J_c) constraints in total, rank(J_c,b) of them act on the
+- Controllability (Hutter 2017): rank(J_c) constraints in total, rank(J_c,b) of them act on the
   base (J_c,b: the 6 base columns), rank(J_c) - rank(J_c,b) internal ones (on the joints);
   6 - rank(J_c,b) base DoFs cannot be controlled through the contacts.
 

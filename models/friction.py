@@ -1,6 +1,6 @@
 """Joint friction: viscous, Coulomb and the Stribeck + Coulomb + viscous tanh model.
 
-The smooth model of seed 000 (Makkar, Dixon, Sawyer & Hu, "A new continuously differentiable
+The smooth model of Mustafa 2015 (Makkar, Dixon, Sawyer & Hu, "A new continuously differentiable
 friction model for control systems design", AIM 2005) reads, for a joint velocity v::
 
     tau_f(v) = g1 (tanh(g2 v) - tanh(g3 v))      Stribeck bump (g2 > g3)

@@ -15,6 +15,7 @@ import numpy as np
 
 from models._checks import column, is_symbolic, numeric_vector, to_output
 from models.errors import DimensionError, InvalidInputError, UnknownNameError
+from solvers.names import casadi_identifier
 
 EXPLICIT_RK_TABLEAUS: dict[str, tuple[list[list[float]], list[float]]] = {
     "euler": ([[]], [1.0]),
@@ -36,6 +37,11 @@ def _names(given: Sequence[str] | None, prefix: str, n: int, what: str) -> tuple
     if len(set(names)) != n:
         raise InvalidInputError(f"{what}: names must be unique, got {names}")
     return names
+
+
+def _check_name(name: Any) -> None:
+    if not isinstance(name, str) or not name.strip():
+        raise InvalidInputError(f"model name: expected a non-empty string, got {name!r}")
 
 
 def _units(given: Sequence[str] | None, n: int, what: str) -> tuple[str, ...]:
@@ -119,7 +125,9 @@ class Model:
         nx = x.numel()
         if xdot.numel() != nx:
             raise DimensionError(f"{name}: xdot must have nx = {nx} entries, got {xdot.numel()}")
-        f = ca.Function(f"{name}_f", [x, u, p], [ca.vec(xdot)], ["x", "u", "p"], ["xdot"])
+        _check_name(name)
+        f = ca.Function(f"{casadi_identifier(name)}_f", [x, u, p], [ca.vec(xdot)],
+                        ["x", "u", "p"], ["xdot"])
         return cls.from_function(
             name, f, state_names=state_names, control_names=control_names,
             param_names=param_names, state_units=state_units, control_units=control_units,
@@ -146,10 +154,14 @@ class Model:
         meta: Mapping[str, Any] | None = None,
     ) -> Model:
         """Build a model from a Function ``f(x, u, p) -> xdot`` (p may have 0 entries)."""
+        _check_name(name)
+        if not isinstance(f, ca.Function):
+            raise InvalidInputError(f"{name}: f must be a casadi.Function, got {type(f).__name__}")
         if f.n_in() == 2:
             x, u = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
             p = type(x).sym("p", 0)
-            f = ca.Function(f"{name}_f", [x, u, p], [f(x, u)], ["x", "u", "p"], ["xdot"])
+            f = ca.Function(f"{casadi_identifier(name)}_f", [x, u, p], [f(x, u)],
+                            ["x", "u", "p"], ["xdot"])
         if f.n_in() != 3 or f.n_out() != 1:
             raise InvalidInputError(
                 f"{name}: f must map (x, u, p) -> xdot, got {f.n_in()} inputs, {f.n_out()} outputs")

@@ -1,12 +1,12 @@
-"""Quadrotor rigid-body model (seed 002, "Rotorcraft"), as ``Model``s.
+"""Quadrotor rigid-body model (Hutter 2018, "Rotorcraft"), as ``Model``s.
 
 Frames: world W with z up (gravity -g e_z); body B at the centre of mass with x forward,
-y left, z up along the rotor axes (seed 002 writes the same equations with z down). The
+y left, z up along the rotor axes (Hutter 2018 writes the same equations with z down). The
 attitude is C_WB (body to world).
 
 Rotors: rotor i at r_i = l (cos α_i, sin α_i, 0) in B produces thrust T_i = b ω_i² along
 +z_B and a drag (reaction) torque of magnitude Q_i = d ω_i² about z_B. Numbering follows
-seed 002 (its moments l(T4 - T2), l(T1 - T3)):
+Hutter 2018 (its moments l(T4 - T2), l(T1 - T3)):
 
 * ``config="plus"``: rotor 1 front (+x), 2 right (-y), 3 back, 4 left;
 * ``config="x"``: rotor 1 front-right, 2 back-right, 3 back-left, 4 front-left, each arm at
@@ -17,7 +17,7 @@ the reaction torques are -Q_1, +Q_2, -Q_3, +Q_4 about z_B. With u_i = ω_i² the
 [T, τ_x, τ_y, τ_z] = A u with rows b (1, 1, 1, 1), b (y_1..y_4), -b (x_1..x_4),
 -d (1, -1, 1, -1) (``mixer``).
 
-Equations (Newton-Euler, seed 002's body dynamics with F = m a written in W):
+Equations (Newton-Euler, Hutter 2018's body dynamics with F = m a written in W):
     ṗ = v,  m v̇ = C_WB (0, 0, ΣT_i) - m g e_z,  I ω̇ = τ - ω × I ω  (ω in B, I diagonal).
 
 Attitude:
@@ -348,7 +348,7 @@ def figure_of_merit(params: QuadrotorParams = CRAZYFLIE_2, rho: float = 1.225) -
     """Figure of merit at hover, FM = ideal power / actual power (< 1), per rotor.
 
     Ideal: ``hover_power`` of T = m g / 4. Actual: the shaft power Q ω = d ω³ at the hover
-    speed ω = sqrt(T / b) (seed 002).
+    speed ω = sqrt(T / b) (Hutter 2018).
     """
     thrust = params.mass * G0 / 4
     omega = np.sqrt(thrust / params.thrust_coeff)

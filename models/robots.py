@@ -90,7 +90,7 @@ def planar(
 ) -> SerialChain:
     """Planar arm of ``n`` revolute joints moving in the vertical x-z plane (gravity in-plane).
 
-    The geometry of the planar 3-link arm of seed 001 (ETH Robot Dynamics, Kinematics 3): all
+    The geometry of the planar 3-link arm of Hutter 2017 (ETH Robot Dynamics, Kinematics 3): all
     joint axes along world +y, the first joint ``base_height`` (l0, m) above the world origin,
     every joint angle measured from the vertical (world +z), so that for n = 3
 

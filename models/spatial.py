@@ -1,10 +1,10 @@
 """Rotations, quaternions and homogeneous transforms for numpy arrays and CasADi SX/MX alike.
 
-Conventions (ARCHITECTURE.md):
+Conventions:
 
 - A rotation matrix C_AB maps coordinates in frame B to frame A (ᴬr = C_AB ᴮr).
 - Euler angles are *intrinsic* sequences as on the ETH "Robot Dynamics" summary sheet
-  (seed 002): for ``seq = "zyx"`` and ``angles = (a, b, c)``, C = C_z(a) C_y(b) C_x(c), i.e.
+  (Hutter 2018): for ``seq = "zyx"`` and ``angles = (a, b, c)``, C = C_z(a) C_y(b) C_x(c), i.e.
   rotate about z, then about the new y, then about the newest x. scipy's uppercase sequences
   (``Rotation.from_euler("ZYX", ...)``) are the same convention. Sequences: ``"zyz"``,
   ``"zxz"`` (proper Euler), ``"zyx"`` (Tait-Bryan yaw-pitch-roll), ``"xyz"`` (Cardan).
@@ -213,7 +213,7 @@ def _axis_angle_of(m: np.ndarray, axis: int) -> float:
 
 
 def matrix_to_euler(c: Any, seq: str) -> Any:
-    """Intrinsic Euler angles (3,) rad of a rotation matrix, formulas of seed 002.
+    """Intrinsic Euler angles (3,) rad of a rotation matrix, formulas of Hutter 2018.
 
     The middle angle b is in [0, π] (``"zyz"``, ``"zxz"``) or [-π/2, π/2] (``"zyx"``,
     ``"xyz"``); a and c in (-π, π]. For numbers c is recomputed from C_2(b)ᵀ C_1(a)ᵀ C so
@@ -705,7 +705,7 @@ def cylindrical_rate_matrix_inverse(chi: Any) -> Any:
 
 def spherical_to_cartesian(chi: Any) -> Any:
     """r = (r cos θ sin φ, r sin θ sin φ, r cos φ) (3,) of spherical coordinates
-    (r m, θ azimuth rad, φ polar angle from +z rad), as in seed 002."""
+    (r m, θ azimuth rad, φ polar angle from +z rad), as in Hutter 2018."""
     chi, sym = _vec_in(chi, 3, "chi")
     lib = ca if sym else np
     rr, th, ph = chi[0], chi[1], chi[2]
@@ -763,7 +763,7 @@ def position_rate_matrix(chi: Any, kind: str) -> Any:
 
 # ---------------------------------------------------------------------------- errors
 def rotation_error(c_desired: Any, c: Any) -> Any:
-    """Rotation vector Δφ (3,) of C_desired Cᵀ, in the world frame (seed 002's iterative-IK
+    """Rotation vector Δφ (3,) of C_desired Cᵀ, in the world frame (Hutter 2018's iterative-IK
     orientation error, zero when C = C_desired): C_desired = exp([Δφ]x) C."""
     cd, s1 = _mat_in(c_desired, (3, 3), "C_desired")
     cc, s2 = _mat_in(c, (3, 3), "C")

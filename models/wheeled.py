@@ -20,7 +20,7 @@ Models (each a ``Model``; ``meta`` holds ``"xy"`` = (iX, iY), ``"heading"`` = i�
 * ``omni_robot`` / ``mecanum_robot`` / ``three_wheel_omni``: holonomic robots with Swedish
   (or mecanum) wheels built from the wheel Jacobian of Muir & Neuman (1986), u = wheel speeds.
 
-Rolling without slipping (seed 001, "rolling condition of a wheel"): the contact point of
+Rolling without slipping (Hutter 2017, "rolling condition of a wheel"): the contact point of
 every wheel has zero velocity. With the generalised coordinates q = (configuration, wheel
 spin angles φ) this reads J_c(q) q̇ = 0. For a wheel with centre c(q), rolling direction
 d = (cos h, sin h) (h its heading) and lateral direction n = (-sin h, cos h):
@@ -38,7 +38,7 @@ from the models' equations, so ``check_rolling`` tests a model (or any trajector
 geometry written independently of it.
 
 Reference: P. F. Muir and C. P. Neuman, "Kinematic Modeling of Wheeled Mobile Robots",
-CMU-RI-TR-86-12, 1986 (seed 000); K. M. Lynch and F. C. Park, "Modern Robotics", CUP 2017,
+CMU-RI-TR-86-12, 1986 (Mustafa 2015); K. M. Lynch and F. C. Park, "Modern Robotics", CUP 2017,
 ch. 13 (wheeled mobile robots, Eq. 13.10 for Swedish/mecanum wheels).
 """
 
@@ -275,7 +275,7 @@ def unicycle(*, v_max: float = 1.0, omega_max: float = 2.0, wheel_radius: float 
     x = (X, Y, θ) [m, m, rad]; u = (v [m/s], ω [rad/s]) bounded by ±v_max, ±omega_max;
     p = (r,) the wheel radius (m), used only by the rolling constraint (one wheel at the
     reference point, spinning at v / r). With constant inputs the path is a circle of radius
-    v / ω (Muir & Neuman's monocycle, seed 000).
+    v / ω (Muir & Neuman's monocycle, Mustafa 2015).
     """
     x = ca.SX.sym("x", 3)
     u = ca.SX.sym("u", 2)
@@ -439,7 +439,7 @@ def truck_trailer(n_trailers: int = 1, *, wheelbase: float = 1.0,
     rear-axle speed [m/s] and steering angle [rad]. p = (L_0, L_1, …, L_n, r): truck
     wheelbase, hitch-to-axle length of each trailer, wheel radius [m].
 
-    Kinematics (on-axle hitching, the general n-trailer of seed 000's truck-trailer):
+    Kinematics (on-axle hitching, the general n-trailer of Mustafa's (2015) truck-trailer):
     θ̇_0 = v tan δ / L_0; v_i = v_{i-1} cos β_i; θ̇_i = v_{i-1} sin β_i / L_i; so
     β̇_i = θ̇_{i-1} - v_{i-1} sin β_i / L_i. The trailer wheels are passive (no side slip
     only). Nominal lengths are illustrative (no particular vehicle); the hitch angles are

@@ -102,7 +102,7 @@ class BatchResult:
     def success_rate(self, confidence: float = 0.95) -> tuple[float, float, float]:
         """Fraction of successful runs with its Clopper-Pearson (exact) confidence interval.
 
-        The Monte Carlo estimate of the reliability of seed 000 (the probability that the task
+        The Monte Carlo estimate of the reliability of Mustafa 2015 (the probability that the task
         is completed under the stated conditions)."""
         from scipy.stats import binomtest
 

@@ -1,6 +1,6 @@
 """Tracking controllers for serial chains, step-response metrics, and friction fitting.
 
-Joint-space laws (seed 002, "Dynamic control"; seed 000, computed-torque PD), all of the form
+Joint-space laws (Hutter 2018, "Dynamic control"; Mustafa 2015, computed-torque PD), all of the form
 ``tau = controller(q, qd, q_ref, qd_ref, qdd_ref)`` with (n,) arguments, numbers in and numpy
 out, or CasADi symbols in and symbols out:
 
@@ -11,11 +11,11 @@ out, or CasADi symbols in and symbols out:
   p = Λ J M⁻¹ g and ẇ* = ẇ_ref + Kd (w_ref - w) + Kp e (task-space PD); the task reference
   is the tool motion of the joint reference (fk, J q̇*, J q̈* + J̇ q̇*)
 
-Kinematic: ``ResolvedRate``, q̇ = J⁺ (v* + Kp e) with a damped pseudo-inverse (seed 002,
-trajectory control; seed 000, resolved-rate via J⁻¹).
+Kinematic: ``ResolvedRate``, q̇ = J⁺ (v* + Kp e) with a damped pseudo-inverse (Hutter 2018,
+trajectory control; Mustafa 2015, resolved-rate via J⁻¹).
 
-``step_metrics``: rise time, settling time and overshoot of a step response (seed 000).
-``fit_friction``: least-squares fit of the Stribeck + Coulomb + viscous model of seed 000,
+``step_metrics``: rise time, settling time and overshoot of a step response (Mustafa 2015).
+``fit_friction``: least-squares fit of the Stribeck + Coulomb + viscous model of Mustafa 2015,
 f(v) = g1 (tanh(g2 v) - tanh(g3 v)) + g4 tanh(g5 v) + g6 v, with the fit percentage
 100 (1 - ‖f - f̂‖ / ‖f - mean f‖) (MATLAB's NRMSE "fit" of the seed's figures).
 
@@ -168,7 +168,7 @@ class ComputedTorque(JointController):
 
 
 class OperationalSpace(JointController):
-    """Operational-space control of the tool (seed 002): τ = Jᵀ (Λ ẇ* + μ + p),
+    """Operational-space control of the tool (Hutter 2018): τ = Jᵀ (Λ ẇ* + μ + p),
     Λ = (J M⁻¹ Jᵀ)⁻¹, μ = Λ J M⁻¹ b - Λ J̇ q̇, p = Λ J M⁻¹ g, with the task-space PD
     ẇ* = ẇ_ref + Kd (w_ref - w) + Kp e.
 

@@ -10,7 +10,6 @@
 from __future__ import annotations
 
 import copy
-import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -76,7 +75,7 @@ class OCPSolver:
                                     "MultipleShooting(integrator='cvodes') works with 'ipopt'")
         self.solver_name = solver
         self.nlp = NLPSolver(self._nlp, solver, lbg=self.lbg, ubg=self.ubg,
-                             name=_function_name(f"ocp_{getattr(problem, 'name', 'ocp')}"),
+                             name=f"ocp_{getattr(problem, 'name', 'ocp')}",
                              **nlp_options)
         self.last: NLPResult | None = None
 
@@ -295,12 +294,6 @@ def _check_boundary_values(ocp: OCP) -> None:
                 f"[{ocp.x_lb[i]}, {ocp.x_ub[i]}]", status="conflicting_bounds",
                 hint=f"conflicting bounds: widen the bounds of {name} or change the {which} "
                      "state")
-
-
-def _function_name(name: str) -> str:
-    """A valid CasADi Function name: letters, digits and single underscores."""
-    clean = re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_")
-    return clean if clean and clean[0].isalpha() else f"ocp_{clean}"
 
 
 def solve(problem: OCP | MultiPhaseOCP, transcription: Any = None, solver: str = "ipopt", *,

@@ -19,7 +19,7 @@ through ``casadi.conic``, built once per problem size and reused; qpOASES as fal
 was the fastest robust choice on the Panda's IK levels (``benchmarks/ik.py`` compares every
 solver of ``solvers.qp``).
 
-Also here: the two closed-form methods of the seed (ETH Robot Dynamics summary, multi-task
+Also here: the two closed-form methods of the Hutter 2018 ( multi-task
 inverse differential kinematics): :func:`nullspace_projection` (prioritised, equality-only) and
 :func:`weighted_pseudo_inverse` (stacked, weighted, equal priority), and :func:`damped_pinv`.
 """
@@ -496,7 +496,7 @@ def weighted_pseudo_inverse(tasks: Sequence[tuple[Any, Any]], weights: Sequence[
 
 def nullspace_projection(tasks: Sequence[tuple[Any, Any]], *, damping: float = 0.0,
                          rcond: float = 1e-10) -> np.ndarray:
-    """Prioritised multi-task solution by null-space projection (seed 002), (n,).
+    """Prioritised multi-task solution by null-space projection (Hutter 2018), (n,).
 
     q̇ = Σ_i N̄_i q̇_i with q̇_i = (J_i N̄_i)⁺ (w_i - J_i Σ_{k<i} N̄_k q̇_k), N̄_1 = I and N̄_{i+1}
     the projector onto the null space of [J_1; ...; J_i]. The pseudo-inverses are damped

@@ -34,6 +34,7 @@ from solvers.errors import (
     UnknownNameError,
 )
 from solvers.jit import jit_options
+from solvers.names import casadi_identifier
 
 SOLVERS = ("ipopt", "fatrop", "sqpmethod")
 """Names accepted for ``solver`` (``"sqp"`` is an alias of ``"sqpmethod"``)."""
@@ -184,6 +185,7 @@ class NLPSolver:
         name: str = "nlp",
     ) -> None:
         solver = "sqpmethod" if solver == "sqp" else solver
+        name = casadi_identifier(name, "nlp")
         if solver not in SOLVERS:
             raise UnknownNameError(f"solver: unknown {solver!r}; expected one of {list(SOLVERS)}"
                                    " (or 'sqp')")

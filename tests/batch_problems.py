@@ -11,7 +11,7 @@ N_SWINGUP = 60
 
 
 def swingup() -> OCP:
-    """Kelly's cart-pole swing-up (P1 of the shared benchmarks) with the force limit as a
+    """Kelly's cart-pole swing-up (P1 of benchmarks/PROBLEMS.md) with the force limit as a
     problem parameter ``u_max`` and the pole mass as the model parameter ``m2``."""
     ocp = OCP(cartpole(), N=N_SWINGUP, T=2.0)
     umax = ocp.parameter("u_max", 1, 20.0)

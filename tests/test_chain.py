@@ -1,7 +1,7 @@
 """SerialChain: kinematics against finite differences and closed forms, dynamics identities
 (RNEA = M q̈ + b + g, M SPD, Ṁ - 2C skew, power balance) and two independent derivations of
 M, b, g (Lagrange by CasADi differentiation of the energies, projected Newton-Euler of
-seed 002). Pinocchio comparisons are in test_chain_pinocchio.py."""
+Hutter 2018). Pinocchio comparisons are in test_chain_pinocchio.py."""
 
 from __future__ import annotations
 

@@ -112,7 +112,7 @@ def test_laws_reduce_to_inverse_dynamics_on_the_reference():
 
 
 def test_osc_quantities_match_their_definitions():
-    # Lambda, mu, p of seed 002 from numeric M, J, Jdot qdot: tau = J^T(Lambda wd + mu + p)
+    # Lambda, mu, p of Hutter 2018 from numeric M, J, Jdot qdot: tau = J^T(Lambda wd + mu + p)
     chain = puma560()
     qd = np.array([0.3, -0.2, 0.5, 0.1, -0.4, 0.2])
     m = chain.mass_matrix(Q_PUMA)

@@ -6,7 +6,7 @@ those local coordinates, a_lin = C_IBᵀ ᴵa_B - ω x ᴮv_B; its quaternion is
 Generalized forces map as h = Tᵀ h_pin and M = Tᵀ M_pin T.
 
 Checked: RNEA, CRBA, gravity, frame poses and Jacobians, energies and the centre of mass
-against Pinocchio; seed 001's quadruped table (uncontrollable base DoFs 6, 3, 1, 0, 0);
+against Pinocchio; Hutter 2017's quadruped table (uncontrollable base DoFs 6, 3, 1, 0, 0);
 support-consistent dynamics against a numpy KKT solve with Pinocchio's M and b + g; J̇_c u
 against finite differences; contact points still in a CVODES simulation; impact maps against
 Pinocchio's kinetic energy (ΔE = -½ Δuᵀ M Δu).
@@ -149,7 +149,7 @@ def test_contact_drift_equals_finite_differences():
                                atol=1e-6)
 
 
-# ------------------------------------------------------------------ seed 001's table
+# ------------------------------------------------------------------ Hutter 2017's table
 def standing(fb: FloatingBase) -> np.ndarray:
     """A generic standing posture of Solo12 (legs bent, feet not collinear)."""
     joints = np.array([0.1, 0.8, -1.6, -0.15, 0.7, -1.5, 0.05, -0.9, 1.7, -0.1, -0.8, 1.6])

@@ -15,7 +15,7 @@ GAMMAS = (0.8, 60.0, 4.0, 1.5, 120.0, 0.25)
 
 
 def seed_formula(v, g):
-    """f(v) = g1 (tanh(g2 v) - tanh(g3 v)) + g4 tanh(g5 v) + g6 v (seed 000, p. 47)."""
+    """f(v) = g1 (tanh(g2 v) - tanh(g3 v)) + g4 tanh(g5 v) + g6 v (Mustafa 2015, p. 47)."""
     return (g[0] * (np.tanh(g[1] * v) - np.tanh(g[2] * v)) + g[3] * np.tanh(g[4] * v)
             + g[5] * v)
 

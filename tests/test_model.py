@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from models import DimensionError, Model, NonFiniteError, UnknownNameError, simulate
+from models.errors import InvalidInputError
 
 
 @pytest.fixture()
@@ -112,3 +113,32 @@ def test_more_bad_input_is_named(oscillator):
         oscillator.discretize(0.1, "rk4", 2.5)
     with pytest.raises(InvalidInputError, match="dt"):
         oscillator.discretize("a")
+
+
+def test_model_names_that_casadi_refuses_are_accepted():
+    """A hyphen, a space or a leading digit in the name (CasADi Function names cannot have
+    them): the model builds, keeps its name and solves (Bryson-Denham with
+    x <= l = 1/9: J* = 4 / (9 l) = 4, Bryson & Ho 1975, §3.11)."""
+    import ocp
+
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u")
+    for name in ("bryson-denham", "2 link arm", "x.y"):
+        m = Model.from_expressions(name, x, u, ca.vertcat(x[1], u))
+        assert m.name == name
+    problem = ocp.OCP(m, N=60, T=1.0)
+    problem.running_cost(0.5 * problem.u ** 2)
+    problem.initial_state([0.0, 1.0])
+    problem.final_state([0.0, -1.0])
+    problem.path_constraint(problem.x[0], ub=1.0 / 9.0)
+    traj = ocp.solve(problem, ocp.Collocation(3, "radau"))
+    # Radau-3 at N = 60: the constrained arc is resolved to ~1e-7 of J*; 1e-4 leaves room
+    assert abs(traj.cost - 4.0) < 1e-4 * 4.0
+
+
+def test_model_name_must_be_a_string():
+    x = ca.SX.sym("x")
+    with pytest.raises(InvalidInputError):
+        Model.from_expressions("", x, ca.SX.sym("u"), -x)
+    with pytest.raises(InvalidInputError):
+        Model.from_expressions(3, x, ca.SX.sym("u"), -x)

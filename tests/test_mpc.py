@@ -75,7 +75,7 @@ def test_rti_prepare_feedback_split_is_exact_for_lq(lq_problem, condensing):
 
 
 # ---------------------------------------------------------------- cart-pole P2
-P2_COST = 5.1857170        # shared/benchmarks/PROBLEMS.md, found by every tool
+P2_COST = 5.1857170        # benchmarks/PROBLEMS.md, found by every tool
 Q2 = np.diag([1.0, 10.0, 0.1, 0.1])
 R2, QF2, DT2 = 0.01, 10.0, 0.05
 

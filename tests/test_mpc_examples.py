@@ -1,7 +1,7 @@
 """The MPC examples (``ocp.demos.mpc``, run by ``examples/mpc_*.py``) reach their goals.
 
 Every number asserted comes from the problem statements: the shared benchmark P2
-(/work/shared/benchmarks/PROBLEMS.md: closed-loop cost 5.1857170, final error 0.00386, |u| <=
+(benchmarks/PROBLEMS.md: closed-loop cost 5.1857170, final error 0.00386, |u| <=
 20 N, |q1| <= 2 m), the rotor limits of the Iris (PX4 iris.sdf: b = 5.84e-6 N/(rad/s)², 1100
 rad/s), the TurtleBot3 Burger footprint (138 mm x 178 mm) and wheel-speed bound (0.22 m/s /
 0.033 m), obstacle positions and torque limits as stated in each example. Plant logs are

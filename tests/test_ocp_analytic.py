@@ -137,7 +137,7 @@ def test_bryson_denham_state_constraint_cost(tr: object) -> None:
     # its iterate after 150 iterations is compared (best_iterate)
     ("sqp", {"qp_solver": "qrqp", "max_iter": 150})])
 def test_cartpole_swing_up_reference_objective(solver: str, options: dict) -> None:
-    """Benchmark P1 (shared/benchmarks/PROBLEMS.md): J* = 58.888336 found by every peer tool
+    """Benchmark P1 (benchmarks/PROBLEMS.md): J* = 58.888336 found by every peer tool
     from the specified guess (states linear between the boundary values, u = 0)."""
     mc, mp, ell = 1.0, 0.3, 0.5
     x = ca.SX.sym("x", 4)

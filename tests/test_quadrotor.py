@@ -1,5 +1,5 @@
 """Quadrotor model against closed-form motions, rigid-body cross products, scipy rotations
-and the momentum-theory formulas of seed 002."""
+and the momentum-theory formulas of Hutter 2018."""
 
 import casadi as ca
 import numpy as np
@@ -44,11 +44,11 @@ def test_mixer_matches_rigid_body_wrench(config):
     forces = np.outer(p.thrust_coeff * w2, [0, 0, 1])
     torque = np.cross(pos, forces).sum(axis=0)
     # reaction torques: rotors 1 and 3 spin counter-clockwise seen from above, so the body
-    # gets -Q about z; seed 002 (z down): M_z = Σ Q_i (-1)^(i-1)  ->  z up: minus that
+    # gets -Q about z; Hutter 2018 (z down): M_z = Σ Q_i (-1)^(i-1)  ->  z up: minus that
     torque[2] -= np.sum(p.drag_coeff * w2 * np.array([1, -1, 1, -1]))
     np.testing.assert_allclose(a @ w2, [forces[:, 2].sum(), *torque], rtol=1e-12, atol=1e-12)
     if config == "plus":
-        # seed 002's moments, z-up body axes: τ_x = l (T4 - T2), τ_y = l (T3 - T1)
+        # Hutter 2018's moments, z-up body axes: τ_x = l (T4 - T2), τ_y = l (T3 - T1)
         t = p.thrust_coeff * w2
         assert (a @ w2)[1] == pytest.approx(p.arm_length * (t[3] - t[1]), rel=1e-12)
         assert (a @ w2)[2] == pytest.approx(p.arm_length * (t[2] - t[0]), rel=1e-12)
@@ -207,7 +207,7 @@ def test_hover_power_against_momentum_theory():
 
 @pytest.mark.parametrize("params", [qr.CRAZYFLIE_2, qr.IRIS], ids=lambda p: p.name)
 def test_figure_of_merit_from_thrust_and_torque_coefficients(params):
-    # seed 002: T = ρ A C_T (ωR)², Q = ρ A C_Q (ωR)² R; FM = C_T^{3/2} / (sqrt(2) C_Q)
+    # Hutter 2018: T = ρ A C_T (ωR)², Q = ρ A C_Q (ωR)² R; FM = C_T^{3/2} / (sqrt(2) C_Q)
     rho = 1.225
     radius = params.rotor_radius
     area = np.pi * radius**2

@@ -3,7 +3,7 @@
 Oracles: Pinocchio (``pin``) on the URDFs of the ``example-robot-data`` package (UR5, Panda),
 Pinocchio models built here from the same DH tables or URDF joint placements, published values
 (Corke's Robotics Toolbox fkine/gravload of the PUMA 560, printed in "Robotics, Vision and
-Control"; Paul's worked example in Stanford AIM-177), closed forms (seed 001's planar arm) and
+Control"; Paul's worked example in Stanford AIM-177), closed forms (Hutter 2017's planar arm) and
 an independent numpy DH product written in this file.
 """
 
@@ -367,7 +367,7 @@ def test_irb120_matches_ros_industrial_urdf():
                                    pin.computeGeneralizedGravity(model, data, q), atol=1e-10)
 
 
-# ------------------------------------------------------------------ planar arm (seed 001)
+# ------------------------------------------------------------------ planar arm (Hutter 2017)
 def test_planar_seed001_closed_form():
     l0, ls, ms = 0.3, np.array([0.5, 0.4, 0.2]), np.array([2.0, 1.5, 0.5])
     chain = robots.planar(3, ls, ms, base_height=l0)
@@ -379,7 +379,7 @@ def test_planar_seed001_closed_form():
         np.testing.assert_allclose(t[:3, 3], [x, 0.0, z], atol=1e-12)
         np.testing.assert_allclose(t[:3, :3], ry(s123)[:3, :3] @ [[0, 1, 0], [0, 0, 1],
                                                                    [1, 0, 0]], atol=1e-12)
-        # seed 001's analytical Jacobian of (x, z, pitch)
+        # Hutter 2017's analytical Jacobian of (x, z, pitch)
         jac = chain.jacobian(q)
         c = np.cos([s1, s12, s123])
         s = np.sin([s1, s12, s123])

@@ -136,7 +136,7 @@ def test_euler_rate_matrix_finite_differences(a, adot):
 
 
 def test_zyx_body_rate_matrix_is_the_seed_tait_bryan_form():
-    # seed 002 / Beard & McLain: ω_B = [[1, 0, -sθ], [0, cφ, sφ cθ], [0, -sφ, cφ cθ]] (φ̇, θ̇, ψ̇)
+    # Hutter 2018 / Beard & McLain: ω_B = [[1, 0, -sθ], [0, cφ, sφ cθ], [0, -sφ, cφ cθ]] (φ̇, θ̇, ψ̇)
     psi, th, ph = 0.3, -0.4, 0.9
     jr = np.array([[1, 0, -np.sin(th)],
                    [0, np.cos(ph), np.sin(ph) * np.cos(th)],

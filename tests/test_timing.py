@@ -15,7 +15,7 @@ from ocp.paths import FunctionPath, SplinePath
 from ocp.timing import TimingInfeasibleError, parametrize, time_optimal, time_optimal_nlp
 from solvers.errors import DimensionError, InvalidInputError
 
-# P3 of /work/shared/benchmarks/PROBLEMS.md (hard-coded there too)
+# P3 of benchmarks/PROBLEMS.md (hard-coded there too)
 P3_WAYPOINTS = np.array([
     [0.411, -0.691, -1.377, -1.450, 0.940, 1.238],
     [0.320, 0.688, 0.131, 1.305, 0.948, -1.492],

@@ -87,8 +87,19 @@ def eom_residual(fb: FloatingBase, q, u, res) -> np.ndarray:
             - np.concatenate([np.zeros(6), res.tau]) - jc.T @ res.forces.reshape(-1))
 
 
-def check_limits(res, tol: float = 1e-9) -> None:
+QP_PRIMAL_TOL = 1e-6
+"""DAQP's stated primal feasibility tolerance (its ``primal_tol`` default): an active-set QP
+solution satisfies its inequality rows to this, relative to the size of the row. Observed
+violations are 1e-10 relative (1.2e-9 to 4e-9 N on ~15 N forces), varying with the machine."""
+
+
+def check_limits(res, tol: float | None = None) -> None:
+    """Friction pyramid, unilateral contact and torque limits, to the QP solver's stated
+    accuracy relative to the force and torque scale."""
     f = res.forces
+    if tol is None:
+        scale = max(1.0, float(np.abs(f).max()), float(np.abs(res.tau).max()))
+        tol = QP_PRIMAL_TOL * scale
     assert (f[:, 2] >= -tol).all()
     assert (np.abs(f[:, 0]) <= MU * f[:, 2] + tol).all()
     assert (np.abs(f[:, 1]) <= MU * f[:, 2] + tol).all()

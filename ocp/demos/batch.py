@@ -1,6 +1,6 @@
 """Showcase: many solves at once (``ocp.batch``) on the local process pool.
 
-* A small sweep of the cart-pole swing-up (P1 of the shared benchmarks, N = 100)
+* A small sweep of the cart-pole swing-up (P1 of benchmarks/PROBLEMS.md, N = 100)
   over pole masses m2 (model parameter) and force limits u_max (problem parameter in a path
   constraint), plus one set with u_max = 0 N: then F = 0 is the only admissible control, the
   cart-pole stays hanging at rest and the upright final state is unreachable, so that row must
@@ -31,7 +31,7 @@ TITLE = "Batch solves: a swing-up parameter sweep and a quadrotor MPC Monte Carl
 
 P1_REFERENCE = 58.888336
 """P1's objective (N² s) at Kelly's m2 = 0.3 kg, u_max = 20 N, found by every tool of the
-shared benchmark (/work/shared/benchmarks/PROBLEMS.md)."""
+shared benchmark (benchmarks/PROBLEMS.md)."""
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 """Where ``batch_factories.py`` lives (the repository's examples folder)."""
@@ -102,7 +102,8 @@ def run(outdir: Path) -> DemoResult:
     matches = bool(nominal["success"]) and abs(nominal["objective"] - P1_REFERENCE) <= (
         1e-6 * P1_REFERENCE)
     lines.append(f"  u_max = 0 reported as a failed row: {failed_row}; serial and process "
-                 f"tables identical: {same}; (0.3 kg, 20 N) matches P1's J* = {P1_REFERENCE}: "
+                 f"tables identical: {same}; (0.3 kg, 20 N) matches the published "
+                 f"J* = {P1_REFERENCE} (benchmarks/PROBLEMS.md, P1): "
                  f"{matches}")
     grid_only = type(pool)([r for r in pool.rows if r["u_max"] > 0], pool.parameter_names)
     figures.append(outdir / "batch_sweep_objective.png")

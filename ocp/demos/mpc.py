@@ -5,7 +5,7 @@ and a summary). ``run`` (the ``ocp demo`` section) runs the fast ones: the cart-
 differential-drive robot among obstacles and the two-link arm. The examples
 ``examples/mpc_*.py`` run one scenario each and write its figures.
 
-* ``cartpole_stabilisation``: the shared benchmark P2 (/work/shared/benchmarks/PROBLEMS.md):
+* ``cartpole_stabilisation``: problem P2 of benchmarks/PROBLEMS.md (benchmarks/PROBLEMS.md):
   Kelly's (2017) cart-pole from 0.2 rad off upright, N = 20 stages of 0.05 s, Q = diag(1, 10,
   0.1, 0.1), R = 0.01, Qf = 10 Q, |F| <= 20 N, |q1| <= 2 m, 100 steps; plant RK4 with 10
   substeps. Every tool of the benchmark reaches the closed-loop cost 5.1857170 and the final
@@ -44,12 +44,12 @@ from ocp.demos import DemoResult
 from ocp.mpc import MPC
 from ocp.problem import OCP
 
-TITLE = "Model predictive control: cart-pole (P2), obstacle avoidance, arm tracking"
+TITLE = "Model predictive control: cart-pole stabilisation, obstacle avoidance, arm tracking"
 
 P2_COST = 5.1857170
-"""Closed-loop cost of P2 found by every tool of the shared benchmark (PROBLEMS.md)."""
+"""Closed-loop cost of P2 found by every tool in benchmarks/PROBLEMS.md (PROBLEMS.md)."""
 P2_FINAL_ERROR = 0.00386
-"""Final error ||x_100 - x_ref|| of P2 found by every tool of the shared benchmark."""
+"""Final error ||x_100 - x_ref|| of P2 found by every tool in benchmarks/PROBLEMS.md."""
 
 
 @dataclass
@@ -104,7 +104,7 @@ def _build(ocp: OCP, **options: Any) -> tuple[MPC, float]:
 
 # ====================================================================== cart-pole (P2)
 def cartpole_stabilisation(scheme: str = "rti", **options: Any) -> MPCRun:
-    """P2 of the shared benchmark with ``MPC(scheme=scheme, **options)``.
+    """P2 of benchmarks/PROBLEMS.md with ``MPC(scheme=scheme, **options)``.
 
     Checks: closed-loop cost sum_k (x_k - x_ref)' Q (x_k - x_ref) + R u_k² within 1 % of
     ``P2_COST``, final error within 10 % of ``P2_FINAL_ERROR``, |F| <= 20 N, |q1| <= 2 m.
@@ -434,6 +434,6 @@ def run(outdir: Path) -> DemoResult:
         figures.append(outdir / f"{stem}.png")
     figures.append(plot_plane_path(runs[1], outdir / "mpc_diffdrive_path.png", path_reference,
                                    OBSTACLES, ROBOT_RADIUS))
-    lines.append(f"P2 reference: closed-loop cost {P2_COST}, final error {P2_FINAL_ERROR} "
-                 "(PROBLEMS.md)")
+    lines.append(f"Published reference (benchmarks/PROBLEMS.md, P2): closed-loop cost "
+                 f"{P2_COST}, final error {P2_FINAL_ERROR}")
     return DemoResult("mpc", all(r.ok for r in runs), lines, figures)

@@ -5,8 +5,8 @@ Cart-pole (``models.cartpole``, Kelly 2017 Appendix E: m1 = 1 kg, m2 = 0.3 kg, l
 g = 9.81 m/s², |u| <= 20 N, |q1| <= 2 m): from hanging at rest at q1 = 0 to upright at rest
 at q1 = d = 1 m in T = 2 s, minimising ∫ u² dt. With multiple shooting (one RK4 step per
 interval, N = 100) and the states linearly interpolated between the boundary values as the
-guess (u = 0), every tool of the shared benchmark finds J* = 58.888336 N² s
-(/work/shared/benchmarks/PROBLEMS.md, P1).
+guess (u = 0), every tool in benchmarks/PROBLEMS.md finds J* = 58.888336 N² s
+(benchmarks/PROBLEMS.md, P1).
 
 Brachistochrone (``models.brachistochrone``): minimum time from (0, 0) to (2 m, 1 m below)
 starting at v0 = 0.5 m/s, against the analytic cycloid (``models.brachistochrone.cycloid``).
@@ -35,7 +35,7 @@ from ocp.transcription import Collocation, MultipleShooting
 TITLE = "Trajectory optimisation: cart-pole swing-up (Kelly 2017) and the brachistochrone"
 
 CARTPOLE_REFERENCE = 58.888336
-"""P1 objective (N² s) found by every tool of the shared benchmark (PROBLEMS.md)."""
+"""P1 objective (N² s) found by every tool in benchmarks/PROBLEMS.md (PROBLEMS.md)."""
 
 
 @dataclass

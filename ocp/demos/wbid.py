@@ -1,4 +1,4 @@
-"""Solo12 takes one step under prioritised whole-body inverse dynamics (seed 002).
+"""Solo12 takes one step under prioritised whole-body inverse dynamics (Hutter 2018).
 
 Run from the repository root (``examples/quadruped_wbid.py`` calls ``main`` here; ``ocp demo``
 runs it at 250 Hz):

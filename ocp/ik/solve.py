@@ -84,7 +84,7 @@ def differential_ik(stack: TaskStack, q: Any, dt: float, *, method: str = "hqp",
     Args:
         stack: the tasks. q: (n,) configuration. dt: control period, s (tasks remove
             ``gain`` times their error per period; velocity limits scale with dt).
-        method: "hqp" (strict priorities, inequalities), "nullspace" (seed 002's null-space
+        method: "hqp" (strict priorities, inequalities), "nullspace" (Hutter 2018's null-space
             projection recursion) or "weighted" (one weighted stacked pseudo-inverse with
             ``level_weights``, default 1, 1e-3, 1e-6, ...). The last two take equality tasks
             only.
@@ -146,7 +146,7 @@ def solve_ik(stack: TaskStack, q0: Any = None, *, tol: float = 1e-10, max_iter: 
              line_search: bool = True, min_alpha: float = 1.0 / 64,
              step_tol: float | None = None, patience: int | None = 15,
              patience_factor: float = 0.5) -> IKResult:
-    """Iterative IK (seed 002): Newton steps q <- q + α Δq on the stack, Δq from the HQP.
+    """Iterative IK (Hutter 2018): Newton steps q <- q + α Δq on the stack, Δq from the HQP.
 
     Each step solves the stack at q (dt = 1, so a task with gain 1 asks for its whole error);
     the step size α is halved until the per-level goal errors decrease lexicographically
@@ -247,7 +247,7 @@ def track_trajectory(stack: TaskStack, task: FrameTask, q0: Any, t: Any,
                      reference: Callable[[float], tuple[Any, Any]], *, kp: float = 20.0,
                      damping: float = 1e-6, solver: str = "daqp",
                      method: str = "hqp") -> TrackingResult:
-    """Task-space trajectory control (seed 002): q̇* = J⁺(ṙ*(t) + k_p Δr), Δr with the
+    """Task-space trajectory control (Hutter 2018): q̇* = J⁺(ṙ*(t) + k_p Δr), Δr with the
     rotation-vector orientation error, on the whole stack (the task keeps its priority).
 
     Args:

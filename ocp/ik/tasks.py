@@ -12,7 +12,7 @@ task contributes, at the configuration q, either
 Frames: ``frame=None`` is the chain's tool frame, ``frame=i`` (1..n) the link frame i,
 ``frame=0`` the base frame; an optional fixed ``offset`` (4, 4) is applied on the right
 (a point or frame fixed to that link). Poses and errors are in the world frame unless a task
-says otherwise. Orientation error (seed 002, iterative IK): Δφ = log(C* Cᵀ), the rotation
+says otherwise. Orientation error (Hutter 2018, iterative IK): Δφ = log(C* Cᵀ), the rotation
 vector (world frame) that takes C to C*. Its rate is Δφ̇ = -E⁻¹(Δφ) ω with E⁻¹ the inverse of
 the body-frame rotation-vector rate matrix (``models.spatial.rotvec_rate_matrix_inverse(.,
 "body")``); the orientation rows use E⁻¹ J_ω, so a full step is an exact Newton step.
@@ -206,7 +206,7 @@ class FrameTask(Task):
         gain: fraction of the error removed per step (1: Newton step).
         feedforward: (6,) desired twist [v; ω] (m/s, rad/s, world frame) added as Δt · twist.
         exact_rotation: use E⁻¹(Δφ) J_ω for the orientation rows (exact Newton); False uses J_ω
-            as in seed 002's iterative IK.
+            as in Hutter 2018's iterative IK.
 
     Error e = [p* - p; log(C* Cᵀ)] (m, rad).
     """

@@ -1,4 +1,4 @@
-"""Whole-body inverse dynamics of a floating-base robot as a prioritised QP (seed 002).
+"""Whole-body inverse dynamics of a floating-base robot as a prioritised QP (Hutter 2018).
 
 Operational space control as a sequence of QPs over x = (u̇ (nu), F_c (3 nc), τ (n)) for a
 ``models.floating.FloatingBase`` standing on the point contacts ``stance`` (ETH velocity
