@@ -47,9 +47,9 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from models._fast import BatchFunction
 from models.chain import FastFunction, SerialChain
 from models.robots import panda, puma560
+from solvers.buffers import BatchFunction
 
 OPS = ("fk", "jacobian", "rnea", "M", "fd")
 _CHAIN_FN = {"fk": "fk", "jacobian": "jacobian", "rnea": "rnea", "M": "mass_matrix",

@@ -49,10 +49,10 @@ from models import _aba, spatial
 from models import _dynamics as dyn
 from models import _kinematics as kin
 from models._checks import column, numeric_vector, time_major
-from models._fast import BatchFunction, FastFunction
 from models.errors import DimensionError, InvalidInputError, NonFiniteError, UnknownNameError
 from models.model import Model
 from models.tree import KinematicTree
+from solvers.buffers import BatchFunction, FastFunction
 
 __all__ = ["FloatingBase", "load_floating"]
 

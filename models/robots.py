@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from models.chain import DH, SerialChain
-from models.errors import DimensionError, InvalidInputError
+from models.errors import InvalidInputError
+from solvers.checks import vector
 
 __all__ = [
     "abb_irb120",
@@ -60,18 +61,8 @@ def _std_link(a: float, alpha: float, d: float, theta: float) -> np.ndarray:
 
 
 def _vector(value: Any, n: int, name: str, default: float) -> np.ndarray:
-    if value is None:
-        return np.full(n, float(default))
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name}: expected {n} numbers, got {value!r}") from exc
-    if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    if arr.shape != (n,):
-        raise DimensionError(f"{name}: expected shape ({n},), got {arr.shape}")
-    return arr
-
+    """A vector (n,), ``default`` everywhere when None, a scalar repeated (one shared check)."""
+    return vector(value, n, name, float(default))
 
 # --------------------------------------------------------------------------------------------
 # planar n-link arm

@@ -19,11 +19,11 @@ from typing import Any
 
 import numpy as np
 
-from models._fast import FastFunction
 from models.simulate import SimulationError
 from ocp.errors import DimensionError, InvalidInputError
 from ocp.mpc import MPC
 from ocp.trajectory import Trajectory
+from solvers.buffers import FastFunction
 
 Policy = Callable[[float, np.ndarray], Any]
 """A feedback law u = policy(t, x_measured)."""

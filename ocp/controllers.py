@@ -31,8 +31,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from models._checks import is_symbolic
 from models.friction import JointFriction
+from solvers.checks import is_symbolic
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError, SolverError
 
 __all__ = ["ComputedTorque", "FrictionFit", "JointController", "JointPD", "OperationalSpace",

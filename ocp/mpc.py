@@ -45,13 +45,14 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from models._fast import FastFunction
 from ocp._condensed import CondensedQP, build_condensed
 from ocp._mpc_stages import Stages, build_stages
 from ocp._sparse_qp import SparseQP, build_sparse
 from ocp.errors import DimensionError, InvalidInputError, SolverError, UnknownNameError
 from ocp.problem import OCP
 from ocp.trajectory import Trajectory
+from solvers.buffers import FastFunction
+from solvers.checks import numeric_vector
 from solvers.jit import jit_options
 from solvers.nlp import NLPSolver
 
@@ -835,13 +836,5 @@ def _stage_shift(stage: np.ndarray, N: int) -> np.ndarray:
 
 
 def _vector(value: Any, n: int, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name}: expected {n} numbers, got {value!r}") from exc
-    if arr.shape != (n,):
-        raise DimensionError(f"{name}: expected shape ({n},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"{name}: expected finite values, got {arr}")
-    return arr
-
+    """A finite vector (n,), through the toolbox's one check."""
+    return numeric_vector(value, n, name)

@@ -20,7 +20,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from models._checks import is_symbolic
+from solvers.checks import is_symbolic
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError
 
 __all__ = ["FunctionPath", "JointPath", "SplinePath"]

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ocp.errors import DimensionError, InvalidInputError, NonFiniteError, UnknownNameError
+from solvers.checks import vector
 
 
 def _finite(arr: np.ndarray, what: str) -> np.ndarray:
@@ -376,14 +377,7 @@ def _names_for(given: Sequence[str] | None, from_model: Sequence[str] | None, pr
 def _vector_or_none(value: Any, n: int, what: str, default: float) -> np.ndarray | None:
     if value is None:
         return None
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.size == 1 and n != 1:
-        arr = np.full(n, float(arr[0]))
-    if arr.shape != (n,):
-        raise DimensionError(f"{what}: expected {n} values, got {arr.shape}")
-    if np.any(np.isnan(arr)):
-        raise NonFiniteError(f"{what}: NaN in {arr}")
-    return _readonly(arr)
+    return _readonly(vector(value, n, what))
 
 
 def _json_safe(value: Any) -> Any:

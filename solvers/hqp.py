@@ -32,7 +32,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from solvers._checks import merge_options, vector
+from solvers.checks import merge_options, vector
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError, SolverError
 from solvers.qp import QP_SOLVERS, QPSolver
 

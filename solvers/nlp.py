@@ -23,7 +23,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from solvers._checks import merge_options, vector
+from solvers.checks import merge_options, vector
 from solvers.errors import (
     ConflictingBoundsError,
     DimensionError,

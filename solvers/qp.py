@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from solvers._checks import merge_options, vector
+from solvers.checks import merge_options, vector
 from solvers.errors import (
     DimensionError,
     InfeasibleError,

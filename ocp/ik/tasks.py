@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from solvers.checks import vector
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError
 
 __all__ = ["ComTask", "FrameTask", "JointLimitTask", "JointVelocityTask", "ManipulabilityTask",
@@ -116,18 +117,8 @@ def _rotation(value: Any, name: str) -> np.ndarray:
 
 
 def _vector(value: Any, n: int, name: str) -> np.ndarray:
-    try:
-        v = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name}: expected {n} numbers, got {value!r}") from exc
-    if v.size == 1 and n > 1:
-        v = np.full(n, float(v[0]))
-    if v.shape != (n,):
-        raise DimensionError(f"{name}: expected shape ({n},), got {v.shape}")
-    if not np.all(np.isfinite(v)):
-        raise NonFiniteError(f"{name}: expected finite values, got {v}")
-    return v
-
+    """A finite vector (n,) (a scalar is repeated), through the toolbox's one check."""
+    return vector(value, n, name, allow_inf=False)
 
 def _gain(value: Any, name: str) -> float:
     g = float(value)

@@ -35,7 +35,8 @@ import casadi as ca
 import numpy as np
 
 from ocp.ik.tasks import rotation_log
-from solvers.errors import DimensionError, InvalidInputError, NonFiniteError, UnknownNameError
+from solvers.checks import vector
+from solvers.errors import DimensionError, InvalidInputError, UnknownNameError
 from solvers.hqp import HQP, HQPResult, Level
 
 __all__ = ["ContactForceTask", "FrameMotionTask", "MotionTask", "PostureMotionTask",
@@ -45,18 +46,8 @@ Reference = Callable[[float], tuple[Any, Any, Any]]
 
 
 def _vec(value: Any, size: int, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name}: expected {size} numbers, got {value!r}") from exc
-    if arr.size == 1 and size != 1:
-        arr = np.full(size, float(arr[0]))
-    if arr.shape != (size,):
-        raise DimensionError(f"{name}: expected shape ({size},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise NonFiniteError(f"{name}: expected finite values, got {arr}")
-    return arr
-
+    """A finite vector (size,) (a scalar is repeated), through the toolbox's one check."""
+    return vector(value, size, name, allow_inf=False)
 
 def _gain(value: Any, name: str) -> float:
     try:

@@ -1,4 +1,4 @@
-"""Fast numeric calls of CasADi Functions through ``Function.buffer()`` (private helper).
+"""Fast numeric calls of CasADi Functions through ``Function.buffer()``, for the whole toolbox.
 
 A plain ``Function.__call__`` from Python spends ~17 µs converting arguments; a buffer bound
 to preallocated numpy arrays evaluates in ~0.2 µs plus the computation itself.
@@ -11,7 +11,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from models.errors import DimensionError, InvalidInputError
+from solvers.errors import DimensionError, InvalidInputError
 
 
 def _bind(buffer: Any, kind: str, i: int, arr: np.ndarray) -> None:
