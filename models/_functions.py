@@ -3,7 +3,6 @@ name -> Function mapping, the expression builders, and JIT compilation."""
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterator, Mapping
 from typing import Any
 
@@ -12,8 +11,8 @@ import numpy as np
 
 from models import _dynamics as dyn
 from models import _kinematics as kin
-from models.errors import InvalidInputError, ToolboxError, UnknownNameError
-from solvers.jit import jit_options
+from models.errors import InvalidInputError, UnknownNameError
+from solvers.names import casadi_identifier
 
 SX = ca.SX
 ROTATIONS: tuple[str, ...] = ("zyx", "zyz", "zxz", "xyz", "quat", "rotvec")
@@ -23,8 +22,7 @@ ROTATIONS: tuple[str, ...] = ("zyx", "zyz", "zxz", "xyz", "quat", "rotvec")
 
 def safe_name(name: str) -> str:
     """``name`` as a valid CasADi Function name."""
-    s = re.sub(r"\W", "_", name)
-    return s if s and s[0].isalpha() else f"c_{s}"
+    return casadi_identifier(name, "c")
 
 
 class ChainFunctions(Mapping):
@@ -260,27 +258,3 @@ def _analytical(jac: SX, rot: SX, rotation: str) -> SX:
         return ca.vertcat(lin, spatial.rotvec_rate_matrix_inverse(phi, "world") @ ang)
     chi = spatial.matrix_to_euler(rot, rotation)
     return ca.vertcat(lin, spatial.euler_rate_matrix_inverse(chi, rotation, "world") @ ang)
-
-
-_JIT_CACHE: dict[str, ca.Function] = {}
-"""JIT-compiled Functions by their serialized expression, shared by identical chains."""
-
-
-def jit_compile(fn: ca.Function) -> ca.Function:
-    """JIT-compiled copy of an SX Function (system C compiler, -O2), cached per process."""
-    key = fn.serialize()
-    hit = _JIT_CACHE.get(key)
-    if hit is not None:
-        return hit
-    ins = fn.sx_in()
-    try:
-        opts = jit_options(("-O2",))
-        out = ca.Function(fn.name() + "_jit", ins, fn.call(ins), fn.name_in(),
-                          fn.name_out(), opts)
-    except RuntimeError as exc:
-        raise ToolboxError(f"JIT compilation of {fn.name()} failed (is a C compiler on the "
-                           f"PATH?): {exc}") from exc
-    _JIT_CACHE[key] = out
-    return out
-
-

@@ -36,11 +36,12 @@ import numpy as np
 from models import _kinematics as kin
 from models._bodies import DH, Body, as_array, as_limits, as_transform, dh_bodies, with_parent
 from models._checks import column, is_symbolic, numeric_vector, time_major
-from models._functions import ROTATIONS, Builder, ChainFunctions, jit_compile, safe_name
+from models._functions import ROTATIONS, Builder, ChainFunctions, safe_name
 from models.errors import DimensionError, InvalidInputError, NonFiniteError, UnknownNameError
 from models.friction import JointFriction
 from models.model import Model
 from solvers.buffers import BatchFunction, FastFunction
+from solvers.jit import compile_function as jit_compile
 
 __all__ = ["DH", "Body", "SerialChain", "FastFunction", "ROTATIONS", "JointFriction"]
 

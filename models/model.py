@@ -314,7 +314,7 @@ class Model:
         hs = ca.SX.sym("dt")
         # time scaled to [0, 1] so that the step length is a parameter
         dae = {"x": xs, "p": ca.vertcat(us, ps, hs), "ode": hs * self.f(xs, us, ps)}
-        integ = ca.integrator(f"{self.name}_cvodes", "cvodes", dae, 0.0, 1.0,
+        integ = ca.integrator(f"{casadi_identifier(self.name)}_cvodes", "cvodes", dae, 0.0, 1.0,
                               {"abstol": 1e-10, "reltol": 1e-10})
         out = integ(x0=x, p=ca.vertcat(u, p, h))["xf"]
         fn = ca.Function(f"{self.name}_cvodes_step", [x, u, p, h], [out],

@@ -13,6 +13,7 @@ import numpy as np
 from models._checks import numeric_vector, time_major
 from models.errors import DimensionError, InvalidInputError, NonFiniteError, ToolboxError
 from models.model import Model
+from solvers.names import casadi_identifier
 
 Policy = Callable[[float, np.ndarray], Any]
 """A control law u = policy(t, x), sampled at each grid time and held until the next."""
@@ -50,7 +51,7 @@ def _interval_integrator(model: Model, hold: str, rtol: float, atol: float) -> c
     tau = ca.SX.sym("tau")
     u = u0 if hold == "zoh" else u0 + tau * (u1 - u0)
     dae = {"x": x, "t": tau, "p": ca.vertcat(u0, u1, p, h), "ode": h * model.f(x, u, p)}
-    integ = ca.integrator(f"{model.name}_sim_{hold}", "cvodes", dae, 0.0, 1.0,
+    integ = ca.integrator(f"{casadi_identifier(model.name)}_sim_{hold}", "cvodes", dae, 0.0, 1.0,
                           {"abstol": atol, "reltol": rtol, "max_num_steps": 200000})
     xm, u0m, u1m, pm, hm = (ca.MX.sym(n, s) for n, s in
                             (("x", model.nx), ("u0", model.nu), ("u1", model.nu),
@@ -69,7 +70,7 @@ def _function_integrator(model: Model, control: ca.Function, rtol: float,
     tau = ca.SX.sym("tau")
     u = control(t0 + tau * h)
     dae = {"x": x, "t": tau, "p": ca.vertcat(t0, p, h), "ode": h * model.f(x, u, p)}
-    integ = ca.integrator(f"{model.name}_sim_fn", "cvodes", dae, 0.0, 1.0,
+    integ = ca.integrator(f"{casadi_identifier(model.name)}_sim_fn", "cvodes", dae, 0.0, 1.0,
                           {"abstol": atol, "reltol": rtol, "max_num_steps": 200000})
     xm, t0m, pm, hm = ca.MX.sym("x", model.nx), ca.MX.sym("t0"), ca.MX.sym("p", model.np), \
         ca.MX.sym("h")

@@ -53,7 +53,7 @@ from ocp.problem import OCP
 from ocp.trajectory import Trajectory
 from solvers.buffers import FastFunction
 from solvers.checks import numeric_vector
-from solvers.jit import jit_options
+from solvers.jit import compile_function
 from solvers.nlp import NLPSolver
 
 SCHEMES = ("rti", "sqp", "nlp")
@@ -217,11 +217,7 @@ class _GNEngine:
 
 def _compiled(fn: ca.Function, jit: bool, flags: Sequence[str] = ("-O1",)) -> ca.Function:
     """``fn`` itself, or a copy compiled with the system C compiler."""
-    if not jit:
-        return fn
-    sx = fn.sx_in()
-    return ca.Function(f"{fn.name()}_jit", sx, fn(*sx), {**jit_options(flags),
-                                                          "jit_cleanup": True})
+    return compile_function(fn, flags) if jit else fn
 
 
 class MPC:

@@ -11,7 +11,9 @@ import tempfile
 from collections.abc import Sequence
 from typing import Any
 
-from solvers.errors import InvalidInputError
+import casadi as ca
+
+from solvers.errors import InvalidInputError, ToolboxError
 
 _JIT_DIR: str | None = None
 
@@ -39,3 +41,29 @@ def jit_options(flags: Sequence[str] = ("-O2",)) -> dict[str, Any]:
     return {"jit": True, "compiler": "shell",
             "jit_options": {"flags": [*flags, "-w"], "verbose": False,
                             "compiler": c_compiler(), "directory": folder}}
+
+
+_COMPILED: dict[tuple[str, tuple[str, ...]], ca.Function] = {}
+"""Compiled Functions by (serialized expression, flags), shared within the process."""
+
+
+def compile_function(fn: ca.Function, flags: Sequence[str] = ("-O2",)) -> ca.Function:
+    """A copy of the SX Function ``fn`` compiled with the system C compiler at ``flags``.
+
+    The one JIT wrapper of the toolbox: same inputs, outputs and names as ``fn``; identical
+    expressions share one compiled copy per process. Raises ``ToolboxError`` naming the cause
+    when no compiler is found or compilation fails.
+    """
+    key = (fn.serialize(), tuple(flags))
+    hit = _COMPILED.get(key)
+    if hit is not None:
+        return hit
+    ins = fn.sx_in()
+    try:
+        out = ca.Function(fn.name() + "_jit", ins, fn.call(ins), fn.name_in(), fn.name_out(),
+                          jit_options(flags))
+    except RuntimeError as exc:
+        raise ToolboxError(f"JIT compilation of {fn.name()} failed (is a C compiler on the "
+                           f"PATH?): {exc}") from exc
+    _COMPILED[key] = out
+    return out
