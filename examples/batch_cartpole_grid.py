@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import batch_factories as bf  # noqa: E402
 
 from ocp.batch import BatchResult, grid, solve_many  # noqa: E402
-from ocp.plot_batch import plot_solve_times, plot_sweep  # noqa: E402
+from ocp.plot.batch import plot_solve_times, plot_sweep  # noqa: E402
 
 M2 = np.round(np.linspace(0.15, 0.45, 7), 3)
 """Pole masses, kg."""

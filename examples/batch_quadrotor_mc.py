@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import batch_factories as bf  # noqa: E402
 
 from ocp.batch import closed_loop_many, monte_carlo  # noqa: E402
-from ocp.plot_batch import plot_envelope, plot_solve_times, plot_sweep  # noqa: E402
+from ocp.plot.batch import plot_envelope, plot_solve_times, plot_sweep  # noqa: E402
 
 MASS = (1.3, 1.95)
 """Plant mass range, kg (uniform)."""

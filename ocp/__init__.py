@@ -1,5 +1,6 @@
 """Optimal control problems built from ``models`` and solved with ``solvers``."""
 
+from ocp import plot  # registers Trajectory.plot; matplotlib is imported only when drawing
 from ocp.batch import BatchResult, closed_loop_many, grid, monte_carlo, solve_many
 from ocp.closed_loop import ClosedLoopLog, closed_loop
 from ocp.errors import (
@@ -15,17 +16,19 @@ from ocp.errors import (
 from ocp.mpc import MPC, StepInfo
 from ocp.paths import FunctionPath, SplinePath
 from ocp.phases import Link, MultiPhaseOCP, MultiPhaseSolution
+from ocp.polynomial import PiecewisePolynomial
 from ocp.problem import OCP, FreeTime
 from ocp.solve import OCPSolver, solve
 from ocp.timing import TimingInfeasibleError, TimingResult, parametrize, time_optimal
 from ocp.tracking import TrackingReport, validate_tracking
-from ocp.trajectory import PathConstraint, PiecewisePolynomial, Trajectory
+from ocp.trajectory import PathConstraint, Trajectory
 from ocp.transcription import Collocation, HermiteSimpson, MultipleShooting, Trapezoidal
 from ocp.validate import ValidationReport, validate
 
 __all__ = ["DimensionError", "InfeasibleError", "InvalidInputError", "NonFiniteError",
            "SolverError", "ToolboxError", "UnknownNameError", "ValidationError"]
-__all__ += ["PathConstraint", "PiecewisePolynomial", "Trajectory", "ValidationReport", "validate"]
+__all__ += ["PathConstraint", "PiecewisePolynomial", "Trajectory", "ValidationReport", "validate",
+            "plot"]
 __all__ += ["OCP", "FreeTime", "Collocation", "HermiteSimpson", "MultipleShooting",
             "Trapezoidal", "Link", "MultiPhaseOCP", "MultiPhaseSolution", "OCPSolver", "solve"]
 __all__ += ["MPC", "StepInfo", "ClosedLoopLog", "closed_loop", "BatchResult", "solve_many",

@@ -129,7 +129,7 @@ class BatchResult:
 
     def plot(self, x: str, y: str = "objective", path: Any = None, **options: Any) -> Any:
         """A metric against one parameter (``x``) or a map over two (``x="a,b"``)."""
-        from ocp.plot_batch import plot_sweep
+        from ocp.plot.batch import plot_sweep
 
         return plot_sweep(self, x, y, path, **options)
 
@@ -441,7 +441,7 @@ def closed_loop_many(factory: ScenarioFactory, parameter_sets: Sequence[Mapping[
 
     Rows hold ``success`` (the scenario's ``success(log)`` or no fallback step), ``cost``,
     ``failures`` and solve times; ``keep_trajectories`` also stores t and x for envelopes
-    (``ocp.plot_batch.plot_envelope``). The factory is called in the worker (controllers are
+    (``ocp.plot.batch.plot_envelope``). The factory is called in the worker (controllers are
     built there) and must be module-level (picklable by name).
     """
     sets, names = _check_sets(parameter_sets, chunk_size)

@@ -50,7 +50,7 @@ class ClosedLoopLog(Trajectory):
 
     def plot(self, path: Any = None, **options: Any) -> Any:
         """States, inputs, references, predicted horizons and a solve-time histogram."""
-        from ocp.plot_mpc import plot_closed_loop
+        from ocp.plot.mpc import plot_closed_loop
 
         return plot_closed_loop(self, path, **options)
 

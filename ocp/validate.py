@@ -19,6 +19,11 @@ How the tolerances are chosen (all can be set by the caller):
     ``bound_tol * max(1, |bound|)`` (default ``bound_tol = 1e-6``, the solver's feasibility
     level). They are checked on the trajectory itself (nodes and interpolation on the fine
     grid); the worst violation of the simulated states is reported alongside for information.
+  * Node controls: ``traj.u`` must be what is simulated, i.e. ``traj.u_interp`` sampled at
+    the nodes (each interval's start for (K-1, nu) controls). Control j passes when
+    ``max |u_j - u_interp,j(t_k)| <= control_tol * max(1, max_k |u_j|)`` (default
+    ``control_tol = 1e-6``: both come from the same solution, so they agree to rounding; a
+    mismatch means the arrays were changed or built inconsistently, e.g. a zeroed ``u``).
   * A trajectory whose solver did not converge fails.
 """
 
@@ -32,10 +37,11 @@ import casadi as ca
 import numpy as np
 
 from ocp.errors import DimensionError, InvalidInputError, ValidationError
-from ocp.trajectory import PathConstraint, Trajectory
+from ocp.trajectory import PathConstraint, Trajectory, register_method
 from solvers.names import casadi_identifier
 
-__all__ = ["BoundCheck", "PathConstraint", "StateCheck", "ValidationReport", "validate"]
+__all__ = ["BoundCheck", "ControlCheck", "PathConstraint", "StateCheck", "ValidationReport",
+           "validate"]
 
 
 @dataclass(frozen=True)
@@ -47,7 +53,8 @@ class StateCheck:
         max_abs_nodes: max |x_sim - x| at the nodes (state unit).
         max_abs_fine: max |x_sim - x_interp| on the fine grid (state unit).
         max_abs: the larger of the two.
-        max_rel: max_abs / scale, with scale the state's peak magnitude (nan when zero).
+        max_rel: max_abs / scale, with scale the state's peak magnitude (when the scale is
+            zero: 0 for no deviation, inf otherwise).
         t_worst: time of the largest deviation, s.
         allowed: atol + rtol * scale (state unit).
         ok: max_abs <= allowed.
@@ -67,6 +74,26 @@ class StateCheck:
     def max_abs(self) -> float:
         """The larger of the node and fine-grid deviation."""
         return max(self.max_abs_nodes, self.max_abs_fine)
+
+
+@dataclass(frozen=True)
+class ControlCheck:
+    """Agreement of one node control ``traj.u[:, j]`` with the simulated ``traj.u_interp``.
+
+    Attributes:
+        name, unit: the control's name and unit.
+        max_abs: max |u_j - u_interp,j| over the control nodes (control unit).
+        t_worst: time of the largest mismatch, s.
+        allowed: control_tol * max(1, max |u_j|) (control unit).
+        ok: max_abs <= allowed.
+    """
+
+    name: str
+    unit: str
+    max_abs: float
+    t_worst: float
+    allowed: float
+    ok: bool
 
 
 @dataclass(frozen=True)
@@ -101,7 +128,8 @@ class ValidationReport:
 
     Attributes:
         ok: True only when the solver converged, every state deviation is within its
-            tolerance and every bound and path constraint holds on the fine grid.
+            tolerance, the node controls are the simulated ones, and every bound and path
+            constraint holds on the fine grid.
         converged: the trajectory's ``converged`` flag.
         states: one ``StateCheck`` per state.
         bounds: one ``BoundCheck`` per finite state / control bound.
@@ -109,9 +137,11 @@ class ValidationReport:
         max_deviation: (nx,) max absolute deviation per state.
         max_rel_deviation: (nx,) max deviation relative to each state's scale.
         t_fine: (M,) fine grid, s; x_sim: (M, nx) simulated states on it; x_fine: (M, nx)
-            the trajectory's interpolation on it; x_sim_nodes: (K, nx) simulated at the nodes.
-        rtol, atol, bound_tol, n_fine, restart: the settings used.
+            the trajectory's interpolation on it; x_sim_nodes: (K, nx) simulated at the nodes
+            (rows after a failed simulation are NaN, and ``error`` says why).
+        rtol, atol, bound_tol, n_fine, restart, control_tol: the settings used.
         error: message when the simulation itself failed, else "".
+        controls: one ``ControlCheck`` per control (node controls against ``u_interp``).
     """
 
     ok: bool
@@ -130,6 +160,8 @@ class ValidationReport:
     restart: bool
     label: str = ""
     error: str = ""
+    controls: tuple[ControlCheck, ...] = ()
+    control_tol: float = 1e-6
 
     @property
     def max_deviation(self) -> np.ndarray:
@@ -158,6 +190,11 @@ class ValidationReport:
             if not s.ok:
                 lines.append(f"state {s.name}: deviation {s.max_abs:.3g} {s.unit} at t = "
                              f"{s.t_worst:.4g} s exceeds {s.allowed:.3g}")
+        for c in self.controls:
+            if not c.ok:
+                lines.append(f"control {c.name}: the node values u differ from the simulated "
+                             f"u_interp by {c.max_abs:.3g} {c.unit} at t = {c.t_worst:.4g} s "
+                             f"(allowed {c.allowed:.3g})")
         for b in self.bounds + self.constraints:
             if not b.ok:
                 lines.append(f"{b.kind} {b.name}: violated by {b.violation:.3g} at t = "
@@ -184,6 +221,14 @@ class ValidationReport:
             flag = "" if s.ok else "  FAIL"
             lines.append(f"  {s.name:<{width}}  {s.max_abs:10.3e}  {s.max_rel:9.2e}  "
                          f"{s.allowed:9.2e}  {s.t_worst:9.4g}{flag}  [{s.unit}]")
+        bad_u = [c for c in self.controls if not c.ok]
+        for c in bad_u:
+            lines.append(f"  control {c.name}: node values differ from the simulated u_interp by "
+                         f"{c.max_abs:.3e} [{c.unit}] at t = {c.t_worst:.4g} s  FAIL")
+        if self.controls and not bad_u:
+            worst = max(c.max_abs for c in self.controls)
+            lines.append(f"  node controls u agree with the simulated u_interp (max |diff| "
+                         f"{worst:.2e})")
         checks = self.bounds + self.constraints
         if checks:
             wb = max([len(b.name) for b in checks] + [18])
@@ -246,71 +291,91 @@ def _resolve_params(model: Any, traj: Trajectory, p: Any) -> np.ndarray:
     return np.array(ca.DM(model.params(p)).full()).reshape(-1)
 
 
-def validate(
-    traj: Trajectory,
-    model: Any = None,
-    p: Any = None,
-    *,
-    rtol: float | None = None,
-    atol: float = 1e-6,
-    bound_tol: float = 1e-6,
-    n_fine: int = 10,
-    restart: bool = False,
-    sim_tol: float = 1e-10,
-    tol: float | None = None,
-) -> ValidationReport:
-    """Re-simulate ``traj`` and check its bounds and path constraints on a fine grid.
+@dataclass(frozen=True)
+class _Settings:
+    rtol: float
+    atol: float
+    bound_tol: float
+    control_tol: float
+    sim_tol: float
+    n_fine: int
+    restart: bool
 
-    Args:
-        traj: the trajectory (K nodes, nx states, nu controls).
-        model: the ``Model`` to simulate (default ``traj.model``; one of them is required).
-        p: parameters (vector (np,) or {name: value}); default ``traj.p``, else nominal.
-        rtol: allowed state deviation relative to each state's peak magnitude (default 1e-3;
-            ``tol`` is an alias).
-        atol: allowed absolute state deviation (state units; default 1e-6).
-        bound_tol: allowed bound / constraint violation, relative to max(1, |bound|).
-        n_fine: fine-grid points per interval (between consecutive nodes or control breaks).
-        restart: restart the simulation of each interval from the trajectory's node (local
-            error) instead of integrating once from x(0) (global error).
-        sim_tol: CVODES relative and absolute tolerance.
 
-    Returns:
-        ``ValidationReport`` (``.ok``, ``.summary()``, per-state and per-constraint numbers).
-    """
+def _tolerance(name: str, value: Any, positive: bool = False) -> float:
+    """A finite tolerance >= 0 (> 0 when ``positive``), or InvalidInputError."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    if ok:
+        v = float(value)
+        ok = bool(np.isfinite(v) and (v > 0 if positive else v >= 0))
+    if not ok:
+        raise InvalidInputError(f"{name}: expected a finite value {'>' if positive else '>='} 0,"
+                                f" got {value!r}")
+    return v
+
+
+def _settings(rtol: Any, tol: Any, atol: Any, bound_tol: Any, control_tol: Any, sim_tol: Any,
+              n_fine: Any, restart: Any) -> _Settings:
     if rtol is not None and tol is not None and rtol != tol:
         raise InvalidInputError(f"give rtol or its alias tol, not both ({rtol} vs {tol})")
-    rtol_v = float(rtol if rtol is not None else (tol if tol is not None else 1e-3))
+    rtol_v = _tolerance("rtol", rtol if rtol is not None else (tol if tol is not None else 1e-3))
+    integral = isinstance(n_fine, (int, np.integer)) or (
+        isinstance(n_fine, (float, np.floating)) and float(n_fine).is_integer())
+    if isinstance(n_fine, bool) or not integral or n_fine < 1:
+        raise InvalidInputError(f"n_fine: expected an integer >= 1, got {n_fine!r}")
+    if not isinstance(restart, (bool, np.bool_)):
+        raise InvalidInputError(f"restart: expected True or False, got {restart!r}")
+    return _Settings(rtol=rtol_v, atol=_tolerance("atol", atol),
+                     bound_tol=_tolerance("bound_tol", bound_tol),
+                     control_tol=_tolerance("control_tol", control_tol),
+                     sim_tol=_tolerance("sim_tol", sim_tol, positive=True),
+                     n_fine=int(n_fine), restart=bool(restart))
+
+
+def _model_for(traj: Any, model: Any) -> Any:
     if not isinstance(traj, Trajectory):
         raise InvalidInputError(f"traj: expected a Trajectory, got {type(traj).__name__}")
     model = model if model is not None else traj.model
     if model is None:
         raise InvalidInputError("validate: the trajectory has no model; pass model=")
+    missing = [a for a in ("nx", "nu", "np", "f", "name", "params") if not hasattr(model, a)]
+    if missing:
+        raise InvalidInputError(f"validate: model: expected a models.Model, got "
+                                f"{type(model).__name__} without {missing}")
     if model.nx != traj.nx or model.nu != traj.nu:
         raise DimensionError(f"validate: model {model.name!r} has (nx, nu) = ({model.nx}, "
                              f"{model.nu}), the trajectory ({traj.nx}, {traj.nu})")
-    for name, val in (("rtol", rtol_v), ("atol", atol), ("bound_tol", bound_tol),
-                      ("sim_tol", sim_tol)):
-        if not (np.isfinite(val) and val >= 0):
-            raise InvalidInputError(f"{name}: expected a finite value >= 0, got {val}")
-    if int(n_fine) != n_fine or n_fine < 1:
-        raise InvalidInputError(f"n_fine: expected an integer >= 1, got {n_fine}")
-    n_fine = int(n_fine)
-    pv = _resolve_params(model, traj, p)
+    return model
 
-    t = traj.t
-    upp = traj.u_interp
-    # integration segments: the nodes, plus the control breaks that are not (nearly) nodes
+
+@dataclass(frozen=True)
+class _Simulation:
+    t_fine: np.ndarray
+    x_sim: np.ndarray
+    x_sim_nodes: np.ndarray
+    error: str
+
+
+def _segments(traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """Integration segments: the nodes plus the control breaks that are not (nearly) nodes;
+    and the index in the segment grid of each node."""
+    t, upp = traj.t, traj.u_interp
     eps = 1e-12 * max(1.0, float(np.max(np.abs(t))))
     inner = upp.breaks[(upp.breaks > t[0] + eps) & (upp.breaks < t[-1] - eps)]
     near = np.abs(inner[:, None] - t[None, :]).min(axis=1) <= eps if inner.size else inner
     seg = np.union1d(t, inner[~near]) if inner.size else t.copy()
-    n_seg = seg.size - 1
-    node_at = np.searchsorted(seg, t)  # index in seg of each node (exact members)
+    return seg, np.searchsorted(seg, t)
 
-    integ = _segment_integrator(model, upp.degree, n_fine, float(sim_tol))
+
+def _simulate(traj: Trajectory, model: Any, pv: np.ndarray, st: _Settings) -> _Simulation:
+    """CVODES along the segments, with the control polynomial reproduced exactly."""
+    upp, n_fine = traj.u_interp, st.n_fine
+    seg, node_at = _segments(traj)
+    n_seg = seg.size - 1
+    integ = _segment_integrator(model, upp.degree, n_fine, st.sim_tol)
     t_fine = np.empty(n_seg * n_fine + 1)
     x_sim = np.full((n_seg * n_fine + 1, model.nx), np.nan)
-    t_fine[0] = seg[0]
+    t_fine[0], t_fine[-1] = seg[0], seg[-1]
     x_sim[0] = traj.x[0]
     x_seg_start = np.full((seg.size, model.nx), np.nan)
     x_seg_start[0] = traj.x[0]
@@ -319,15 +384,14 @@ def validate(
     node_index = {int(j): i for i, j in enumerate(node_at)}
     for s_i in range(n_seg):
         a, b = seg[s_i], seg[s_i + 1]
-        if restart and s_i in node_index:
+        rows = slice(1 + s_i * n_fine, 1 + (s_i + 1) * n_fine)
+        t_fine[rows] = a + (b - a) * np.arange(1, n_fine + 1) / n_fine
+        if error:
+            continue
+        if st.restart and s_i in node_index:
             xk = np.array(traj.x[node_index[s_i]], dtype=float)
         k = int(upp.interval(a + 0.5 * (b - a)))
         coeffs = upp.coeffs[k].reshape(-1)  # value index fastest = (nu, d+1) column-major
-        sub = a + (b - a) * np.arange(1, n_fine + 1) / n_fine
-        rows = slice(1 + s_i * n_fine, 1 + (s_i + 1) * n_fine)
-        t_fine[rows] = sub
-        if error:
-            continue
         try:
             out = np.array(integ(xk, coeffs, a - upp.breaks[k], b - a, pv).full())
         except RuntimeError as exc:
@@ -340,43 +404,69 @@ def validate(
         xk = out[:, -1].copy()
         x_seg_start[s_i + 1] = xk
     t_fine[-1] = seg[-1]
-    x_sim_nodes = x_seg_start[node_at]
-    x_fine = traj.x_at(t_fine)
+    return _Simulation(t_fine=t_fine, x_sim=x_sim, x_sim_nodes=x_seg_start[node_at],
+                       error=error)
 
-    # ------------------------------------------------------------- state deviations
+
+def _state_checks(traj: Trajectory, sim: _Simulation, x_fine: np.ndarray,
+                  st: _Settings) -> list[StateCheck]:
     scale = np.max(np.abs(traj.x), axis=0)
-    dev_nodes = np.abs(x_sim_nodes - traj.x)
-    dev_fine = np.abs(x_sim - x_fine)
+    dev_nodes = np.abs(sim.x_sim_nodes - traj.x)
+    dev_fine = np.abs(sim.x_sim - x_fine)
     states = []
-    for i in range(model.nx):
+    for i in range(traj.nx):
         dn = float(np.max(dev_nodes[:, i])) if np.all(np.isfinite(dev_nodes[:, i])) else np.inf
         df = float(np.max(dev_fine[:, i])) if np.all(np.isfinite(dev_fine[:, i])) else np.inf
         if np.isfinite(df):
-            t_w = float(t_fine[int(np.argmax(dev_fine[:, i]))])
+            t_w = float(sim.t_fine[int(np.argmax(dev_fine[:, i]))])
         else:
-            t_w = float(t_fine[int(np.argmax(~np.isfinite(dev_fine[:, i])))])
+            t_w = float(sim.t_fine[int(np.argmax(~np.isfinite(dev_fine[:, i])))])
         if np.isfinite(dn) and dn > df:
-            t_w = float(t[int(np.argmax(dev_nodes[:, i]))])
+            t_w = float(traj.t[int(np.argmax(dev_nodes[:, i]))])
         worst = max(dn, df)
-        allowed = atol + rtol_v * float(scale[i])
+        if scale[i] > 0:
+            rel = worst / scale[i]
+        else:
+            rel = 0.0 if worst == 0 else float("inf")
+        allowed = st.atol + st.rtol * float(scale[i])
         states.append(StateCheck(
             name=traj.state_names[i], unit=traj.state_units[i], max_abs_nodes=dn,
-            max_abs_fine=df, max_rel=worst / scale[i] if scale[i] > 0 else float("nan"),
-            t_worst=t_w, scale=float(scale[i]), allowed=allowed,
+            max_abs_fine=df, max_rel=rel, t_worst=t_w, scale=float(scale[i]), allowed=allowed,
             ok=bool(np.isfinite(worst) and worst <= allowed)))
+    return states
 
-    # ------------------------------------------------------------- bounds
+
+def _control_checks(traj: Trajectory, st: _Settings) -> list[ControlCheck]:
+    """The node controls ``u`` against ``u_interp`` at the nodes (each interval's start for
+    (K-1, nu) controls; at the final node the last interval's end value)."""
+    times = traj.t if traj.controls_on_nodes else traj.t[:-1]
+    simulated = traj.u_at(times)
+    if simulated.ndim == 1:
+        simulated = simulated.reshape(times.size, -1)
+    diff = np.abs(np.asarray(traj.u) - simulated)
+    checks = []
+    for j in range(traj.nu):
+        i = int(np.argmax(diff[:, j]))
+        allowed = st.control_tol * max(1.0, float(np.max(np.abs(traj.u[:, j]))))
+        checks.append(ControlCheck(
+            name=traj.control_names[j], unit=traj.control_units[j], max_abs=float(diff[i, j]),
+            t_worst=float(times[i]), allowed=allowed, ok=bool(diff[i, j] <= allowed)))
+    return checks
+
+
+def _bound_checks(traj: Trajectory, sim: _Simulation, x_fine: np.ndarray, u_fine: np.ndarray,
+                  bound_tol: float) -> list[BoundCheck]:
+    """State and control bounds on the nodes and the fine grid (node controls exactly as
+    given, interpolated ones on the grid); the simulated states' violation for information."""
     bnd = traj.bounds()
-    u_fine = traj.u_at(t_fine)
-    # check the per-interval controls exactly as given, and the interpolated ones on the grid
+    t, t_fine = traj.t, sim.t_fine
     t_x = np.concatenate([t, t_fine])
     x_all = np.concatenate([np.asarray(traj.x), x_fine])
-    u_nodes_t = t if traj.controls_on_nodes else t[:-1]
-    t_u = np.concatenate([u_nodes_t, t_fine])
+    t_u = np.concatenate([t if traj.controls_on_nodes else t[:-1], t_fine])
     u_all = np.concatenate([np.asarray(traj.u), u_fine])
     checks = []
-    for kind, names, values, times, lb, ub, sim in (
-            ("state bound", traj.state_names, x_all, t_x, bnd["x_lb"], bnd["x_ub"], x_sim),
+    for kind, names, values, times, lb, ub, xs in (
+            ("state bound", traj.state_names, x_all, t_x, bnd["x_lb"], bnd["x_ub"], sim.x_sim),
             ("control bound", traj.control_names, u_all, t_u, bnd["u_lb"], bnd["u_ub"], None)):
         for i, name in enumerate(names):
             for side, bound in (("lb", lb[i]), ("ub", ub[i])):
@@ -384,31 +474,79 @@ def validate(
                     continue
                 checks.append(_bound_check(
                     f"{name} {'>=' if side == 'lb' else '<='} {bound:g}", kind, float(bound),
-                    side, values[:, i], times, bound_tol,
-                    None if sim is None else sim[:, i]))
+                    side, values[:, i], times, bound_tol, None if xs is None else xs[:, i]))
+    return checks
 
-    # ------------------------------------------------------------- path constraints
-    ccheck = []
+
+def _constraint_checks(traj: Trajectory, t_fine: np.ndarray, x_fine: np.ndarray,
+                       u_fine: np.ndarray, pv: np.ndarray, bound_tol: float) -> list[BoundCheck]:
+    checks = []
     for con in traj.constraints:
-        if not isinstance(con, PathConstraint):
-            raise InvalidInputError(f"constraints: expected PathConstraint, got {type(con)}")
         g = con.evaluate(t_fine, x_fine, u_fine, pv)
         for j in range(con.ng):
             label = con.name if con.ng == 1 else f"{con.name}[{j}]"
             for side, bound in (("lb", con.lb[j]), ("ub", con.ub[j])):
                 if not np.isfinite(bound):
                     continue
-                ccheck.append(_bound_check(
+                checks.append(_bound_check(
                     f"{label} {'>=' if side == 'lb' else '<='} {bound:g}", "path constraint",
                     float(bound), side, g[:, j], t_fine, bound_tol, None))
+    return checks
 
-    ok = (not error and traj.converged and all(s.ok for s in states)
-          and all(c.ok for c in checks) and all(c.ok for c in ccheck))
+
+def validate(
+    traj: Trajectory,
+    model: Any = None,
+    p: Any = None,
+    *,
+    rtol: float | None = None,
+    atol: float = 1e-6,
+    bound_tol: float = 1e-6,
+    n_fine: int = 10,
+    restart: bool = False,
+    sim_tol: float = 1e-10,
+    tol: float | None = None,
+    control_tol: float = 1e-6,
+) -> ValidationReport:
+    """Re-simulate ``traj`` and check its controls, bounds and path constraints on a fine grid.
+
+    Args:
+        traj: the trajectory (K nodes, nx states, nu controls).
+        model: the ``Model`` to simulate (default ``traj.model``; one of them is required).
+        p: parameters (vector (np,) or {name: value}); default ``traj.p``, else nominal.
+        rtol: allowed state deviation relative to each state's peak magnitude (default 1e-3;
+            ``tol`` is an alias).
+        atol: allowed absolute state deviation (state units; default 1e-6).
+        bound_tol: allowed bound / constraint violation, relative to max(1, |bound|).
+        n_fine: fine-grid points per interval (between consecutive nodes or control breaks).
+        restart: restart the simulation of each interval from the trajectory's node (local
+            error) instead of integrating once from x(0) (global error).
+        sim_tol: CVODES relative and absolute tolerance (> 0).
+        control_tol: allowed |u - u_interp| at the control nodes, relative to max(1, max |u|).
+
+    Returns:
+        ``ValidationReport`` (``.ok``, ``.summary()``, per-state, per-control and
+        per-constraint numbers).
+    """
+    st = _settings(rtol, tol, atol, bound_tol, control_tol, sim_tol, n_fine, restart)
+    model = _model_for(traj, model)
+    pv = _resolve_params(model, traj, p)
+    sim = _simulate(traj, model, pv, st)
+    x_fine = traj.x_at(sim.t_fine)
+    u_fine = traj.u_at(sim.t_fine)
+    states = _state_checks(traj, sim, x_fine, st)
+    controls = _control_checks(traj, st)
+    bounds = _bound_checks(traj, sim, x_fine, u_fine, st.bound_tol)
+    constraints = _constraint_checks(traj, sim.t_fine, x_fine, u_fine, pv, st.bound_tol)
+    ok = (not sim.error and traj.converged and all(s.ok for s in states)
+          and all(c.ok for c in controls) and all(c.ok for c in bounds)
+          and all(c.ok for c in constraints))
     return ValidationReport(
-        ok=bool(ok), converged=traj.converged, states=tuple(states), bounds=tuple(checks),
-        constraints=tuple(ccheck), t_fine=_ro(t_fine), x_sim=_ro(x_sim), x_fine=_ro(x_fine),
-        x_sim_nodes=_ro(x_sim_nodes), rtol=rtol_v, atol=float(atol), bound_tol=float(bound_tol),
-        n_fine=n_fine, restart=bool(restart), label=traj.label, error=error)
+        ok=bool(ok), converged=traj.converged, states=tuple(states), bounds=tuple(bounds),
+        constraints=tuple(constraints), t_fine=_ro(sim.t_fine), x_sim=_ro(sim.x_sim),
+        x_fine=_ro(x_fine), x_sim_nodes=_ro(sim.x_sim_nodes), rtol=st.rtol, atol=st.atol,
+        bound_tol=st.bound_tol, n_fine=st.n_fine, restart=st.restart, label=traj.label,
+        error=sim.error, controls=tuple(controls), control_tol=st.control_tol)
 
 
 def _ro(arr: np.ndarray) -> np.ndarray:
@@ -419,7 +557,10 @@ def _ro(arr: np.ndarray) -> np.ndarray:
 
 def _bound_check(name: str, kind: str, bound: float, side: str, values: np.ndarray,
                  times: np.ndarray, bound_tol: float, sim: np.ndarray | None) -> BoundCheck:
+    """Worst violation of one side of one bound; a non-finite value counts as an infinite
+    violation (never as satisfied)."""
     excess = values - bound if side == "ub" else bound - values
+    excess = np.where(np.isfinite(excess), excess, np.inf)
     i = int(np.argmax(excess))
     violation = max(0.0, float(excess[i]))
     allowed = bound_tol * max(1.0, abs(bound))
@@ -430,3 +571,6 @@ def _bound_check(name: str, kind: str, bound: float, side: str, values: np.ndarr
     return BoundCheck(name=name, kind=kind, bound=bound, violation=violation,
                       t_worst=float(times[i]), allowed=allowed, violation_sim=v_sim,
                       ok=bool(violation <= allowed))
+
+
+register_method("validate", validate)

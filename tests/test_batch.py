@@ -147,7 +147,7 @@ def test_closed_loop_monte_carlo(tmp_path):
     np.testing.assert_array_equal(table.column("cost"), again.column("cost"))
     rate, lo, hi = table.success_rate()
     assert rate == 1.0 and lo > 0.5
-    from ocp.plot_batch import plot_envelope, plot_solve_times, plot_sweep
+    from ocp.plot.batch import plot_envelope, plot_solve_times, plot_sweep
     plot_envelope(table, 1, tmp_path / "env.png")
     plot_solve_times(table, tmp_path / "times.png", column="median_solve_time")
     plot_sweep(table, "m2,angle", "cost", tmp_path / "map.png")

@@ -12,7 +12,8 @@ from scipy.interpolate import BarycentricInterpolator, CubicHermiteSpline, PPoly
 from models.model import Model
 from models.simulate import simulate
 from ocp.errors import DimensionError, InvalidInputError, NonFiniteError, UnknownNameError
-from ocp.trajectory import PathConstraint, PiecewisePolynomial, Trajectory
+from ocp.polynomial import PiecewisePolynomial
+from ocp.trajectory import PathConstraint, Trajectory
 
 RNG = np.random.default_rng(1)
 

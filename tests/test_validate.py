@@ -9,7 +9,8 @@ from scipy.integrate import solve_ivp
 
 from models.model import Model
 from ocp.errors import DimensionError, InvalidInputError, ValidationError
-from ocp.trajectory import PathConstraint, PiecewisePolynomial, Trajectory
+from ocp.polynomial import PiecewisePolynomial
+from ocp.trajectory import PathConstraint, Trajectory
 from ocp.validate import ValidationReport, validate
 
 

@@ -76,7 +76,7 @@ def run(outdir: Path) -> DemoResult:
     """Both studies; ok when every feasible swing-up row converged and passed validation,
     the u_max = 0 row failed, the serial and process tables agree, the (0.3 kg, 20 N) row
     has P1's published objective, and every Monte Carlo run completed its task."""
-    from ocp.plot_batch import plot_envelope, plot_sweep
+    from ocp.plot.batch import plot_envelope, plot_sweep
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)

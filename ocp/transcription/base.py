@@ -31,8 +31,9 @@ import casadi as ca
 import numpy as np
 
 from ocp.errors import InvalidInputError
+from ocp.polynomial import PiecewisePolynomial
 from ocp.problem import OCP
-from ocp.trajectory import PathConstraint, PiecewisePolynomial, Trajectory
+from ocp.trajectory import PathConstraint, Trajectory
 
 
 # ====================================================================== phase data

@@ -8,8 +8,8 @@ import casadi as ca
 import numpy as np
 
 from ocp.errors import InvalidInputError, UnknownNameError
+from ocp.polynomial import PiecewisePolynomial
 from ocp.problem import OCP
-from ocp.trajectory import PiecewisePolynomial
 from ocp.transcription.base import PhaseBlock, Transcription, _f_rows
 
 

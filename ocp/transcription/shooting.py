@@ -9,8 +9,8 @@ import numpy as np
 
 from models.model import EXPLICIT_RK_TABLEAUS
 from ocp.errors import InvalidInputError, UnknownNameError
+from ocp.polynomial import PiecewisePolynomial
 from ocp.problem import OCP
-from ocp.trajectory import PiecewisePolynomial
 from ocp.transcription.base import Transcription, _f_rows
 
 

@@ -1,0 +1,18 @@
+"""Figures: trajectories (``ocp.plot.trajectory``), closed-loop runs (``ocp.plot.mpc``), batch
+runs (``ocp.plot.batch``), time parametrisation (``ocp.plot.timing``); shared style in
+``ocp.plot.style``.
+
+Importing this package does not import matplotlib (each module imports it inside the functions
+that draw), so ``import ocp`` stays free of it; importing ``ocp.plot.trajectory`` registers
+``plot_trajectory`` as ``Trajectory.plot``.
+"""
+
+from ocp.plot.batch import plot_envelope, plot_solve_times, plot_sweep
+from ocp.plot.mpc import plot_closed_loop
+from ocp.plot.trajectory import plot_path, plot_phase, plot_trajectory, spatial_path
+
+# time parametrisation figures (H3 adds ocp/plot/timing.py):
+# from ocp.plot.timing import plot_limits, plot_phase_plane, plot_tracking
+
+__all__ = ["plot_closed_loop", "plot_envelope", "plot_path", "plot_phase", "plot_solve_times",
+           "plot_sweep", "plot_trajectory", "spatial_path"]
