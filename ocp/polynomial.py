@@ -143,8 +143,9 @@ class PiecewisePolynomial:
         s = flat - self._breaks[k]
         c = self._coeffs[k]  # (M, d+1, n)
         val = c[:, -1, :].copy()
-        for j in range(self.degree - 1, -1, -1):
-            val = val * s[:, None] + c[:, j, :]
+        with np.errstate(over="ignore", invalid="ignore"):   # overflow is raised below
+            for j in range(self.degree - 1, -1, -1):
+                val = val * s[:, None] + c[:, j, :]
         if not np.all(np.isfinite(val)):
             where = flat[~np.isfinite(val).all(axis=1)][:3]
             raise NonFiniteError(f"t: the polynomial overflows at t = {where} s (domain "

@@ -13,6 +13,7 @@ import matplotlib: ``ocp.plot`` imports it only inside its functions).
 
 from __future__ import annotations
 
+import inspect
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -60,13 +61,20 @@ def register_method(name: str, fn: Callable[..., Any]) -> None:
     _METHODS[name] = fn
 
 
-def _method(name: str) -> Callable[..., Any]:
+def _call(name: str, traj: Trajectory, **options: Any) -> Any:
+    """Call the registered ``name`` on ``traj``; an unknown option is an UnknownNameError."""
     try:
-        return _METHODS[name]
+        fn = _METHODS[name]
     except KeyError:
         raise InvalidInputError(f"Trajectory.{name}: no implementation registered; import "
                                 f"{_METHOD_HOME[name].rsplit('.', 1)[0]} (``import ocp`` "
                                 f"does)") from None
+    params = inspect.signature(fn).parameters
+    unknown = sorted(set(options) - set(list(params)[1:]))
+    if unknown:
+        raise UnknownNameError(f"Trajectory.{name}: unknown option(s) {unknown}; expected some "
+                               f"of {list(params)[1:]}")
+    return fn(traj, **options)
 
 
 # ====================================================================== path constraints
@@ -516,11 +524,11 @@ class Trajectory:
     # ------------------------------------------------------------------ delegation
     def validate(self, model: Any = None, p: Any = None, **options: Any) -> Any:
         """Re-simulate and check bounds and constraints: see ``ocp.validate.validate``."""
-        return _method("validate")(self, model=model, p=p, **options)
+        return _call("validate", self, model=model, p=p, **options)
 
     def plot(self, path: str | os.PathLike[str] | None = None, **options: Any) -> Any:
         """Plot states and controls (matplotlib Figure): see ``ocp.plot.plot_trajectory``."""
-        return _method("plot")(self, path=path, **options)
+        return _call("plot", self, path=path, **options)
 
 
 def _resampled_extras(extras: Mapping[str, np.ndarray], t: np.ndarray,

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 
 from models import robots
 from models.model import Model
-from ocp.errors import InvalidInputError, UnknownNameError
+from ocp.errors import DimensionError, InvalidInputError, UnknownNameError
 from ocp.plot import plot_path, plot_phase, plot_trajectory, spatial_path
 from ocp.trajectory import Trajectory
 
@@ -159,9 +159,157 @@ def test_spatial_path_needs_meta() -> None:
         spatial_path(_vehicle({"xyz": (0, 1)}, 2))
 
 
-def test_matplotlib_is_imported_only_by_plot() -> None:
-    code = ("import sys, ocp.trajectory, ocp.validate; "
-            "print('matplotlib' in sys.modules)")
+def test_matplotlib_is_imported_only_when_a_figure_is_made() -> None:
+    code = ("import sys, ocp, ocp.trajectory, ocp.validate, ocp.plot; "
+            "print('matplotlib' in sys.modules); "
+            "import numpy as np; from ocp.trajectory import Trajectory; "
+            "Trajectory(np.linspace(0, 1, 3), np.zeros((3, 1)), np.zeros((2, 1))).plot(); "
+            "print('matplotlib' in sys.modules, 'matplotlib.pyplot' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.split() == ["False", "True", "False"]
+
+
+# ---------------------------------------------------------------- figure properties
+def _overlaps(a: object, b: object) -> bool:
+    return bool(a.overlaps(b))  # type: ignore[attr-defined]
+
+
+def test_title_says_what_is_shown_without_reprs_and_wraps() -> None:
+    traj = _di_traj().replace(label="double integrator (MultipleShooting(integrator='rk4', "
+                                    "substeps=1))")
+    fig = plot_trajectory(traj)
+    title = fig._suptitle.get_text()  # type: ignore[union-attr]
+    assert title.startswith("double integrator: states and controls")
+    assert "MultipleShooting" not in title and "(" in title  # only the (cost ...) remark
+    assert "cost 2" in title
+    long = plot_trajectory(traj, title="a very long title " * 8)
+    lines = long._suptitle.get_text().split("\n")  # type: ignore[union-attr]
+    width = long.get_figwidth()
+    assert len(lines) > 1 and all(len(line) <= 11 * width for line in lines)
+
+
+def test_every_axis_has_a_unit_and_unknown_units_are_a_dash() -> None:
+    t = np.linspace(0.0, 1.0, 5)
+    bare = Trajectory(t, np.zeros((5, 2)), np.zeros((4, 1)))
+    fig = plot_trajectory(bare)
+    assert [a.get_ylabel() for a in fig.axes] == ["x0 [-]", "x1 [-]", "u0 [-]"]
+    assert fig.axes[-1].get_xlabel() == "t [s]"
+    for fig in (plot_trajectory(_di_traj()), plot_phase(_di_traj(), 0, 1)):
+        for ax in fig.axes:
+            assert ax.get_ylabel().endswith("]") and "[" in ax.get_ylabel()
+
+
+def test_arm_joints_are_numbered_from_one() -> None:
+    chain = robots.panda()
+    model = chain.model()
+    n = chain.n
+    t = np.linspace(0.0, 1.0, 4)
+    traj = Trajectory(t, np.zeros((4, 2 * n)), np.zeros((3, n)), model=model)
+    fig = plot_trajectory(traj, spatial=False)
+    labels = [a.get_ylabel() for a in fig.axes]
+    assert labels == ([f"q{i} [rad]" for i in range(1, n + 1)]
+                      + [f"q̇{i} [rad/s]" for i in range(1, n + 1)]
+                      + [f"τ{i} [N m]" for i in range(1, n + 1)])
+
+
+def test_legend_is_outside_every_panel_and_names_the_curves() -> None:
+    traj = _di_traj()
+    fig = plot_trajectory(traj, report=traj.validate())
+    fig.draw_without_rendering()
+    (leg,) = fig.legends
+    names = {text.get_text() for text in leg.get_texts()}
+    assert {"trajectory", "nodes", "simulated", "control", "bound"} <= names
+    box = leg.get_window_extent()
+    for ax in fig.axes:
+        assert not _overlaps(box, ax.get_window_extent())
+        assert ax.get_legend() is None
+
+
+def test_simulated_overlay_is_drawn_whenever_a_report_exists() -> None:
+    traj = _di_traj()
+    rep = traj.validate()
+    given = plot_trajectory(traj, report=rep)
+
+    class Validated(Trajectory):
+        validation = rep
+
+    attached = plot_trajectory(Validated(traj.t, traj.x, traj.u, model=traj.model))
+    for fig in (given, attached):
+        state_axes = fig.axes[:2]
+        for i, ax in enumerate(state_axes):
+            sim = [line for line in ax.get_lines() if line.get_label() == "simulated"]
+            assert len(sim) == 1
+            np.testing.assert_array_equal(sim[0].get_ydata(), rep.x_sim[:, i])
+        # trajectory, nodes, simulated (+ one dashed line per finite bound)
+        assert len(state_axes[1].get_lines()) == 3
+        assert "simulated" not in [line.get_label() for line in fig.axes[2].get_lines()]
+    plain = plot_trajectory(traj)
+    assert all("simulated" not in [ln.get_label() for ln in ax.get_lines()] for ax in plain.axes)
+
+
+def test_overlaid_controls_cycle_colour_style_and_marker() -> None:
+    x = ca.SX.sym("x", 1)
+    u = ca.SX.sym("u", 4)
+    model = Model.from_expressions("rotors", x, u, ca.sum1(u), control_names=[
+        f"T{i}" for i in range(1, 5)], control_units=["N"] * 4, state_units=["m"])
+    t = np.linspace(0.0, 1.0, 6)
+    traj = Trajectory(t, np.zeros((6, 1)), np.ones((5, 4)), model=model)  # identical lines
+    fig = plot_trajectory(traj, overlay_controls=True)
+    ax = fig.axes[-1]
+    lines = [ln for ln in ax.get_lines() if ln.get_label().startswith("T")]
+    assert len(lines) == 4 and ax.get_ylabel() == "T1, T2, T3, T4 [N]"
+    looks = {(str(ln.get_linestyle()), ln.get_marker(), ln.get_color()) for ln in lines}
+    assert len(looks) == 4
+    assert len({ln.get_linestyle() for ln in lines}) == 4
+    fig.draw_without_rendering()
+    leg = ax.get_legend()
+    assert leg is not None and not _overlaps(leg.get_window_extent(), ax.get_window_extent())
+
+
+def _loop_log(n_ref: int) -> object:
+    from ocp.closed_loop import ClosedLoopLog
+
+    t = np.linspace(0.0, 1.0, 11)
+    x = np.stack([np.sin(t), np.cos(t)], axis=1)
+    ref = np.stack([0.9 * np.sin(t), 0.8 * np.cos(t)], axis=1)[:, :n_ref]
+    return ClosedLoopLog(t, x, np.zeros((10, 1)), state_names=["p", "v"],
+                         state_units=["m", "m/s"], control_units=["N"], label="loop",
+                         extras={"solve_time": np.full(10, 1e-3), "status": np.zeros(10),
+                                 "reference": ref})
+
+
+def test_mpc_plot_draws_a_reference_that_covers_part_of_the_state() -> None:
+    from ocp.plot import plot_closed_loop
+
+    log = _loop_log(1)
+    fig = plot_closed_loop(log)
+    refs = [[ln for ln in ax.get_lines() if ln.get_label() == "reference"] for ax in fig.axes]
+    assert [len(r) for r in refs[:2]] == [1, 0]
+    np.testing.assert_array_equal(refs[0][0].get_ydata(), 0.9 * np.sin(log.t))
+    on_v = plot_closed_loop(log, reference_states=["v"])
+    assert [ln.get_label() for ln in on_v.axes[1].get_lines()].count("reference") == 1
+    assert [ln.get_label() for ln in on_v.axes[0].get_lines()].count("reference") == 0
+    assert [a.get_ylabel() for a in fig.axes[:3]] == ["p [m]", "v [m/s]", "u0 [N]"]
+    assert fig._suptitle.get_text() == "loop: states, inputs and solve times"  # type: ignore
+    with pytest.raises(DimensionError, match="reference_states"):
+        plot_closed_loop(log, reference_states=["p", "v"])
+    full = plot_closed_loop(_loop_log(2))
+    assert all([ln.get_label() for ln in ax.get_lines()].count("reference") == 1
+               for ax in full.axes[:2])
+
+
+def test_sweep_map_marks_failed_cells_and_labels_units() -> None:
+    from ocp.batch import BatchResult
+    from ocp.plot import plot_sweep
+
+    rows = [{"m": m, "f": f, "success": not (m == 2.0 and f == 1.0), "objective": m * f}
+            for m in (1.0, 2.0) for f in (1.0, 2.0)]
+    table = BatchResult(rows, ["m", "f"])
+    fig = plot_sweep(table, "m,f", units={"m": "kg", "f": "N"})
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "m [kg]" and ax.get_ylabel() == "f [N]"
+    failed = [c for c in ax.collections if c.get_label() == "failed"]
+    assert len(failed) == 1
+    np.testing.assert_array_equal(failed[0].get_offsets(), [[2.0, 1.0]])
+    assert "3/4 succeeded" in fig._suptitle.get_text()  # type: ignore[union-attr]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -334,6 +335,71 @@ def test_save_and_load_round_trip(tmp_path: Path) -> None:
         Trajectory.load(tmp_path / "missing.npz")
 
 
+def _saved(tmp_path: Path) -> Path:
+    model = _double_integrator(u_lb=-2.0, u_ub=2.0)
+    t = np.linspace(0.0, 1.0, 6)
+    traj = Trajectory(t, _closed_form(t, 0.0, 0.0, 1.0, 0.0), np.ones((5, 1)), model=model,
+                      constraints=[_speed_limit(1.2)], extras={"e": t})
+    return traj.save(tmp_path / "good.npz")
+
+
+def _rewrite(src: Path, dst: Path, drop: str = "", meta: dict[str, object] | None = None,
+             raw_meta: str | None = None, **arrays: object) -> Path:
+    """A copy of the saved file with an entry dropped, metadata changed or arrays replaced."""
+    import json
+
+    with np.load(src) as data:
+        content = {k: np.array(data[k]) for k in data.files if k != drop}
+    if meta is not None or raw_meta is not None:
+        old = json.loads(str(content["meta"]))
+        old.update(meta or {})
+        content["meta"] = np.array(raw_meta if raw_meta is not None else json.dumps(old))
+    content.update({k: np.asarray(v) for k, v in arrays.items()})
+    np.savez(dst, **content)  # type: ignore[arg-type]
+    return dst
+
+
+def _truncated(src: Path, dst: Path) -> Path:
+    dst.write_bytes(src.read_bytes()[: src.stat().st_size // 2])
+    return dst
+
+
+@pytest.mark.parametrize(("make", "word"), [
+    (_truncated, "not a readable .npz|truncated or corrupt"),
+    (lambda src, dst: (dst.write_text("t,x\n0,1\n"), dst)[1], "not a readable .npz"),
+    (lambda src, dst: (np.save(dst.with_suffix(".npy"), np.zeros(3)),
+                       dst.with_suffix(".npy"))[1], "single .npy array"),
+    (lambda src, dst: (dst.mkdir(), dst)[1], "not a file"),
+    (lambda src, dst: _rewrite(src, dst, drop="meta"), "no 'meta' entry"),
+    (lambda src, dst: _rewrite(src, dst, drop="x"), r"missing entries \['x'\]"),
+    (lambda src, dst: _rewrite(src, dst, drop="extra_0"), "missing entries"),
+    (lambda src, dst: _rewrite(src, dst, meta={"format": "something-else"}), "format tag"),
+    (lambda src, dst: _rewrite(src, dst, meta={"version": 99}), "unsupported version"),
+    (lambda src, dst: _rewrite(src, dst, raw_meta="{not json"), "not valid JSON"),
+    (lambda src, dst: _rewrite(src, dst, meta={"bounds": "none"}), "malformed bounds"),
+    (lambda src, dst: _rewrite(src, dst, x=np.zeros((4, 2))), r"inconsistent.*x: expected"),
+    (lambda src, dst: _rewrite(src, dst, u_coeffs=np.zeros((5, 1, 3))),
+     "inconsistent.*u_interp"),
+    (lambda src, dst: _rewrite(src, dst, t=np.array([0.0, 1.0, 1.0, 2.0, 3.0, 4.0])),
+     "inconsistent.*increasing"),
+    (lambda src, dst: _rewrite(src, dst, meta={"state_names": 7}), "state_names"),
+    (lambda src, dst: _rewrite(src, dst, meta={"constraints": [
+        {"name": "speed", "fn": "garbage", "lb": "-inf", "ub": 1.0}]}), "cannot be read"),
+], ids=["truncated", "text file", "npy file", "directory", "no meta", "no x", "no extra",
+        "foreign format", "future version", "bad json", "bad bounds", "x shape",
+        "u_interp shape", "t not increasing", "names not a list", "bad constraint"])
+def test_load_refuses_corrupt_or_foreign_files(tmp_path: Path, make: Any, word: str) -> None:
+    bad = make(_saved(tmp_path), tmp_path / "bad.npz")
+    with pytest.raises(InvalidInputError, match=word) as info:
+        Trajectory.load(bad)
+    assert str(bad) in str(info.value)  # the message names the file
+
+
+def test_load_refuses_a_non_path() -> None:
+    with pytest.raises(InvalidInputError, match="file path"):
+        Trajectory.load(42)  # type: ignore[arg-type]
+
+
 def _speed_limit(vmax: float) -> PathConstraint:
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", 2)
@@ -369,3 +435,88 @@ def test_trajectory_bad_input() -> None:
         Trajectory(t, x, np.zeros((3, 1)), x_ub=[1.0, 2.0, 3.0])
     with pytest.raises(InvalidInputError, match="PathConstraint"):
         Trajectory(t, x, np.zeros((3, 1)), constraints=["not a constraint"])  # type: ignore[list-item]
+
+
+# ---------------------------------------------------------------- import structure
+def _ocp_imports(root: Path, module_level_only: bool) -> dict[str, set[str]]:
+    """Edges module -> ocp modules it imports, from the source (ast), for every module of
+    ocp/. Package __init__ modules are nodes too (``ocp.plot``), except the root ``ocp``."""
+    import ast
+
+    graph: dict[str, set[str]] = {}
+    for path in sorted((root / "ocp").rglob("*.py")):
+        parts = list(path.relative_to(root).with_suffix("").parts)
+        is_pkg = parts[-1] == "__init__"
+        name = ".".join(parts[:-1] if is_pkg else parts)
+        tree = ast.parse(path.read_text())
+        nodes = tree.body if module_level_only else list(ast.walk(tree))
+        out: set[str] = set()
+        for node in nodes:
+            if isinstance(node, ast.Import):
+                out |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                out.add(node.module)
+                out |= {f"{node.module}.{a.name}" for a in node.names}
+        graph[name] = {m for m in out if m.startswith("ocp.")}
+    return {k: {m for m in v if m in graph and m != k} for k, v in graph.items()}
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_trajectory_validate_plot_import_no_cycle() -> None:
+    root = Path(__file__).resolve().parents[1]
+    mine = {"ocp.trajectory", "ocp.polynomial", "ocp.trajectory_io", "ocp.trajectory_checks",
+            "ocp.validate", "ocp.plot", "ocp.plot.trajectory", "ocp.plot.mpc",
+            "ocp.plot.batch", "ocp.plot.style"}
+    # every import, also those inside functions: no cycle through these modules
+    full = _ocp_imports(root, module_level_only=False)
+    assert not [c for c in _cycles(full) if mine & set(c)]
+    # and no module-level cycle anywhere in ocp/
+    assert _cycles(_ocp_imports(root, module_level_only=True)) == []
+    # the data flows one way: trajectory knows neither validation nor plots
+    for low in ("ocp.polynomial", "ocp.trajectory", "ocp.trajectory_io", "ocp.trajectory_checks"):
+        assert not {m for m in full[low] if m.startswith(("ocp.validate", "ocp.plot"))}, low
+    assert "ocp.trajectory" in full["ocp.validate"] and "ocp.trajectory" in full[
+        "ocp.plot.trajectory"]
+    # the detector itself finds a planted cycle
+    assert _cycles({"a": {"b"}, "b": {"a"}, "c": set()}) == [["a", "b"]]
+
+
+def test_validate_and_plot_methods_are_registered_by_import_ocp() -> None:
+    import ocp.trajectory as trajectory_module
+    from ocp.plot.trajectory import plot_trajectory
+    from ocp.validate import validate
+
+    assert trajectory_module._METHODS == {"validate": validate, "plot": plot_trajectory}
+    with pytest.raises(UnknownNameError, match="animate"):
+        trajectory_module.register_method("animate", print)

@@ -142,6 +142,35 @@ def test_polynomial_controls_inside_the_integrator() -> None:
     assert not validate(zoh).ok
 
 
+def test_node_controls_must_be_the_simulated_ones() -> None:
+    # the bang-bang closed form validates; the same trajectory with its u array zeroed but
+    # its u_interp kept (what was simulated) must fail, naming the control and the mismatch
+    # (1 m/s^2 at the first node, the node value being 0 and the simulated one +1)
+    model = _double_integrator(u_lb=-1.0, u_ub=1.0)
+    t = np.linspace(0.0, 2.0, 21)
+    u = np.where(t[:-1] < 1.0, 1.0, -1.0)
+    good = Trajectory(t, _zoh_exact(t, u, (0.0, 0.0)), u, model=model)
+    rep = validate(good)
+    assert rep.ok and [c.name for c in rep.controls] == ["acc"]
+    assert rep.controls[0].max_abs == 0.0
+    zeroed = good.replace(u=np.zeros_like(u), u_interp=good.u_interp, x_interp=good.x_interp)
+    np.testing.assert_array_equal(zeroed.u_at(t[:-1]), good.u_at(t[:-1]))  # u_interp kept
+    bad = validate(zeroed)
+    assert not bad.ok
+    (check,) = bad.controls
+    assert not check.ok and check.max_abs == 1.0 and check.t_worst == 0.0
+    assert any("control acc" in line and "u_interp" in line for line in bad.failures())
+    assert "FAIL" in bad.summary()
+    # the re-simulation itself (of u_interp) still matches the states: only u is wrong
+    assert all(s.ok for s in bad.states)
+    # node controls (K rows, piecewise linear u_interp) are checked at every node, the last too
+    lin = Trajectory(t, _zoh_exact(t, np.zeros(20), (0.0, 0.0)), np.zeros(21), model=model)
+    assert validate(lin).ok
+    shifted = lin.replace(u=np.r_[np.zeros(20), 0.5], u_interp=lin.u_interp)
+    (c_last,) = validate(shifted).controls
+    assert not c_last.ok and c_last.t_worst == 2.0 and c_last.max_abs == 0.5
+
+
 # ---------------------------------------------------------------- failing
 def test_perturbed_state_fails_and_names_the_state() -> None:
     model = _double_integrator()

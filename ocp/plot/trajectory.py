@@ -198,6 +198,14 @@ def _report_for(traj: Trajectory, report: Any) -> Any:
     if np.ndim(x_sim) != 2 or np.shape(x_sim) != (np.size(t_fine), traj.nx):
         raise InvalidInputError(f"report: its simulated states have shape {np.shape(x_sim)}, "
                                 f"expected ({np.size(t_fine)}, {traj.nx}) for this trajectory")
+    nodes = np.shape(getattr(report, "x_sim_nodes", np.zeros((traj.n_nodes, 0))))[0]
+    span = float(np.min(t_fine)), float(np.max(t_fine))
+    slack = 1e-9 * max(1.0, traj.duration)
+    if nodes != traj.n_nodes or abs(span[0] - traj.t[0]) > slack or \
+            abs(span[1] - traj.t[-1]) > slack:
+        raise InvalidInputError(f"report: it validates another trajectory ({nodes} nodes on "
+                                f"[{span[0]:g}, {span[1]:g}] s; this one has {traj.n_nodes} "
+                                f"on [{traj.t[0]:g}, {traj.t[-1]:g}] s)")
     return report
 
 
