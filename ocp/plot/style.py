@@ -24,7 +24,7 @@ __all__ = ["BOUND_STYLE", "LINE_STYLES", "axis_label", "joint_labels", "legend",
 BOUND_STYLE: dict[str, Any] = {"color": "0.35", "linestyle": "--", "linewidth": 1.0}
 """Line style of bounds (dashed grey)."""
 
-LINE_STYLES: tuple[tuple[str, str], ...] = (("-", ""), ("--", "o"), ("-.", "s"), (":", "^"),
+LINE_STYLES: tuple[tuple[Any, str], ...] = (("-", ""), ("--", "o"), ("-.", "s"), (":", "^"),
                                             ((0, (5, 1, 1, 1)), "v"), ((0, (3, 1)), "D"))
 """(line style, marker) pairs cycled by ``line_style`` for lines that share one axes."""
 
