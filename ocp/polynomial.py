@@ -39,11 +39,11 @@ def _finite(arr: np.ndarray, what: str) -> np.ndarray:
     return arr
 
 
-def _breaks(breaks: Any, what: str = "breaks") -> np.ndarray:
-    """(N+1,) finite, strictly increasing times (s), or a toolbox error."""
+def _breaks(breaks: Any, what: str = "breaks", shape: str = "(N+1,) with N >= 1") -> np.ndarray:
+    """Finite, strictly increasing times (s) of ``shape`` (at least two), or a toolbox error."""
     b = _floats(breaks, what, "an array of times in s")
     if b.ndim != 1 or b.size < 2:
-        raise DimensionError(f"{what}: expected shape (N+1,) with N >= 1, got {b.shape}")
+        raise DimensionError(f"{what}: expected shape {shape}, got {b.shape}")
     _finite(b, what)
     steps = np.diff(b)
     if not np.all(steps > 0):

@@ -194,7 +194,7 @@ class Trajectory:
         label: str = "",
     ) -> None:
         check_model(model)
-        tt = _breaks(t, "t")
+        tt = _breaks(t, "t", "(K,) with K >= 2")
         k = tt.size
         self._t = _readonly(tt)
         self._x = _readonly(states_array(x, k, model))
@@ -480,7 +480,7 @@ class Trajectory:
         ``t_new`` spans the same interval, so x(t), u(t) are unchanged. Extras with K rows are
         interpolated linearly, extras with K-1 rows held per interval.
         """
-        tn = _breaks(t_new, "t_new")
+        tn = _breaks(t_new, "t_new", "(K',) with K' >= 2")
         eps = 1e-12 * max(1.0, abs(self._t[-1]))
         if tn[0] < self._t[0] - eps or tn[-1] > self._t[-1] + eps:
             raise InvalidInputError(f"t_new: expected times in [{self._t[0]:g}, "
@@ -510,6 +510,7 @@ class Trajectory:
         A missing, truncated, foreign or inconsistent file raises ``InvalidInputError`` naming
         the file and what is wrong.
         """
+        check_model(model)
         fields = read_trajectory(path, model)
         try:
             constraints = [PathConstraint(name, fn, lb, ub)

@@ -304,6 +304,8 @@ class _Settings:
 
 def _tolerance(name: str, value: Any, positive: bool = False) -> float:
     """A finite tolerance >= 0 (> 0 when ``positive``), or InvalidInputError."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
     ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
     if ok:
         v = float(value)

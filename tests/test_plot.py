@@ -268,7 +268,7 @@ def test_overlaid_controls_cycle_colour_style_and_marker() -> None:
 
 
 def _loop_log(n_ref: int) -> object:
-    from ocp.closed_loop import ClosedLoopLog
+    from ocp import ClosedLoopLog
 
     t = np.linspace(0.0, 1.0, 11)
     x = np.stack([np.sin(t), np.cos(t)], axis=1)
@@ -300,7 +300,7 @@ def test_mpc_plot_draws_a_reference_that_covers_part_of_the_state() -> None:
 
 
 def test_sweep_map_marks_failed_cells_and_labels_units() -> None:
-    from ocp.batch import BatchResult
+    from ocp import BatchResult
     from ocp.plot import plot_sweep
 
     rows = [{"m": m, "f": f, "success": not (m == 2.0 and f == 1.0), "objective": m * f}

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from models.model import Model
+from ocp import BatchResult, ClosedLoopLog
 from ocp.errors import (
     DimensionError,
     InvalidInputError,
@@ -22,7 +23,7 @@ from ocp.errors import (
     ToolboxError,
     UnknownNameError,
 )
-from ocp.plot import plot_trajectory
+from ocp.plot import plot_closed_loop, plot_envelope, plot_sweep, plot_trajectory
 from ocp.polynomial import PiecewisePolynomial
 from ocp.trajectory import PathConstraint, Trajectory
 from ocp.validate import validate
@@ -53,6 +54,20 @@ def _constraint(**kw: Any) -> PathConstraint:
 
 _LIN = PiecewisePolynomial.linear([0.0, 1.0], [[0.0], [1.0]])
 _CUBIC = PiecewisePolynomial([0.0, 1.0], [[[0.0], [0.0], [0.0], [1.0]]])
+
+def _log() -> ClosedLoopLog:
+    t = np.linspace(0.0, 1.0, 5)
+    return ClosedLoopLog(t, np.zeros((5, 2)), np.zeros((4, 1)), state_names=["p", "v"],
+                         extras={"solve_time": np.full(4, 1e-3), "status": np.zeros(4),
+                                 "reference": np.zeros((5, 1))})
+
+
+def _mc_table() -> BatchResult:
+    t = [0.0, 0.5, 1.0]
+    rows = [{"a": 1.0, "success": True, "t": t, "x": np.zeros((3, 2))},
+            {"a": 2.0, "success": False, "t": t, "x": np.ones((3, 2))}]
+    return BatchResult(rows, ["a"])
+
 
 CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     # ---------------------------------------------------------------- PiecewisePolynomial
@@ -186,6 +201,21 @@ CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
                                             np.zeros((5, 1)), model=_model()), n_fine=3)),
      InvalidInputError, "report"),
     ("plot unknown option", lambda: _traj().plot(colour="red"), UnknownNameError, "colour"),
+    ("mpc plot of a plain trajectory", lambda: plot_closed_loop(_traj()), InvalidInputError,
+     "solve_time"),
+    ("mpc plot horizons text", lambda: plot_closed_loop(_log(), horizons="all"),
+     InvalidInputError, "horizons"),
+    ("mpc plot reference on an unknown state", lambda: plot_closed_loop(
+        _log(), reference_states=["height"]), UnknownNameError, "height"),
+    ("envelope reference of two lengths", lambda: plot_envelope(
+        _mc_table(), 0, reference=([0.0, 1.0], [1.0, 2.0, 3.0])), InvalidInputError,
+     "reference"),
+    ("envelope state out of range", lambda: plot_envelope(_mc_table(), 5), InvalidInputError,
+     "state"),
+    ("sweep over three parameters", lambda: plot_sweep(_mc_table(), "a,b,c"),
+     InvalidInputError, "one or two"),
+    ("load with a non-model", lambda: Trajectory.load("missing.npz", model="cartpole"),
+     InvalidInputError, "model"),
 ]
 
 
@@ -222,3 +252,8 @@ def test_nan_path_constraint_values_fail_validation() -> None:
     rep = validate(_traj(constraints=[con]))
     (check,) = rep.constraints
     assert not check.ok and check.violation == INF and not rep.ok
+
+
+def test_zero_dimensional_array_tolerances_are_numbers() -> None:
+    rep = validate(_traj(), rtol=np.array(1e-3), bound_tol=np.float64(1e-6))
+    assert rep.ok and rep.rtol == 1e-3 and rep.bound_tol == 1e-6

@@ -95,8 +95,15 @@ def plot_envelope(result: Any, state: int = 0, path: str | os.PathLike[str] | No
                     label="5-95 %")
     ax.plot(t, np.median(xs, 0), color="C0", label="median")
     if reference is not None:
-        ax.plot(np.asarray(reference[0]), np.asarray(reference[1]), "k--", lw=1.0,
-                label="reference")
+        try:
+            t_ref, v_ref = (np.asarray(r, dtype=float).reshape(-1) for r in reference)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(f"reference: expected (t, values) arrays, got "
+                                    f"{reference!r}") from exc
+        if t_ref.shape != v_ref.shape:
+            raise InvalidInputError(f"reference: expected (t, values) of one length, got "
+                                    f"{t_ref.shape} and {v_ref.shape}")
+        ax.plot(t_ref, v_ref, "k--", lw=1.0, label="reference")
     ax.set_xlabel("t [s]")
     ax.set_ylabel(label if label and "[" in label else axis_label(label or f"x[{state}]", None))
     rate, lo, hi = result.success_rate()

@@ -66,6 +66,9 @@ def _horizons(log: Any, horizons: Sequence[int] | None, max_horizons: int) -> li
             return []
         idx = np.unique(np.linspace(0, len(keys) - 1, min(max_horizons, len(keys))).astype(int))
         return [keys[i] for i in idx]
+    if isinstance(horizons, (str, bytes)) or not all(
+            isinstance(k, (int, np.integer)) and not isinstance(k, bool) for k in horizons):
+        raise InvalidInputError(f"horizons: expected step indices (integers), got {horizons!r}")
     return [int(k) for k in horizons if int(k) in preds]
 
 
@@ -118,6 +121,10 @@ def plot_closed_loop(log: Any, path: str | os.PathLike[str] | None = None, *,
     for attr in ("t", "x", "u", "nx", "nu", "extras", "bounds", "state_names"):
         if not hasattr(log, attr):
             raise InvalidInputError(f"log: expected a ClosedLoopLog, got {type(log).__name__}")
+    missing = [k for k in ("solve_time", "status") if k not in log.extras]
+    if missing:
+        raise InvalidInputError(f"log: expected a ClosedLoopLog with extras solve_time and "
+                                f"status, missing {missing}")
     nx, nu = log.nx, log.nu
     refs = reference_columns(log, reference_states)
     shown = _horizons(log, horizons, max_horizons)

@@ -188,9 +188,10 @@ def _report_for(traj: Trajectory, report: Any) -> Any:
     """The validation report to overlay: the one given, else one attached to the trajectory
     (``traj.validation``), else None. Its simulated states must match the trajectory's."""
     if report is None:
-        report = getattr(traj, "validation", None)
-    if report is None:
-        return None
+        attached = getattr(traj, "validation", None)
+        if not (hasattr(attached, "x_sim") and hasattr(attached, "t_fine")):
+            return None                      # nothing attached (or not a report): no overlay
+        report = attached
     x_sim, t_fine = getattr(report, "x_sim", None), getattr(report, "t_fine", None)
     if x_sim is None or t_fine is None:
         raise InvalidInputError(f"report: expected a ValidationReport, got "
