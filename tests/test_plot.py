@@ -186,7 +186,7 @@ def test_title_says_what_is_shown_without_reprs_and_wraps() -> None:
     long = plot_trajectory(traj, title="a very long title " * 8)
     lines = long._suptitle.get_text().split("\n")  # type: ignore[union-attr]
     width = long.get_figwidth()
-    assert len(lines) > 1 and all(len(line) <= 11 * width for line in lines)
+    assert len(lines) > 1 and all(len(line) <= 12 * width for line in lines)
 
 
 def test_every_axis_has_a_unit_and_unknown_units_are_a_dash() -> None:

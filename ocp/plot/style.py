@@ -74,10 +74,10 @@ def readable(text: str) -> str:
 
 
 def set_title(fig: Any, title: str, width_in: float | None = None) -> None:
-    """A figure title wrapped to the figure's width (about 11 characters per inch at the
+    """A figure title wrapped to the figure's width (about 12 characters per inch at the
     default size), so it is never clipped."""
     width = width_in if width_in is not None else float(fig.get_figwidth())
-    fig.suptitle("\n".join(textwrap.wrap(title, max(24, int(11 * width)))))
+    fig.suptitle("\n".join(textwrap.wrap(title, max(24, int(12 * width)))))
 
 
 def legend(ax: Any, outside: bool = False, **options: Any) -> Any:
