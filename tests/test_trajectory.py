@@ -496,8 +496,8 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 def test_trajectory_validate_plot_import_no_cycle() -> None:
     root = Path(__file__).resolve().parents[1]
     mine = {"ocp.trajectory", "ocp.polynomial", "ocp.trajectory_io", "ocp.trajectory_checks",
-            "ocp.validate", "ocp.plot", "ocp.plot.trajectory", "ocp.plot.mpc",
-            "ocp.plot.batch", "ocp.plot.style"}
+            "ocp.validate", "ocp.validation_report", "ocp.plot", "ocp.plot.trajectory",
+            "ocp.plot.mpc", "ocp.plot.batch", "ocp.plot.style"}
     # every import, also those inside functions: no cycle through these modules
     full = _ocp_imports(root, module_level_only=False)
     assert not [c for c in _cycles(full) if mine & set(c)]
