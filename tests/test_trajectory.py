@@ -293,6 +293,18 @@ def test_resample_keeps_the_continuous_trajectory() -> None:
         traj.resample([0.0, 0.5, 0.5])
 
 
+def test_resample_holds_non_numeric_extras() -> None:
+    # solver status strings per interval and per node cannot be interpolated: they are held
+    # from the last original node at or before each new time
+    t = np.array([0.0, 1.0, 2.0])
+    traj = Trajectory(t, np.zeros((3, 1)), np.zeros((2, 1)),
+                      extras={"status": np.array(["ok", "fallback"]),
+                              "phase": np.array(["a", "b", "c"])})
+    r = traj.resample([0.0, 0.5, 1.0, 1.5, 2.0])
+    assert r.extras["status"].tolist() == ["ok", "ok", "fallback", "fallback"]
+    assert r.extras["phase"].tolist() == ["a", "a", "b", "b", "c"]
+
+
 def test_replace_returns_a_new_trajectory() -> None:
     t = np.linspace(0.0, 1.0, 3)
     traj = Trajectory(t, np.zeros((3, 2)), np.zeros((2, 1)), cost=1.0)
