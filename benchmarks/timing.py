@@ -36,8 +36,8 @@ import numpy as np
 _HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
 
-from ocp.paths import SplinePath  # noqa: E402
 from ocp.timing import parametrize, time_optimal_nlp  # noqa: E402
+from ocp.timing.paths import SplinePath  # noqa: E402
 
 # P3 constants (benchmarks/PROBLEMS.md, benchmarks/common/cartpole.py)
 S_WAYPOINTS = np.linspace(0.0, 1.0, 5)

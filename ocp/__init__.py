@@ -13,12 +13,12 @@ from ocp.errors import (
     ValidationError,
 )
 from ocp.mpc import MPC, StepInfo
-from ocp.paths import FunctionPath, SplinePath
 from ocp.phases import Link, MultiPhaseOCP, MultiPhaseSolution
 from ocp.problem import OCP, FreeTime
 from ocp.solve import OCPSolver, solve
 from ocp.timing import TimingInfeasibleError, TimingResult, parametrize, time_optimal
-from ocp.tracking import TrackingReport, validate_tracking
+from ocp.timing.paths import FunctionPath, SplinePath
+from ocp.timing.tracking import TrackingReport, validate_tracking
 from ocp.trajectory import PathConstraint, PiecewisePolynomial, Trajectory
 from ocp.transcription import Collocation, HermiteSimpson, MultipleShooting, Trapezoidal
 from ocp.validate import ValidationReport, validate

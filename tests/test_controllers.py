@@ -1,4 +1,4 @@
-"""Tests of ocp.controllers: control laws against inverse dynamics (RNEA), closed-loop step
+"""Tests of ocp.timing.controllers: control laws against inverse dynamics (RNEA), closed-loop step
 responses against the analytic second-order system, task-space error dynamics in closed form,
 resolved-rate exponential convergence, step metrics, the friction fit."""
 
@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 
 from models.friction import JointFriction
 from models.robots import planar, puma560
-from ocp.controllers import (
+from ocp.timing.controllers import (
     ComputedTorque,
     JointPD,
     OperationalSpace,
@@ -21,7 +21,7 @@ from ocp.controllers import (
     orientation_error,
     step_metrics,
 )
-from ocp.tracking import Reference, closed_loop_step, simulate_closed_loop
+from ocp.timing.tracking import Reference, closed_loop_step, simulate_closed_loop
 from solvers.errors import DimensionError, InvalidInputError
 
 Q_PUMA = np.array([0.2, -0.4, 0.3, 0.5, 0.9, -0.3])   # away from the wrist singularity

@@ -1,4 +1,4 @@
-"""Tests of ocp.paths and ocp.timing: closed-form profiles, limits on a fine time grid
+"""Tests of ocp.timing.paths and ocp.timing: closed-form profiles, limits on a fine time grid
 (against plain toppra on the same paths), the Verscheure/IPOPT cross-check, friction,
 infeasibility, the Trajectory output."""
 
@@ -11,8 +11,8 @@ from scipy.interpolate import CubicSpline
 
 from models.chain import SerialChain
 from models.friction import JointFriction
-from ocp.paths import FunctionPath, SplinePath
 from ocp.timing import TimingInfeasibleError, parametrize, time_optimal, time_optimal_nlp
+from ocp.timing.paths import FunctionPath, SplinePath
 from solvers.errors import DimensionError, InvalidInputError
 
 # P3 of benchmarks/PROBLEMS.md (hard-coded there too)

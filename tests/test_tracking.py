@@ -1,4 +1,4 @@
-"""Tests of ocp.tracking: exact-model computed-torque tracking of a time-optimal trajectory,
+"""Tests of ocp.timing.tracking: exact-model computed-torque tracking of a time-optimal trajectory,
 the inertial mismatch against an explicitly heavier plant, saturation, verdicts, plots."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from models.robots import planar, puma560
-from ocp.controllers import ComputedTorque, JointPD, OperationalSpace
-from ocp.paths import SplinePath
 from ocp.timing import parametrize
-from ocp.tracking import Reference, validate_tracking
+from ocp.timing.controllers import ComputedTorque, JointPD, OperationalSpace
+from ocp.timing.paths import SplinePath
+from ocp.timing.tracking import Reference, validate_tracking
 
 W_PUMA = np.array([[0.0, 0.3, -0.5, 0.0, 0.8, 0.0],
                    [0.8, -0.2, 0.3, 0.5, 1.1, 0.6],
@@ -96,7 +96,7 @@ def test_verdicts_and_saturation():
 
 
 def test_plots(tmp_path, puma_timing):
-    from ocp.plot_timing import plot_limits, plot_phase_plane, plot_tracking
+    from ocp.plot.timing import plot_limits, plot_phase_plane, plot_tracking
 
     chain, res = puma_timing
     rep = validate_tracking(chain, res, ComputedTorque(chain, 400.0, 40.0), mismatch=0.1)
@@ -110,8 +110,8 @@ def test_plots(tmp_path, puma_timing):
 
 
 def test_modules_do_not_import_matplotlib():
-    code = ("import sys, ocp.timing, ocp.tracking, ocp.controllers, ocp.paths; "
-            "print('matplotlib' in sys.modules)")
+    code = ("import sys, ocp.timing, ocp.timing.tracking, ocp.timing.controllers, "
+            "ocp.timing.paths; print('matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"

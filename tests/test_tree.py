@@ -237,8 +237,8 @@ def test_quadruped_leg_subchain_is_the_trees_leg():
 def test_urdf_subchain_goes_through_time_parametrization_unchanged():
     """ocp.timing takes the URDF sub-chain like any SerialChain; the torques of the timed
     motion, recomputed with the sub-chain's RNEA at sampled times, respect the limits."""
-    from ocp.paths import SplinePath
     from ocp.timing import parametrize
+    from ocp.timing.paths import SplinePath
 
     sub = load_urdf(urdf_path("panda.urdf"), base="panda_link0", tip="panda_hand")
     path = SplinePath([0.0, 0.5, 1.0], [[0, -0.5, 0, -2.0, 0, 1.5, 0.5],

@@ -8,7 +8,7 @@ tracking in simulation with a 10 % model mismatch.
    under 90 % of the joint-rate limits and 85 % of the torque limits (inverse dynamics along
    the path); the margins are for the feedback under mismatch. The limits are then checked
    independently: RNEA at 5000 uniform times.
-3. ``ocp.tracking.validate_tracking`` simulates the arm (CVODES) under computed-torque control
+3. ``ocp.validate_tracking`` simulates the arm (CVODES) under computed-torque control
    (kp = 400, kd = 40: ωn = 20 rad/s, ζ = 1) built on the nominal model, while the simulated
    robot is 10 % heavier (mass, first moments, inertias: M, b, g scaled by 1.1). With the exact
    model the same loop tracks to 1e-6 rad (cross-check).
@@ -84,10 +84,10 @@ def joint_waypoints(chain: Any) -> tuple[np.ndarray, float]:
 def compute(grid: int = 200) -> TimingDemo:
     """Run the whole pipeline (no figures)."""
     from models.robots import puma560
-    from ocp.controllers import ComputedTorque
-    from ocp.paths import SplinePath
     from ocp.timing import parametrize
-    from ocp.tracking import validate_tracking
+    from ocp.timing.controllers import ComputedTorque
+    from ocp.timing.paths import SplinePath
+    from ocp.timing.tracking import validate_tracking
 
     chain = puma560()
     times = {}
@@ -115,7 +115,7 @@ def compute(grid: int = 200) -> TimingDemo:
 
 def figures(demo: TimingDemo, outdir: Path) -> list[Path]:
     """Phase plane, limit ratios and tracking figures as PNGs in ``outdir``."""
-    from ocp.plot_timing import plot_limits, plot_phase_plane, plot_tracking
+    from ocp.plot.timing import plot_limits, plot_phase_plane, plot_tracking
 
     outdir.mkdir(parents=True, exist_ok=True)
     paths = [outdir / "timing_phase_plane.png", outdir / "timing_limits.png",

@@ -304,7 +304,7 @@ class CartesianPathResult:
     """Joint waypoints that realise a sequence of task targets.
 
     Attributes:
-        q: (K, n) joint waypoints (time-major), for ``ocp.paths.SplinePath.from_waypoints``
+        q: (K, n) joint waypoints (time-major), for ``ocp.timing.paths.SplinePath.from_waypoints``
             and the time parametrisation. converged: (K,) per waypoint. error: (K,) largest goal
             error per waypoint. max_joint_step: (K-1,) largest joint change between waypoints.
     """
@@ -320,9 +320,9 @@ class CartesianPathResult:
         return bool(np.all(self.converged))
 
     def to_path(self, s: Any = "uniform") -> Any:
-        """The waypoints as an ``ocp.paths.SplinePath`` (C2 cubic spline; ``s`` as in
+        """The waypoints as an ``ocp.timing.paths.SplinePath`` (C2 cubic spline; ``s`` as in
         ``SplinePath.from_waypoints``: "uniform", "chord" or a (K,) array)."""
-        from ocp.paths import SplinePath
+        from ocp.timing.paths import SplinePath
 
         return SplinePath.from_waypoints(self.q, s)
 

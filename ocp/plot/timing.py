@@ -1,8 +1,8 @@
-"""Figures of time parametrisation and tracking (matplotlib imported only here).
+"""Figures of time parametrisation and tracking (``ocp.timing``).
 
 * ``plot_phase_plane(result)``: the (s, ṡ) profile under the maximum velocity curve.
-* ``plot_limits(result)``: joint velocities, accelerations, torques over time, each divided by
-  its limit (the ±1 lines are the limits).
+* ``plot_limits(result)``: every limit of the result over time, each divided by its limit
+  (the ±1 lines are the limits).
 * ``plot_tracking(report)``: reference against simulated joints, the tracking error, and the
   commanded torques against their limits.
 """
@@ -53,32 +53,29 @@ def plot_phase_plane(result: Any, path: str | os.PathLike[str] | None = None, *,
 
 def plot_limits(result: Any, path: str | os.PathLike[str] | None = None, *,
                 n_points: int = 2000, dpi: int = 110) -> Any:
-    """Joint velocities, accelerations and (with a chain) torques of a ``TimingResult`` over
-    time, divided by their limits. Returns the Figure."""
+    """Every limit of a ``TimingResult`` (``result.limits``: joint velocities,
+    accelerations, torques, tool speed, or any ``PathLimit``) over time, each component
+    divided by its limit (the dashed ±1 lines are the limits). Returns the Figure."""
     t = np.linspace(0.0, result.duration, n_points)
-    _, qd, qdd = result.joints(t)
+    values = result.normalized(t)
     panels = []
-    lim = result.limits
-    if lim.get("qd_max") is not None:
-        panels.append(("velocity / limit", qd / lim["qd_max"]))
-    if lim.get("qdd_max") is not None:
-        panels.append(("acceleration / limit", qdd / lim["qdd_max"]))
-    if lim.get("tau_max") is not None:
-        panels.append(("torque / limit", result.torques(t) / lim["tau_max"]))
+    for lim in result.limits:
+        labels = [f"joint {j}" if j >= 0 else lim.name for j in lim.joints]
+        panels.append((f"{lim.name} / limit", values[lim.name], labels))
     if not panels:
-        panels.append(("velocity [rad/s]", qd))
+        _, qd, _ = result.joints(t)
+        panels.append(("velocity [rad/s]", qd, [f"joint {j}" for j in range(qd.shape[1])]))
     fig = _figure((7.0, 2.2 * len(panels) + 0.6))
-    for k, (name, val) in enumerate(panels):
+    for k, (name, val, labels) in enumerate(panels):
         ax = fig.add_subplot(len(panels), 1, k + 1)
         for j in range(val.shape[1]):
-            ax.plot(t, val[:, j], lw=1.0, label=f"joint {j}")
+            ax.plot(t, val[:, j], lw=1.0, label=labels[j])
         if "limit" in name:
             for y in (-1.0, 1.0):
                 ax.axhline(y, color="k", ls="--", lw=0.8)
         ax.set_ylabel(name)
         ax.grid(True, alpha=0.3)
-        if k == 0:
-            ax.legend(loc="upper right", fontsize=7, ncol=min(val.shape[1], 6))
+        ax.legend(loc="upper right", fontsize=7, ncol=min(val.shape[1], 6))
     ax.set_xlabel("time [s]")
     return _save(fig, path, dpi)
 

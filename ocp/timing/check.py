@@ -1,0 +1,150 @@
+"""The exact check of a profile on a fine grid, and its correction.
+
+The samples are every interval's ``points + 1`` uniform ones, the path's breakpoints (spline
+knots, where q''' jumps) inside it, and for every near-active (interval, limit component)
+pair the vertex of the parabola through the largest uniform sample and its neighbours
+(evaluated exactly, so every sample is a true value of the profile). ``uniform_scale`` finds
+the smallest slow-down t -> k t that brings every ratio under the target: in closed form for
+homogeneous limits (v ∝ 1/k^order), by bisection when a limit is not homogeneous (torques).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ocp.timing.limits import PathLimit
+from ocp.timing.paths import JointPath
+from ocp.timing.rows import StageRows
+from ocp.timing.samples import PathSamples
+
+__all__ = ["CheckSamples", "check_samples", "ratios", "tightening", "uniform_scale"]
+
+
+@dataclass
+class CheckSamples:
+    """Samples of a profile: per sample its interval, x = ṡ², u = s̈ and the path terms."""
+
+    idx: np.ndarray         # (M,) interval of each sample
+    x: np.ndarray           # (M,)
+    u: np.ndarray           # (M,)
+    smp: PathSamples
+    n_int: int
+
+
+def _point_ratios(limits: Sequence[PathLimit], smp: PathSamples, x: np.ndarray, u: np.ndarray,
+                  ) -> dict[str, np.ndarray]:
+    return {lim.name: lim.ratio(smp, x, u) for lim in limits}
+
+
+def check_samples(path: JointPath, grid: np.ndarray, sd: np.ndarray,
+                  limits: Sequence[PathLimit], points: int, near: float = 1e-2,
+                  ) -> CheckSamples:
+    """The check samples of the profile ṡ = sd (N+1,) on ``grid`` (see the module doc)."""
+    th = np.linspace(0.0, 1.0, points + 1)
+    d = np.diff(grid)
+    x = sd ** 2
+    u = (x[1:] - x[:-1]) / (2 * d)
+    n_int = d.size
+
+    def group(idx: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, PathSamples]:
+        s = grid[idx] + theta * d[idx]
+        X = np.maximum(x[idx] + 2 * u[idx] * theta * d[idx], 0.0)
+        return idx, X, PathSamples(path, s)
+
+    idx_u = np.repeat(np.arange(n_int), points + 1)
+    groups = [group(idx_u, np.tile(th, n_int))]
+    bps = np.asarray(path.breakpoints, dtype=float)
+    if bps.size:
+        k = np.clip(np.searchsorted(grid, bps, side="right") - 1, 0, n_int - 1)
+        inside = (bps > grid[k]) & (bps < grid[k + 1])
+        if np.any(inside):
+            groups.append(group(k[inside], (bps[inside] - grid[k[inside]]) / d[k[inside]]))
+    # parabolic vertex per near-active (interval, limit row) of the uniform samples
+    idx0, X0, smp0 = groups[0]
+    r = _point_ratios(limits, smp0, X0, u[idx0])
+    allr = np.concatenate(list(r.values()), axis=-1).reshape(n_int, points + 1, -1)
+    kmax = np.argmax(allr, axis=1)                                           # (N, R)
+    ymax = np.take_along_axis(allr, kmax[:, None, :], 1)[:, 0, :]
+    sel = (ymax >= 1.0 - near) & (kmax >= 1) & (kmax <= points - 1)
+    if np.any(sel):
+        ii, rr = np.nonzero(sel)
+        kk = kmax[ii, rr]
+        ym, y0, yp = allr[ii, kk - 1, rr], allr[ii, kk, rr], allr[ii, kk + 1, rr]
+        curv = ym - 2 * y0 + yp
+        h = 1.0 / points
+        with np.errstate(divide="ignore", invalid="ignore"):
+            shift = np.where(curv < 0, 0.5 * h * (ym - yp) / curv, 0.0)
+        theta_v = th[kk] + np.clip(shift, -h, h)
+        groups.append(group(ii, theta_v))
+    idx = np.concatenate([g[0] for g in groups])
+    X = np.concatenate([g[1] for g in groups])
+    return CheckSamples(idx, X, u[idx], PathSamples.concatenate([g[2] for g in groups]), n_int)
+
+
+def ratios(chk: CheckSamples, limits: Sequence[PathLimit], k: float = 1.0) -> dict[str, float]:
+    """Worst ratio |value| / limit per limit for the profile slowed down by k (t -> k t)."""
+    r = _point_ratios(limits, chk.smp, chk.x / k ** 2, chk.u / k ** 2)
+    return {name: float(np.max(v)) for name, v in r.items()}
+
+
+def interval_ratios(chk: CheckSamples, limits: Sequence[PathLimit]) -> dict[str, np.ndarray]:
+    """Worst ratio per limit on every interval, name -> (N,)."""
+    out = {}
+    for name, v in _point_ratios(limits, chk.smp, chk.x, chk.u).items():
+        acc = np.full(chk.n_int, -np.inf)
+        np.maximum.at(acc, chk.idx, np.max(v, axis=-1))
+        out[name] = acc
+    return out
+
+
+def uniform_scale(chk: CheckSamples, limits: Sequence[PathLimit], target: float) -> float:
+    """Smallest k >= 1 (to ~1e-12) with every ratio <= target, for the profile slowed by k."""
+    r = ratios(chk, limits)
+    if max(r.values()) <= target:
+        return 1.0
+    k = 1.0
+    for lim in limits:
+        if lim.homogeneous:
+            k = max(k, (r[lim.name] / target) ** (1.0 / lim.order))
+    if all(lim.homogeneous for lim in limits):
+        return k * (1 + 1e-12)
+
+    def ok(kk: float) -> bool:
+        return max(ratios(chk, limits, kk).values()) <= target
+
+    if ok(k):
+        return k
+    lo, hi = k, 2 * k
+    while not ok(hi):
+        lo, hi = hi, 2 * hi
+        if hi > 1e6:
+            return float("inf")
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo < 1e-12 * hi:
+            break
+    return hi
+
+
+def tightening(chk: CheckSamples, rows: StageRows, limits: Sequence[PathLimit], tol: float,
+               target: float) -> np.ndarray:
+    """delta (N+1, R) for ``rows.tightened``: on every interval where a limit's ratio r
+    exceeds the target, its rows shrink by the factor r (r² for speed rows, which are in
+    ṡ²), at most 5 %."""
+    per = interval_ratios(chk, limits)
+    delta = np.zeros_like(rows.c)
+    for k, lim in enumerate(limits):
+        r = per[lim.name]
+        power = 2.0 if lim.order == 1 else 1.0
+        scale = np.minimum(np.maximum(r * (1 + 0.5 * tol), 1.0) ** power, 1.05)
+        scale[r <= target] = 1.0
+        mask = rows.limit == k
+        delta[:-1, mask] = (1.0 - 1.0 / scale)[:, None]
+    return delta
