@@ -11,7 +11,15 @@ from scipy.interpolate import CubicSpline
 
 from models.chain import SerialChain
 from models.friction import JointFriction
-from ocp.timing import TimingInfeasibleError, parametrize, time_optimal, time_optimal_nlp
+from ocp.timing import (
+    JointAccelerationLimit,
+    JointVelocityLimit,
+    LimitBase,
+    TimingInfeasibleError,
+    parametrize,
+    time_optimal,
+    time_optimal_nlp,
+)
 from ocp.timing.paths import FunctionPath, SplinePath
 from solvers.errors import DimensionError, InvalidInputError
 
@@ -157,12 +165,9 @@ def test_limits_never_exceeded_on_random_paths(seed, n_points):
     qdd = ref(s, 1) * sdd[:, None] + ref(s, 2) * sd[:, None] ** 2
     assert np.max(np.abs(qd) / vmax) <= 1 + 1e-6
     assert np.max(np.abs(qdd) / amax) <= 1 + 1e-6
-    # plain toppra on the same grid exceeds its limits; we stay within 1 % of its duration
-    t_int, worst_int = toppra_plain(w, vmax, amax, n_points,
-                                    constraint.DiscretizationType.Interpolation)
-    _, worst_col = toppra_plain(w, vmax, amax, n_points,
-                                constraint.DiscretizationType.Collocation)
-    assert max(worst_int, worst_col) > 1 + 1e-4
+    # plain toppra on the same grid (its own duration, an outside reference): we stay within
+    # 1 % of it (toppra's limits themselves are reported by benchmarks/timing.py, not here)
+    t_int, _ = toppra_plain(w, vmax, amax, n_points, constraint.DiscretizationType.Interpolation)
     assert abs(res.duration / t_int - 1) < 0.01
     assert res.time_scale - 1 < 1e-3          # the final correction costs < 0.1 %
     # the profile stays under the maximum velocity curve
@@ -289,23 +294,47 @@ def test_timing_input_errors():
         parametrize(path, qd_max=-np.ones(6))
 
 
-def test_time_optimal_trajectory_and_validation():
+def test_time_optimal_trajectory_matches_the_bang_bang_closed_form():
+    # rest to rest along a straight line under joint acceleration limits only: the path
+    # acceleration bound is A = min_j amax_j / |dq_j| = 1, so the time-optimal motion is
+    # bang-bang, s(t) = t^2 / 2 up to t = 1 (s = 0.5, a node of the grid), then
+    # s = 1 - (2 - t)^2 / 2, T = 2. States (q, q̇) and q̈ (the controls without a chain) at
+    # every output sample against that closed form; the tolerance 1e-6 is the correction's
+    # (a slow-down by at most 1 + tol, tol = 1e-6, and limits met to 1e-6 relative).
+    q0, dq = np.array([0.3, -0.2]), np.array([0.8, -0.4])
+    amax = np.abs(dq) * np.array([1.0, 3.0])
+    traj = time_optimal(line(q0, q0 + dq), qdd_max=amax, grid=np.linspace(0, 1, 161),
+                        samples_per_interval=3)
+    assert traj.final_time == pytest.approx(2.0, rel=1e-6)
+    t = traj.t
+    s = np.where(t <= 1, t ** 2 / 2, 1 - (2 - t) ** 2 / 2)
+    sd = np.where(t <= 1, t, 2 - t)
+    np.testing.assert_allclose(traj.x[:, :2], q0 + s[:, None] * dq, atol=1e-6)
+    np.testing.assert_allclose(traj.x[:, 2:], sd[:, None] * dq, atol=1e-6)
+    away = np.abs(t - 1) > 1e-3                      # q̈ switches sign at t = 1
+    np.testing.assert_allclose(traj.extras["qdd"][away],
+                               np.where(t[away] < 1, 1.0, -1.0)[:, None] * dq, atol=1e-6)
+    np.testing.assert_allclose(traj.u, traj.extras["qdd"], atol=0)
+
+
+def test_time_optimal_torques_reproduce_the_states_by_forward_dynamics():
     chain = two_link()
     w = np.array([[-0.3, 0.4], [0.6, -0.8], [1.4, 0.5]])
     path = SplinePath.from_waypoints(w)
-    traj = time_optimal(path, chain=chain, qd_max=chain.qd_max, tau_max=chain.tau_max,
-                        grid=120, samples_per_interval=3)
-    res = parametrize(path, chain=chain, qd_max=chain.qd_max, tau_max=chain.tau_max, grid=120)
-    assert traj.final_time == pytest.approx(res.duration, rel=1e-12)
-    assert traj.x.shape == (traj.t.size, 4) and traj.u.shape == (traj.t.size, 2)
-    np.testing.assert_allclose(traj.x[:, :2], res.joints(traj.t)[0], atol=1e-12)
-    np.testing.assert_allclose(traj.extras["qdd"], res.joints(traj.t)[2], atol=1e-12)
-    # re-simulating the torques through the chain's forward dynamics reproduces the states
-    # interval by interval (open loop the arm drifts; the torques are linear between 3
-    # samples per grid interval, worst in the first interval where q̈ changes fastest), and
-    # the torque and speed bounds hold
-    rep = traj.validate(tol=5e-3, restart=True)
-    assert rep.ok, rep
+    # re-simulating the torques through the chain's forward dynamics (CVODES, an outside
+    # integration) reproduces the states interval by interval at the default tolerance
+    # (1e-3 of each state's peak), and the torque and speed bounds hold. The torques are
+    # linear between the output samples: the state error of an interval is O(h^3), so
+    # doubling the samples must cut it by about 8 (at least 4 asserted)
+    devs = []
+    for spi in (3, 6):
+        traj = time_optimal(path, chain=chain, qd_max=chain.qd_max, tau_max=chain.tau_max,
+                            grid=120, samples_per_interval=spi)
+        assert traj.x.shape == (traj.t.size, 4) and traj.u.shape == (traj.t.size, 2)
+        rep = traj.validate(restart=True)
+        assert rep.ok, rep
+        devs.append(np.max(rep.max_rel_deviation))
+    assert devs[1] < devs[0] / 4
 
 
 def test_duration_matches_a_path_coordinate_ocp_by_orthogonal_collocation():
@@ -345,3 +374,100 @@ def test_duration_matches_a_path_coordinate_ocp_by_orthogonal_collocation():
     t_ocp = traj.x[-1, 1]
     assert fine.duration == pytest.approx(t_ocp, rel=3e-3)
     assert default.duration == pytest.approx(t_ocp, rel=1e-2)   # within 1 % of the optimum
+
+
+# ------------------------------------------------------------------------------------ new limits
+class ScaledJointSpeed(LimitBase):
+    """|gain * q̇_j| <= limit for one joint: a limit written in the test, one class."""
+
+    name = "scaled_speed"
+    unit = "rad/s"
+    order = 1
+
+    def __init__(self, joint: int, gain: float, limit: float) -> None:
+        self.joints = np.array([joint])
+        self.bound = np.array([limit])
+        self.gain = gain
+
+    def rows(self, samples):
+        v2 = (self.gain * samples.dq[..., self.joints]) ** 2        # (gain q'_j)^2 x <= limit^2
+        zero = np.zeros_like(v2)
+        return zero, v2, zero, np.array([-np.inf]), self.bound ** 2
+
+    def normalized(self, samples, x, u):
+        sd = np.sqrt(np.maximum(x, 0.0))[..., None]
+        return self.gain * samples.dq[..., self.joints] * sd / self.bound
+
+
+class ToolAcceleration(LimitBase):
+    """|p̈_k| <= a_max on the tool's x and z axes (m/s^2): p̈ = J_v q' s̈ + (J_v q'' + J̇ q') ṡ²,
+    affine in (s̈, ṡ²), from the chain's Jacobian and J̇ q̇."""
+
+    name = "tool_acceleration"
+    unit = "m/s^2"
+    order = 2
+
+    def __init__(self, chain, a_max: float) -> None:
+        self.chain = chain
+        self.n = chain.n
+        self.axes = [0, 2]
+        self.joints = np.array([-1, -1])
+        self.bound = np.array([a_max, a_max])
+        q, dq, ddq = ca.SX.sym("q", chain.n), ca.SX.sym("dq", chain.n), ca.SX.sym("ddq", chain.n)
+        jv = chain.jacobian(q)[:3, :]
+        self._fn = ca.Function("tool_terms", [q, dq, ddq],
+                               [jv @ dq, jv @ ddq + chain.jdot_qdot(q, dq)[:3]])
+
+    def _terms(self, samples):
+        n = self.n
+        out = self._fn.map(samples.s.size)(samples.q.reshape(-1, n).T,
+                                           samples.dq.reshape(-1, n).T,
+                                           samples.ddq.reshape(-1, n).T)
+        return [np.asarray(o.full()).T.reshape(*samples.shape, 3)[..., self.axes] for o in out]
+
+    def rows(self, samples):
+        p1, p2 = self._terms(samples)
+        return p1, p2, np.zeros_like(p1), -self.bound, self.bound
+
+    def normalized(self, samples, x, u):
+        p1, p2 = self._terms(samples)
+        return (p1 * u[..., None] + p2 * x[..., None]) / self.bound
+
+
+def test_a_limit_defined_here_gives_the_closed_form_trapezoid():
+    # |2 q̇_1| <= 0.4 on a straight line with dq_1 = -0.4: path speed bound V = 0.4 / (2 * 0.4)
+    # = 0.5; the joint acceleration limits give A = 1 (as in the trapezoid test above):
+    # T = 1 / V + V / A = 2.5, switching at s = 0.125 and 0.875 (grid nodes)
+    q0, dq = np.zeros(3), np.array([0.8, -0.4, 0.2])
+    amax = np.abs(dq) * np.array([1.0, 3.0, 2.0])
+    res = parametrize(line(q0, q0 + dq), [ScaledJointSpeed(1, 2.0, 0.4),
+                                          JointAccelerationLimit(amax)],
+                      grid=np.linspace(0, 1, 161))
+    assert res.duration == pytest.approx(2.5, rel=1e-6)
+    assert set(res.ratios) == {"scaled_speed", "acceleration"}
+    t = np.linspace(0, res.duration, 4001)
+    _, qd, qdd = res.joints(t)
+    assert np.max(np.abs(2.0 * qd[:, 1])) == pytest.approx(0.4, rel=1e-6)   # it binds
+    assert np.max(np.abs(qdd) / amax) <= 1 + 1e-6
+
+
+def test_a_tool_acceleration_limit_holds_by_finite_differences_of_the_tool_position():
+    chain = two_link()
+    w = np.array([[-0.3, 0.4], [0.6, -0.8], [1.4, 0.5]])
+    a_max = 3.0
+    res = parametrize(SplinePath.from_waypoints(w),
+                      [JointVelocityLimit(chain.qd_max), ToolAcceleration(chain, a_max)],
+                      grid=120)
+    assert res.chain is chain and "tool_acceleration" in res.ratios
+    # independent: the tool position by forward kinematics at uniform times, differentiated
+    # twice by central differences. p is C1 with p̈ jumping at grid times, so a difference
+    # across a jump is a mean of the two sides and stays within the bound; the truncation
+    # error h^2 |p''''| / 12 (h ~ 1e-4 s) and the rounding 4 eps |p| / h^2 are below 1e-5.
+    t = np.linspace(0, res.duration, 20001)
+    h = t[1] - t[0]
+    p = chain.batch("fk", res.joints(t)[0])[:, :3, 3]
+    acc = (p[2:] - 2 * p[1:-1] + p[:-2]) / h ** 2
+    worst = np.max(np.abs(acc[:, [0, 2]])) / a_max
+    assert worst <= 1 + 1e-5
+    assert worst > 0.999                                  # the limit binds
+    np.testing.assert_allclose(acc[:, 1], 0.0, atol=1e-6)  # planar: no y motion

@@ -32,6 +32,7 @@ import casadi as ca
 import numpy as np
 
 from models.friction import JointFriction
+from ocp.timing.robot import ChainDynamics, ChainKinematics
 from solvers.checks import is_symbolic
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError, SolverError
 
@@ -136,7 +137,7 @@ class PDGravity(JointPD):
 
     name = "pd_gravity"
 
-    def __init__(self, chain: Any, kp: Any, kd: Any) -> None:
+    def __init__(self, chain: ChainDynamics, kp: Any, kd: Any) -> None:
         super().__init__(chain.n, kp, kd)
         self.chain = chain
 
@@ -151,7 +152,7 @@ class ComputedTorque(JointController):
 
     name = "computed_torque"
 
-    def __init__(self, chain: Any, kp: Any, kd: Any, friction: bool = True) -> None:
+    def __init__(self, chain: ChainDynamics, kp: Any, kd: Any, friction: bool = True) -> None:
         super().__init__(chain.n)
         self.chain = chain
         self.kp = gain_matrix(kp, self.n, "kp")
@@ -189,8 +190,8 @@ class OperationalSpace(JointController):
 
     name = "operational_space"
 
-    def __init__(self, chain: Any, kp: Any, kd: Any, task: str = "pose", null_kp: Any = 0.0,
-                 null_kd: Any = 0.0, friction: bool = True) -> None:
+    def __init__(self, chain: ChainDynamics, kp: Any, kd: Any, task: str = "pose",
+                 null_kp: Any = 0.0, null_kd: Any = 0.0, friction: bool = True) -> None:
         super().__init__(chain.n)
         if task not in ("pose", "position"):
             raise InvalidInputError(f"task: expected 'pose' or 'position', got {task!r}")
@@ -258,7 +259,7 @@ class ResolvedRate:
             plain pseudo-inverse.
     """
 
-    def __init__(self, chain: Any, kp: Any, task: str = "position",
+    def __init__(self, chain: ChainKinematics, kp: Any, task: str = "position",
                  damping: float = 0.0) -> None:
         if task not in ("pose", "position"):
             raise InvalidInputError(f"task: expected 'pose' or 'position', got {task!r}")

@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from ocp.timing.controllers import JointController, StepMetrics, step_metrics
+from ocp.timing.robot import ChainDynamics
 from solvers.errors import DimensionError, InvalidInputError, SolverError
 
 __all__ = ["ClosedLoopSimulation", "Reference", "TrackingReport", "as_reference",
@@ -159,7 +160,8 @@ def as_reference(ref: Any) -> Reference:
 
 
 # ------------------------------------------------------------------------------ plant
-def _plant_qdd(plant: Any, scale: float, friction: bool, q: Any, qd: Any, tau: Any) -> Any:
+def _plant_qdd(plant: ChainDynamics, scale: float, friction: bool, q: Any, qd: Any,
+               tau: Any) -> Any:
     """Forward dynamics of the plant: scale (M q̈ + b + g) + τ_f(q̇) = τ."""
     fr = plant.friction_torque(qd) if friction else 0
     rhs = (tau - fr) / scale
@@ -169,7 +171,8 @@ def _plant_qdd(plant: Any, scale: float, friction: bool, q: Any, qd: Any, tau: A
 
 @lru_cache(maxsize=16)
 def _segment_integrator(ref: Reference, controller: JointController,
-                        plant: Any, scale: float, friction: bool, saturate: tuple | None,
+                        plant: ChainDynamics, scale: float, friction: bool,
+                        saturate: tuple | None,
                         m: int, tol: float) -> ca.Function:
     """F(x0 (2n), p_ref (P), h) -> (x at m+1 equally spaced times of [0, h]) (2n, m+1)."""
     n = ref.n
@@ -207,8 +210,9 @@ class ClosedLoopSimulation:
     qdd_ref: np.ndarray
 
 
-def simulate_closed_loop(chain: Any, reference: Any, controller: JointController, *,
-                         mismatch: float = 0.0, plant: Any = None, friction: bool = True,
+def simulate_closed_loop(chain: ChainDynamics, reference: Any, controller: JointController,
+                         *, mismatch: float = 0.0, plant: ChainDynamics | None = None,
+                         friction: bool = True,
                          saturate: bool = False, x0: Any = None,
                          samples_per_interval: int = 4, tol: float = 1e-10,
                          ) -> ClosedLoopSimulation:
@@ -308,8 +312,9 @@ class TrackingReport:
                 f"torque_ratio={np.max(self.torque_ratio):.3g})")
 
 
-def validate_tracking(chain: Any, reference: Any, controller: JointController, *,
-                      mismatch: float = 0.0, plant: Any = None, friction: bool = True,
+def validate_tracking(chain: ChainDynamics, reference: Any, controller: JointController, *,
+                      mismatch: float = 0.0, plant: ChainDynamics | None = None,
+                      friction: bool = True,
                       saturate: bool = False, tol: float = 1e-2, torque_tol: float = 1e-6,
                       x0: Any = None, samples_per_interval: int = 4,
                       sim_tol: float = 1e-10) -> TrackingReport:
@@ -373,7 +378,7 @@ def validate_tracking(chain: Any, reference: Any, controller: JointController, *
                           lines=lines)
 
 
-def closed_loop_step(chain: Any, controller: JointController, q0: Any, joint: int,
+def closed_loop_step(chain: ChainDynamics, controller: JointController, q0: Any, joint: int,
                      amplitude: float, *, duration: float = 2.0, samples: int = 2000,
                      mismatch: float = 0.0, friction: bool = True,
                      ) -> tuple[np.ndarray, np.ndarray, StepMetrics]:
