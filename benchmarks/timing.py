@@ -17,6 +17,10 @@ uniform times of the output (toppra: of compute_trajectory's output), compute ti
 correction); toppra solve_s = compute_parameterization only, as PROBLEMS.md defines it, and
 setup+solve = the TOPPRA constructor (constraint parameters) plus compute_parameterization.
 
+Also reported: how far toppra's outputs exceed their limits (their limits hold at the grid
+points only; no test asserts this peer behaviour), and the time of the first ``parametrize``
+call in a fresh interpreter (toppra is imported lazily, without matplotlib.pyplot).
+
 Run: .venv/bin/python benchmarks/timing.py [--repeat 7] [--json out.json]
 """
 
@@ -26,6 +30,7 @@ import argparse
 import json
 import logging
 import os
+import subprocess
 import sys
 import time
 
@@ -109,6 +114,20 @@ def run_nlp(n_points: int) -> dict:
             "setup_solve_s": solve}
 
 
+def first_call() -> tuple[float, bool]:
+    """(seconds of the first ``parametrize`` call in a fresh interpreter, whether it imported
+    matplotlib.pyplot): the lazy toppra import included, the path set-up not."""
+    code = ("import sys, time, numpy as np; from ocp import SplinePath, parametrize; "
+            "w = np.array([[0.0, 0.3], [0.8, -0.2], [1.5, 0.4]]); "
+            "p = SplinePath.from_waypoints(w); t = time.perf_counter(); "
+            "parametrize(p, qd_max=[2.0, 2.0], qdd_max=[5.0, 5.0], grid=50); "
+            "print(time.perf_counter() - t, 'matplotlib.pyplot' in sys.modules)")
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(_HERE))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env=env, cwd=os.path.dirname(_HERE)).stdout.split()
+    return float(out[0]), out[1] == "True"
+
+
 def median_run(fn, repeat: int, *args) -> dict:
     runs = [fn(*args) for _ in range(repeat)]
     out = dict(runs[-1])
@@ -151,11 +170,21 @@ def main() -> None:
     for n_points in GRIDS:
         ours = next(r for r in rows if r["tool"] == "ours" and r["N"] == n_points)
         tp = next(r for r in rows if r["tool"] == "toppra" and r["N"] == n_points)
+        tc = next(r for r in rows if r["tool"] == "toppra-colloc" and r["N"] == n_points)
         print(f"N={n_points}: ours / toppra time = {ours['solve_s'] / tp['solve_s']:.2f} "
               f"(vs solve only), {ours['setup_solve_s'] / tp['setup_solve_s']:.2f} "
               f"(vs setup+solve); duration ratio {ours['T'] / tp['T']:.5f}; worst ratios "
               f"ours {max(ours['vel'], ours['acc']):.7f}, toppra "
               f"{max(tp['vel'], tp['acc']):.5f}")
+        # toppra's own behaviour (reported here, asserted by no test): its limits hold at the
+        # grid points only, so its output exceeds them between them
+        print(f"N={n_points}: toppra exceeds its limits by "
+              f"{100 * (max(tp['vel'], tp['acc']) - 1):+.3f} % (interpolation), "
+              f"{100 * (max(tc['vel'], tc['acc']) - 1):+.3f} % (collocation); ours by "
+              f"{100 * (max(ours['vel'], ours['acc']) - 1):+.5f} %")
+    first, pyplot = first_call()
+    print(f"first parametrize call in a fresh process (toppra import included): "
+          f"{1e3 * first:.0f} ms; matplotlib.pyplot imported: {pyplot}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1)

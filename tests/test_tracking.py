@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+from scipy.signal import lsim
 
 from models.robots import planar, puma560
 from ocp.timing import parametrize
@@ -72,7 +73,26 @@ def test_mismatch_equals_an_explicitly_heavier_plant():
     a = validate_tracking(model, res, ctrl, mismatch=0.1)
     b = validate_tracking(model, res, ctrl, plant=heavy)
     np.testing.assert_allclose(a.q, b.q, atol=1e-9)
-    assert 1e-5 < np.max(a.max_error) < 0.1           # the mismatch shows, but stays small
+    # outside reference: the linearised error dynamics of computed torque. With the plant
+    # (1 + d) (M q̈ + b + g) = τ and τ = M (q̈* + Kd ė + Kp e) + b + g, the error e = q* - q
+    # obeys (1 + d) ë + Kd ė + Kp e = d M⁻¹ (M q̈* + b + g) = d M(q*)⁻¹ τ*(t) to first order
+    # in e, τ* the inverse dynamics (RNEA) of the reference: one decoupled linear ODE per
+    # joint, solved here by scipy's lsim on a fine uniform grid, e(0) = ė(0) = 0.
+    d = 0.1
+    t = np.linspace(0.0, res.duration, 20001)
+    q, qd, qdd = res.joints(t)
+    tau_ref = model.batch("rnea", q, qd, qdd)
+    forcing = np.array([np.linalg.solve(np.asarray(model.mass_matrix(qi), dtype=float), ti)
+                        for qi, ti in zip(q, tau_ref)])
+    e_lin = np.column_stack([
+        np.interp(a.t, t, lsim(([1.0], [1.0 + d, 28.0, 200.0]), d * forcing[:, j], t)[1])
+        for j in range(2)])
+    peak = np.max(np.abs(e_lin))
+    assert peak > 1e-3                                  # the mismatch shows
+    # the neglected terms are of second order: d (∂(M⁻¹ τ*)/∂q) e, relative size about
+    # |e| / (1 rad) ~ 2 %; allow 5 % of the peak, pointwise and for each joint's maximum
+    assert np.max(np.abs(a.error - e_lin)) <= 0.05 * peak
+    np.testing.assert_allclose(a.max_error, np.max(np.abs(e_lin), axis=0), rtol=0.05)
     exact = validate_tracking(model, res, ctrl)
     assert np.max(exact.max_error) < 1e-7
     # a model-free PD with the same gains tracks far worse
