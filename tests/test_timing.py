@@ -4,6 +4,9 @@ infeasibility, the Trajectory output."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -471,3 +474,16 @@ def test_a_tool_acceleration_limit_holds_by_finite_differences_of_the_tool_posit
     assert worst <= 1 + 1e-5
     assert worst > 0.999                                  # the limit binds
     np.testing.assert_allclose(acc[:, 1], 0.0, atol=1e-6)  # planar: no y motion
+
+
+def test_parametrize_imports_neither_matplotlib_nor_all_of_toppra():
+    # toppra's package __init__ imports matplotlib.pyplot; parametrize loads only the parts
+    # it uses. A later ``import toppra`` still gives the whole package.
+    code = ("import sys, numpy as np; from ocp import SplinePath, parametrize; "
+            "p = SplinePath.from_waypoints(np.array([[0.0, 0.3], [0.8, -0.2], [1.5, 0.4]])); "
+            "r = parametrize(p, qd_max=[2.0, 2.0], qdd_max=[5.0, 5.0], grid=30); "
+            "print('matplotlib' in sys.modules); import toppra; "
+            "print(hasattr(toppra, 'SplineInterpolator') and hasattr(toppra, 'algorithm'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.split() == ["False", "True"]
