@@ -1,6 +1,7 @@
-"""Tests of ocp.timing.controllers: control laws against inverse dynamics (RNEA), closed-loop step
-responses against the analytic second-order system, task-space error dynamics in closed form,
-resolved-rate exponential convergence, step metrics, the friction fit."""
+"""Tests of ocp.timing.controllers (.step_response, .friction_fit): control laws against
+inverse dynamics (RNEA), closed-loop step responses against the analytic second-order system,
+task-space error dynamics in closed form, resolved-rate exponential convergence, step metrics,
+the friction fit."""
 
 from __future__ import annotations
 
@@ -17,10 +18,10 @@ from ocp.timing.controllers import (
     OperationalSpace,
     PDGravity,
     ResolvedRate,
-    fit_friction,
     orientation_error,
-    step_metrics,
 )
+from ocp.timing.friction_fit import fit_friction
+from ocp.timing.step_response import step_metrics
 from ocp.timing.tracking import Reference, closed_loop_step, simulate_closed_loop
 from solvers.errors import DimensionError, InvalidInputError
 

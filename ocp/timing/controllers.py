@@ -14,31 +14,25 @@ out, or CasADi symbols in and symbols out:
 Kinematic: ``ResolvedRate``, q̇ = J⁺ (v* + Kp e) with a damped pseudo-inverse (Hutter 2018,
 trajectory control; Mustafa 2015, resolved-rate via J⁻¹).
 
-``step_metrics``: rise time, settling time and overshoot of a step response (Mustafa 2015).
-``fit_friction``: least-squares fit of the Stribeck + Coulomb + viscous model of Mustafa 2015,
-f(v) = g1 (tanh(g2 v) - tanh(g3 v)) + g4 tanh(g5 v) + g6 v, with the fit percentage
-100 (1 - ‖f - f̂‖ / ‖f - mean f‖) (MATLAB's NRMSE "fit" of the seed's figures).
+Step-response metrics: ``ocp.timing.step_response``; friction identification:
+``ocp.timing.friction_fit``.
 
 Gains: a scalar (k I), an (n,) vector (diagonal) or an (n, n) matrix (task gains: task size).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from models.friction import JointFriction
 from ocp.timing.robot import ChainDynamics, ChainKinematics
 from solvers.checks import is_symbolic
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError, SolverError
 
-__all__ = ["ComputedTorque", "FrictionFit", "JointController", "JointPD", "OperationalSpace",
-           "PDGravity", "ResolvedRate", "StepMetrics", "fit_friction", "gain_matrix",
-           "orientation_error", "step_metrics"]
+__all__ = ["ComputedTorque", "JointController", "JointPD", "OperationalSpace", "PDGravity",
+           "ResolvedRate", "gain_matrix", "orientation_error"]
 
 
 def gain_matrix(k: Any, n: int, name: str = "gain") -> np.ndarray:
@@ -324,169 +318,3 @@ class ResolvedRate:
         if not sol.success:
             raise SolverError("ResolvedRate.simulate: integration failed", status=sol.message)
         return tt, sol.y.T
-
-
-# ------------------------------------------------------------------------------ step response
-@dataclass(frozen=True)
-class StepMetrics:
-    """Step-response metrics.
-
-    Attributes:
-        rise_time: time from 10 % to 90 % of the step (the ``rise`` fractions), s.
-        settling_time: time after which the response stays within the band around its final
-            value (``settle`` fraction of the step), s from the step.
-        overshoot: peak excess over the final value, percent of the step (0 if none).
-        peak_time: time of the extreme value, s. peak: the extreme value.
-        final: the final value used; step: final - initial.
-    """
-
-    rise_time: float
-    settling_time: float
-    overshoot: float
-    peak_time: float
-    peak: float
-    final: float
-    step: float
-
-
-def _crossing(t: np.ndarray, y: np.ndarray, level: float) -> float:
-    """First time y crosses ``level`` upwards (linear interpolation), nan if never."""
-    above = np.flatnonzero(y >= level)
-    if above.size == 0:
-        return float("nan")
-    i = int(above[0])
-    if i == 0:
-        return float(t[0])
-    y0, y1 = y[i - 1], y[i]
-    return float(t[i - 1] + (level - y0) / (y1 - y0) * (t[i] - t[i - 1]))
-
-
-def step_metrics(t: Any, y: Any, *, initial: float | None = None, final: float | None = None,
-                 rise: tuple[float, float] = (0.1, 0.9), settle: float = 0.02) -> StepMetrics:
-    """Rise time, settling time and overshoot of a scalar step response y(t).
-
-    Args:
-        t: (K,) times, s (the step at t[0]).
-        y: (K,) response.
-        initial, final: the values before and after the step (default y[0] and y[-1]).
-        rise: fractions of the step between which the rise time is measured.
-        settle: half-width of the settling band, as a fraction of the step.
-    """
-    tt = np.asarray(t, dtype=float).reshape(-1)
-    yy = np.asarray(y, dtype=float).reshape(-1)
-    if tt.shape != yy.shape or tt.size < 3:
-        raise DimensionError(f"t and y: expected equal shapes (K >= 3,), got {tt.shape}, "
-                             f"{yy.shape}")
-    if not (np.all(np.isfinite(tt)) and np.all(np.isfinite(yy))):
-        raise NonFiniteError("t, y: expected finite values")
-    y0 = float(yy[0] if initial is None else initial)
-    yf = float(yy[-1] if final is None else final)
-    step = yf - y0
-    if step == 0:
-        raise InvalidInputError("step_metrics: the response has no step (final == initial)")
-    z = (yy - y0) / step                        # normalised: 0 -> 1
-    tr = _crossing(tt, z, rise[1]) - _crossing(tt, z, rise[0])
-    outside = np.flatnonzero(np.abs(z - 1.0) > settle)
-    if outside.size == 0:
-        ts = 0.0
-    elif outside[-1] == tt.size - 1:
-        ts = float("nan")                        # never settles within the record
-    else:
-        i = int(outside[-1])
-        # interpolate where |z - 1| re-enters the band between samples i and i + 1
-        d0, d1 = abs(z[i] - 1.0) - settle, abs(z[i + 1] - 1.0) - settle
-        ts = float(tt[i] + d0 / (d0 - d1) * (tt[i + 1] - tt[i]) - tt[0])
-    k = int(np.argmax(z))
-    return StepMetrics(rise_time=float(tr), settling_time=ts,
-                       overshoot=float(max(0.0, 100.0 * (z[k] - 1.0))),
-                       peak_time=float(tt[k] - tt[0]), peak=float(yy[k]), final=yf, step=step)
-
-
-# ------------------------------------------------------------------------------ friction fit
-@dataclass(frozen=True)
-class FrictionFit:
-    """Result of ``fit_friction``.
-
-    Attributes:
-        friction: the fitted ``JointFriction``. gammas: its (g1, ..., g6).
-        fit_percent: 100 (1 - ‖f - f̂‖ / ‖f - mean f‖) (100 = perfect).
-        rmse: root-mean-square residual (force or torque units).
-        cost: the least-squares cost ½ ‖f - f̂‖².
-    """
-
-    friction: JointFriction
-    gammas: tuple[float, ...]
-    fit_percent: float
-    rmse: float
-    cost: float
-
-
-def _friction_model(g: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return (g[0] * (np.tanh(g[1] * v) - np.tanh(g[2] * v)) + g[3] * np.tanh(g[4] * v)
-            + g[5] * v)
-
-
-def fit_friction(v: Any, f: Any, x0: Sequence[float] | None = None,
-                 starts: int = 8, seed: int = 0) -> FrictionFit:
-    """Fit f(v) = g1 (tanh(g2 v) - tanh(g3 v)) + g4 tanh(g5 v) + g6 v to data.
-
-    Args:
-        v: (K,) velocities (rad/s or m/s), f: (K,) measured friction (N m or N).
-        x0: initial (g1, ..., g6); default: several starts built from the data (the slope
-            and intercept at high speed for g6 and g4, sharpness scales from the velocity
-            range).
-        starts: number of starts (the best fit is kept). seed: their random seed.
-
-    All gammas are kept >= 0 (g2, g5 > 0): the bump of the Stribeck term then needs g2 > g3.
-    """
-    from scipy.optimize import least_squares
-
-    vv = np.asarray(v, dtype=float).reshape(-1)
-    ff = np.asarray(f, dtype=float).reshape(-1)
-    if vv.shape != ff.shape or vv.size < 6:
-        raise DimensionError(f"v, f: expected equal shapes with >= 6 samples, got {vv.shape}, "
-                             f"{ff.shape}")
-    if not (np.all(np.isfinite(vv)) and np.all(np.isfinite(ff))):
-        raise NonFiniteError("v, f: expected finite values")
-    vmax = float(np.max(np.abs(vv)))
-    if vmax == 0:
-        raise InvalidInputError("fit_friction: all velocities are zero")
-    # data-driven starting values
-    fast = np.abs(vv) >= 0.5 * vmax
-    if np.count_nonzero(fast) >= 2:
-        a = np.column_stack([np.sign(vv[fast]), vv[fast]])
-        coul, visc = np.linalg.lstsq(a, ff[fast], rcond=None)[0]
-    else:
-        coul, visc = float(np.mean(np.abs(ff))), 0.0
-    coul, visc = max(coul, 1e-6), max(visc, 0.0)
-    rng = np.random.default_rng(seed)
-    guesses = [np.array(x0, dtype=float)] if x0 is not None else []
-    scale = 1.0 / vmax
-    for i in range(starts):
-        sharp = scale * 10.0 ** rng.uniform(1.0, 3.0)
-        rise_ = scale * 10.0 ** rng.uniform(0.5, 2.5)
-        decay = rise_ * 10.0 ** rng.uniform(-2.0, -0.3)
-        bump = abs(coul) * (0.5 if i else 0.3) * rng.uniform(0.2, 2.0)
-        guesses.append(np.array([bump, rise_, decay, coul, sharp, visc]))
-    lo = np.array([0.0, 1e-9, 0.0, 0.0, 1e-9, 0.0])
-    hi = np.full(6, np.inf)
-    best = None
-    for g0 in guesses:
-        g0 = np.clip(g0, lo + 1e-12, None)
-        try:
-            res = least_squares(lambda g: _friction_model(g, vv) - ff, g0, bounds=(lo, hi),
-                                x_scale="jac", method="trf", max_nfev=4000, xtol=1e-12,
-                                ftol=1e-12, gtol=1e-12)
-        except ValueError:
-            continue
-        if best is None or res.cost < best.cost:
-            best = res
-    if best is None:
-        raise SolverError("fit_friction: every least-squares start failed", status="failed")
-    g = best.x
-    resid = _friction_model(g, vv) - ff
-    denom = float(np.linalg.norm(ff - np.mean(ff)))
-    fit = 100.0 * (1.0 - float(np.linalg.norm(resid)) / denom) if denom > 0 else float("nan")
-    return FrictionFit(friction=JointFriction.from_gammas(g), gammas=tuple(float(x) for x in g),
-                       fit_percent=fit, rmse=float(np.sqrt(np.mean(resid ** 2))),
-                       cost=float(best.cost))

@@ -5,7 +5,7 @@
 the exact reference, optionally with a model mismatch (the plant's inertial parameters scaled
 by 1 + mismatch, or another chain as the plant), and reports the tracking error, the torques
 against their limits and a verdict. ``closed_loop_step`` gives a joint step response and its
-metrics (``ocp.timing.controllers.step_metrics``). Plots are in ``ocp.plot.timing``.
+metrics (``ocp.timing.step_response.step_metrics``). Plots are in ``ocp.plot.timing``.
 
 The reference is a ``Reference``: from a ``TimingResult`` (exact: q(s(t)) with the piecewise
 quadratic s(t) of the time parametrisation), from a ``Trajectory`` (the joint part of its
@@ -22,8 +22,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ocp.timing.controllers import JointController, StepMetrics, step_metrics
+from ocp.timing.controllers import JointController
 from ocp.timing.robot import ChainDynamics
+from ocp.timing.step_response import StepMetrics, step_metrics
 from solvers.errors import DimensionError, InvalidInputError, SolverError
 
 __all__ = ["ClosedLoopSimulation", "Reference", "TrackingReport", "as_reference",
