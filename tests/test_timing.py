@@ -295,6 +295,13 @@ def test_timing_input_errors():
         parametrize(path, tau_max=np.ones(6))
     with pytest.raises(InvalidInputError):
         parametrize(path, qd_max=-np.ones(6))
+    # limit objects: made for another joint count, not a limit, two limits of one name
+    with pytest.raises(DimensionError):
+        parametrize(path, [JointVelocityLimit(np.ones(5))])
+    with pytest.raises(InvalidInputError):
+        parametrize(path, [np.ones(6)])
+    with pytest.raises(InvalidInputError):
+        parametrize(path, [JointVelocityLimit(np.ones(6))], qd_max=np.ones(6))
 
 
 def test_time_optimal_trajectory_matches_the_bang_bang_closed_form():
