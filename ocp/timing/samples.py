@@ -118,8 +118,11 @@ class PathSamples:
 
     @classmethod
     def concatenate(cls, parts: list[PathSamples]) -> PathSamples:
-        """One set of samples from 1-D sample sets of the same path (chain terms kept where
-        every part has them)."""
+        """One set of samples from 1-D sample sets of the same path (the chain terms of the
+        first part computed for every part and kept)."""
+        for chain, _ in list(parts[0]._terms.values()):
+            for part in parts[1:]:
+                part.chain_terms(chain)
         out = cls.__new__(cls)
         out.path = parts[0].path
         out.s = np.concatenate([p.s for p in parts])
@@ -131,8 +134,7 @@ class PathSamples:
                   if all(p._q is not None for p in parts) else None)
         out._terms = {}
         for key, (chain, _) in parts[0]._terms.items():
-            if all(key in p._terms for p in parts):
-                out._terms[key] = (chain, tuple(np.concatenate([p._terms[key][1][j]
-                                                                for p in parts], axis=0)
-                                                for j in range(4)))  # type: ignore[assignment]
+            a, b, g, jv = (np.concatenate([p._terms[key][1][j] for p in parts], axis=0)
+                           for j in range(4))
+            out._terms[key] = (chain, (a, b, g, jv))
         return out
