@@ -1,6 +1,7 @@
-"""Tests of ocp.controllers: control laws against inverse dynamics (RNEA), closed-loop step
-responses against the analytic second-order system, task-space error dynamics in closed form,
-resolved-rate exponential convergence, step metrics, the friction fit."""
+"""Tests of ocp.timing.controllers (.step_response, .friction_fit): control laws against
+inverse dynamics (RNEA), closed-loop step responses against the analytic second-order system,
+task-space error dynamics in closed form, resolved-rate exponential convergence, step metrics,
+the friction fit."""
 
 from __future__ import annotations
 
@@ -11,17 +12,17 @@ from scipy.optimize import brentq
 
 from models.friction import JointFriction
 from models.robots import planar, puma560
-from ocp.controllers import (
+from ocp.timing.controllers import (
     ComputedTorque,
     JointPD,
     OperationalSpace,
     PDGravity,
     ResolvedRate,
-    fit_friction,
     orientation_error,
-    step_metrics,
 )
-from ocp.tracking import Reference, closed_loop_step, simulate_closed_loop
+from ocp.timing.friction_fit import fit_friction
+from ocp.timing.step_response import step_metrics
+from ocp.timing.tracking import Reference, closed_loop_step, simulate_closed_loop
 from solvers.errors import DimensionError, InvalidInputError
 
 Q_PUMA = np.array([0.2, -0.4, 0.3, 0.5, 0.9, -0.3])   # away from the wrist singularity

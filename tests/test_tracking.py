@@ -1,4 +1,4 @@
-"""Tests of ocp.tracking: exact-model computed-torque tracking of a time-optimal trajectory,
+"""Tests of ocp.timing.tracking: exact-model computed-torque tracking of a time-optimal trajectory,
 the inertial mismatch against an explicitly heavier plant, saturation, verdicts, plots."""
 
 from __future__ import annotations
@@ -8,12 +8,13 @@ import sys
 
 import numpy as np
 import pytest
+from scipy.signal import lsim
 
 from models.robots import planar, puma560
-from ocp.controllers import ComputedTorque, JointPD, OperationalSpace
-from ocp.paths import SplinePath
 from ocp.timing import parametrize
-from ocp.tracking import Reference, validate_tracking
+from ocp.timing.controllers import ComputedTorque, JointPD, OperationalSpace
+from ocp.timing.paths import SplinePath
+from ocp.timing.tracking import Reference, validate_tracking
 
 W_PUMA = np.array([[0.0, 0.3, -0.5, 0.0, 0.8, 0.0],
                    [0.8, -0.2, 0.3, 0.5, 1.1, 0.6],
@@ -72,7 +73,26 @@ def test_mismatch_equals_an_explicitly_heavier_plant():
     a = validate_tracking(model, res, ctrl, mismatch=0.1)
     b = validate_tracking(model, res, ctrl, plant=heavy)
     np.testing.assert_allclose(a.q, b.q, atol=1e-9)
-    assert 1e-5 < np.max(a.max_error) < 0.1           # the mismatch shows, but stays small
+    # outside reference: the linearised error dynamics of computed torque. With the plant
+    # (1 + d) (M q̈ + b + g) = τ and τ = M (q̈* + Kd ė + Kp e) + b + g, the error e = q* - q
+    # obeys (1 + d) ë + Kd ė + Kp e = d M⁻¹ (M q̈* + b + g) = d M(q*)⁻¹ τ*(t) to first order
+    # in e, τ* the inverse dynamics (RNEA) of the reference: one decoupled linear ODE per
+    # joint, solved here by scipy's lsim on a fine uniform grid, e(0) = ė(0) = 0.
+    d = 0.1
+    t = np.linspace(0.0, res.duration, 20001)
+    q, qd, qdd = res.joints(t)
+    tau_ref = model.batch("rnea", q, qd, qdd)
+    forcing = np.array([np.linalg.solve(np.asarray(model.mass_matrix(qi), dtype=float), ti)
+                        for qi, ti in zip(q, tau_ref)])
+    e_lin = np.column_stack([
+        np.interp(a.t, t, lsim(([1.0], [1.0 + d, 28.0, 200.0]), d * forcing[:, j], t)[1])
+        for j in range(2)])
+    peak = np.max(np.abs(e_lin))
+    assert peak > 1e-3                                  # the mismatch shows
+    # the neglected terms are of second order: d (∂(M⁻¹ τ*)/∂q) e, relative size about
+    # |e| / (1 rad) ~ 2 %; allow 5 % of the peak, pointwise and for each joint's maximum
+    assert np.max(np.abs(a.error - e_lin)) <= 0.05 * peak
+    np.testing.assert_allclose(a.max_error, np.max(np.abs(e_lin), axis=0), rtol=0.05)
     exact = validate_tracking(model, res, ctrl)
     assert np.max(exact.max_error) < 1e-7
     # a model-free PD with the same gains tracks far worse
@@ -96,7 +116,7 @@ def test_verdicts_and_saturation():
 
 
 def test_plots(tmp_path, puma_timing):
-    from ocp.plot_timing import plot_limits, plot_phase_plane, plot_tracking
+    from ocp.plot.timing import plot_limits, plot_phase_plane, plot_tracking
 
     chain, res = puma_timing
     rep = validate_tracking(chain, res, ComputedTorque(chain, 400.0, 40.0), mismatch=0.1)
@@ -110,8 +130,8 @@ def test_plots(tmp_path, puma_timing):
 
 
 def test_modules_do_not_import_matplotlib():
-    code = ("import sys, ocp.timing, ocp.tracking, ocp.controllers, ocp.paths; "
-            "print('matplotlib' in sys.modules)")
+    code = ("import sys, ocp.timing, ocp.timing.tracking, ocp.timing.controllers, "
+            "ocp.timing.paths; print('matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"

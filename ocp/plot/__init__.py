@@ -9,10 +9,9 @@ that draw), so ``import ocp`` stays free of it; importing ``ocp.plot.trajectory`
 
 from ocp.plot.batch import plot_envelope, plot_solve_times, plot_sweep
 from ocp.plot.mpc import plot_closed_loop
+from ocp.plot.timing import plot_limits, plot_phase_plane, plot_tracking
 from ocp.plot.trajectory import plot_path, plot_phase, plot_trajectory, spatial_path
 
-# time parametrisation figures (H3 adds ocp/plot/timing.py):
-# from ocp.plot.timing import plot_limits, plot_phase_plane, plot_tracking
-
-__all__ = ["plot_closed_loop", "plot_envelope", "plot_path", "plot_phase", "plot_solve_times",
-           "plot_sweep", "plot_trajectory", "spatial_path"]
+__all__ = ["plot_closed_loop", "plot_envelope", "plot_limits", "plot_path", "plot_phase",
+           "plot_phase_plane", "plot_solve_times", "plot_sweep", "plot_tracking", "plot_trajectory",
+           "spatial_path"]

@@ -5,7 +5,7 @@
 the exact reference, optionally with a model mismatch (the plant's inertial parameters scaled
 by 1 + mismatch, or another chain as the plant), and reports the tracking error, the torques
 against their limits and a verdict. ``closed_loop_step`` gives a joint step response and its
-metrics (``ocp.controllers.step_metrics``). Plots are in ``ocp.plot_timing``.
+metrics (``ocp.timing.step_response.step_metrics``). Plots are in ``ocp.plot.timing``.
 
 The reference is a ``Reference``: from a ``TimingResult`` (exact: q(s(t)) with the piecewise
 quadratic s(t) of the time parametrisation), from a ``Trajectory`` (the joint part of its
@@ -22,7 +22,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ocp.controllers import JointController, StepMetrics, step_metrics
+from ocp.timing.controllers import JointController
+from ocp.timing.robot import ChainDynamics
+from ocp.timing.step_response import StepMetrics, step_metrics
 from solvers.errors import DimensionError, InvalidInputError, SolverError
 
 __all__ = ["ClosedLoopSimulation", "Reference", "TrackingReport", "as_reference",
@@ -145,7 +147,7 @@ def as_reference(ref: Any) -> Reference:
     """A ``Reference`` from a Reference, TimingResult, Trajectory or PiecewisePolynomial."""
     if isinstance(ref, Reference):
         return ref
-    from ocp.timing import TimingResult
+    from ocp.timing.result import TimingResult
     from ocp.trajectory import PiecewisePolynomial, Trajectory
 
     if isinstance(ref, TimingResult):
@@ -159,7 +161,8 @@ def as_reference(ref: Any) -> Reference:
 
 
 # ------------------------------------------------------------------------------ plant
-def _plant_qdd(plant: Any, scale: float, friction: bool, q: Any, qd: Any, tau: Any) -> Any:
+def _plant_qdd(plant: ChainDynamics, scale: float, friction: bool, q: Any, qd: Any,
+               tau: Any) -> Any:
     """Forward dynamics of the plant: scale (M q̈ + b + g) + τ_f(q̇) = τ."""
     fr = plant.friction_torque(qd) if friction else 0
     rhs = (tau - fr) / scale
@@ -169,7 +172,8 @@ def _plant_qdd(plant: Any, scale: float, friction: bool, q: Any, qd: Any, tau: A
 
 @lru_cache(maxsize=16)
 def _segment_integrator(ref: Reference, controller: JointController,
-                        plant: Any, scale: float, friction: bool, saturate: tuple | None,
+                        plant: ChainDynamics, scale: float, friction: bool,
+                        saturate: tuple | None,
                         m: int, tol: float) -> ca.Function:
     """F(x0 (2n), p_ref (P), h) -> (x at m+1 equally spaced times of [0, h]) (2n, m+1)."""
     n = ref.n
@@ -207,8 +211,9 @@ class ClosedLoopSimulation:
     qdd_ref: np.ndarray
 
 
-def simulate_closed_loop(chain: Any, reference: Any, controller: JointController, *,
-                         mismatch: float = 0.0, plant: Any = None, friction: bool = True,
+def simulate_closed_loop(chain: ChainDynamics, reference: Any, controller: JointController,
+                         *, mismatch: float = 0.0, plant: ChainDynamics | None = None,
+                         friction: bool = True,
                          saturate: bool = False, x0: Any = None,
                          samples_per_interval: int = 4, tol: float = 1e-10,
                          ) -> ClosedLoopSimulation:
@@ -308,8 +313,9 @@ class TrackingReport:
                 f"torque_ratio={np.max(self.torque_ratio):.3g})")
 
 
-def validate_tracking(chain: Any, reference: Any, controller: JointController, *,
-                      mismatch: float = 0.0, plant: Any = None, friction: bool = True,
+def validate_tracking(chain: ChainDynamics, reference: Any, controller: JointController, *,
+                      mismatch: float = 0.0, plant: ChainDynamics | None = None,
+                      friction: bool = True,
                       saturate: bool = False, tol: float = 1e-2, torque_tol: float = 1e-6,
                       x0: Any = None, samples_per_interval: int = 4,
                       sim_tol: float = 1e-10) -> TrackingReport:
@@ -373,7 +379,7 @@ def validate_tracking(chain: Any, reference: Any, controller: JointController, *
                           lines=lines)
 
 
-def closed_loop_step(chain: Any, controller: JointController, q0: Any, joint: int,
+def closed_loop_step(chain: ChainDynamics, controller: JointController, q0: Any, joint: int,
                      amplitude: float, *, duration: float = 2.0, samples: int = 2000,
                      mismatch: float = 0.0, friction: bool = True,
                      ) -> tuple[np.ndarray, np.ndarray, StepMetrics]:
