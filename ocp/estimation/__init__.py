@@ -2,7 +2,10 @@
 disturbance models for offset-free MPC, and parameter fitting by multiple shooting."""
 
 from ocp.estimation.base import Estimator
+from ocp.estimation.disturbance import DisturbanceModel, augment
 from ocp.estimation.ekf import EKF
 from ocp.estimation.measurement import Measurement
+from ocp.estimation.offset_free import EstimationLog, offset_free_loop
 
-__all__ = ["EKF", "Estimator", "Measurement"]
+__all__ = ["EKF", "DisturbanceModel", "EstimationLog", "Estimator", "Measurement", "augment",
+           "offset_free_loop"]
