@@ -99,6 +99,7 @@ class EKF(Estimator):
         uv = numeric_vector(u, self.model.nu, "u")
         for _ in range(int(steps)):
             xn, A = self._trans(self._x, uv, self.p)
+            A = np.reshape(A, (self.nx, self.nx))
             P = A @ self._P @ A.T + self.Q
             self._x = np.array(xn, copy=True)
             self._P = 0.5 * (P + P.T)
