@@ -12,7 +12,16 @@ from ocp.errors import (
     UnknownNameError,
     ValidationError,
 )
+from ocp.estimation import (
+    EKF,
+    MHE,
+    Measurement,
+    augment,
+    fit_parameters,
+    offset_free_loop,
+)
 from ocp.mpc import MPC, StepInfo
+from ocp.multistage import MultiStageMPC
 from ocp.paths import FunctionPath, SplinePath
 from ocp.phases import Link, MultiPhaseOCP, MultiPhaseSolution
 from ocp.problem import OCP, FreeTime
@@ -32,3 +41,5 @@ __all__ += ["MPC", "StepInfo", "ClosedLoopLog", "closed_loop", "BatchResult", "s
             "closed_loop_many", "grid", "monte_carlo"]
 __all__ += ["FunctionPath", "SplinePath", "TimingInfeasibleError", "TimingResult", "parametrize",
             "time_optimal", "TrackingReport", "validate_tracking"]
+__all__ += ["EKF", "MHE", "Measurement", "augment", "fit_parameters", "offset_free_loop",
+            "MultiStageMPC"]
