@@ -118,11 +118,26 @@ class _Problem:
         self.fn = ca.Function("fit_lsq", [z], [r, c, ca.jacobian(r, z), ca.jacobian(c, z)])
         self.nz, self.nr, self.nc = int(z.numel()), int(r.numel()), int(c.numel())
         self.n_theta = n_theta
+        # numeric calls through a buffer: nonzeros straight into numpy arrays, the sparse
+        # Jacobians as scipy matrices over them (converting CasADi's DM costs more than
+        # evaluating the Function)
+        self._buf, self._eval = self.fn.buffer()
+        self._z = np.zeros(self.nz)
+        self._buf.set_arg(0, memoryview(self._z))
+        self._out = [np.zeros(self.fn.nnz_out(i)) for i in range(4)]
+        for i, arr in enumerate(self._out):
+            self._buf.set_res(i, memoryview(arr))
+        self._patterns = [(np.array(self.fn.sparsity_out(i).row()),
+                           np.array(self.fn.sparsity_out(i).colind()),
+                           (self.fn.size1_out(i), self.fn.size2_out(i))) for i in (2, 3)]
 
     def evaluate(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, Any, Any]:
-        r, c, J, C = self.fn(z)
-        return (np.array(r.full()).reshape(-1), np.array(c.full()).reshape(-1), J.sparse(),
-                C.sparse())
+        """r (nr,), c (nc,), ∂r/∂z and ∂c/∂z (scipy CSC) at z (copies)."""
+        self._z[:] = z
+        self._eval()
+        mats = [scipy.sparse.csc_matrix((self._out[i].copy(), row, colind), shape=shape)
+                for i, (row, colind, shape) in zip((2, 3), self._patterns)]
+        return self._out[0].copy(), self._out[1].copy(), mats[0], mats[1]
 
     def kkt(self, J: Any, C: Any) -> Any:
         H = (J.T @ J).tocsc()
