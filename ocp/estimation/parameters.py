@@ -40,6 +40,9 @@ from ocp.estimation.measurement import Measurement
 from solvers.buffers import FastFunction
 from solvers.checks import numeric_vector, time_major
 
+Experiment = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""One recorded trajectory: times (K,), measurements (K, ny), controls (K, nu)."""
+
 
 @dataclass(frozen=True)
 class FitResult:
@@ -92,7 +95,7 @@ def _experiments(t: Any, y: Any, u: Any) -> list[tuple[Any, Any, Any]]:
 class _Problem:
     """The stacked residuals r(z) and continuity constraints c(z) with their Jacobians."""
 
-    def __init__(self, model: Model, meas: Measurement, data: list[tuple[np.ndarray, ...]],
+    def __init__(self, model: Model, meas: Measurement, data: list[Experiment],
                  free: list[int], integrator: str, substeps: int) -> None:
         F = model.discretize(None, integrator, substeps)
         nx, n_theta = model.nx, len(free)
@@ -121,12 +124,14 @@ class _Problem:
         # numeric calls through a buffer: nonzeros straight into numpy arrays, the sparse
         # Jacobians as scipy matrices over them (converting CasADi's DM costs more than
         # evaluating the Function)
-        self._buf, self._eval = self.fn.buffer()
+        buf: Any
+        buf, self._eval = self.fn.buffer()
+        self._buf = buf
         self._z = np.zeros(self.nz)
-        self._buf.set_arg(0, memoryview(self._z))
+        buf.set_arg(0, self._z.data)
         self._out = [np.zeros(self.fn.nnz_out(i)) for i in range(4)]
         for i, arr in enumerate(self._out):
-            self._buf.set_res(i, memoryview(arr))
+            buf.set_res(i, arr.data)
         self._patterns = [(np.array(self.fn.sparsity_out(i).row()),
                            np.array(self.fn.sparsity_out(i).colind()),
                            (self.fn.size1_out(i), self.fn.size2_out(i))) for i in (2, 3)]
@@ -226,7 +231,7 @@ def fit_parameters(model: Model, t: Any, y: Any, u: Any, *, free: Sequence[str] 
 
 
 def _checked_data(model: Model, meas: Measurement, exps: list[tuple[Any, Any, Any]]
-                  ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+                  ) -> list[Experiment]:
     out = []
     for e, (t, y, u) in enumerate(exps):
         tk = np.asarray(t, dtype=float).reshape(-1)
@@ -245,7 +250,7 @@ def _checked_data(model: Model, meas: Measurement, exps: list[tuple[Any, Any, An
     return out
 
 
-def _state_guesses(model: Model, meas: Measurement, data: list[tuple[np.ndarray, ...]],
+def _state_guesses(model: Model, meas: Measurement, data: list[Experiment],
                    given: Any, p0: np.ndarray, integrator: str, substeps: int
                    ) -> list[np.ndarray]:
     if given is not None:
