@@ -100,11 +100,11 @@ class DisturbanceModel:
         ``augment``)."""
         nx = self.base.nx
         if self.kind == "output":
-            meas = meas or self.output_measurement
-            if meas is None:
-                raise InvalidInputError("measurement: give the measurement of the base model")
-            if meas.ny != (self.output_measurement.ny if self.output_measurement else meas.ny):
-                raise InvalidInputError("measurement: not the one the disturbance was built on")
+            built = self.output_measurement
+            meas = meas or built
+            if meas is None or built is None or meas.ny != built.ny:
+                raise InvalidInputError("measurement: expected a measurement with the outputs "
+                                        "the disturbance was built on")
             E = _selection(meas.ny, self.indices)
             h = meas.h
 

@@ -96,8 +96,7 @@ class _Window:
             f"{name}_mhe{n}_cov", [z, params],
             [ca.densify(ca.jacobian(rz, z)), ca.densify(ca.jacobian(xs[-1], z))]))
         self.nx = nx
-        self.lam_g: np.ndarray | None = None
-        self.lam_x: np.ndarray | None = None
+        self.solved = False
 
     def covariance(self, Xs: np.ndarray, Ws: np.ndarray, params: np.ndarray) -> np.ndarray:
         z = np.concatenate([Xs[0], Ws.reshape(-1)])
@@ -237,7 +236,11 @@ class MHE(Estimator):
         lbx = self._stack(np.tile(self.x_lb, (n + 1, 1)), np.tile(self.w_lb, (n, 1)))
         ubx = self._stack(np.tile(self.x_ub, (n + 1, 1)), np.tile(self.w_ub, (n, 1)))
         w0 = np.clip(w0, lbx, ubx)
-        res = win.solver.solve(w0, lbx=lbx, ubx=ubx, p=params, best_iterate=self._rti)
+        # the bounds and the start are checked at a window's first solve; later starts are
+        # the previous (finite, clipped) solution shifted
+        res = win.solver.solve(w0, lbx=lbx, ubx=ubx, p=params, best_iterate=self._rti,
+                               check=not win.solved)
+        win.solved = True
         Xs, Ws = self._unstack(res.x, n)
         self._guess = (Xs, Ws)
         self.last_result = res
