@@ -10,7 +10,7 @@ from models import quadrotor as qr
 from models.robots import planar
 from ocp import MPC, OCP, closed_loop
 from ocp.errors import InvalidInputError, UnknownNameError
-from ocp.estimation import EKF, Measurement, augment, offset_free_loop
+from ocp.estimation import EKF, MHE, Measurement, augment, offset_free_loop
 
 G = 9.81
 
@@ -91,6 +91,27 @@ def test_offset_free_arm_under_ten_percent_mass_error():
     assert np.max(err) < 1e-3 * np.linalg.norm(q_ref)
     # d = g_model(q) - g_plant(q) at the reference; the estimate converges exponentially,
     # after 8 s it is within 1e-4 N m
+    d_exact = gravity_torque_rods(q_ref, 1.0) - gravity_torque_rods(q_ref, 1.1)
+    np.testing.assert_allclose(log.x_hat[-1, -2:], d_exact, atol=1e-4)
+
+
+def test_offset_free_arm_with_rti_mhe_as_the_estimator():
+    """The same loop with the moving-horizon estimator (5 periods, one SQP step each)."""
+    chain = planar(2)
+    model = chain.model()
+    plant = planar(2, masses=[1.1, 1.1]).model()
+    q_ref = np.array([0.6, -0.4])
+    dist = augment(model, "input")
+    mpc = MPC(arm_ocp(chain, dist.controller, q_ref, dist.symbol))
+    meas = Measurement(plant, ["q_q1", "q_q2"], R=1e-6)
+    mhe = MHE(dist.estimator, dist.measurement(meas), Q=np.r_[np.full(4, 1e-8), 1e-3, 1e-3],
+              dt=mpc.dt, x0=np.zeros(6), P0=np.r_[np.full(4, 1e-4), 10.0, 10.0], horizon=5,
+              rti=True)
+    log = offset_free_loop(plant, mpc, mhe, meas, np.zeros(4), 8.0, disturbance=dist,
+                           noise=False)
+    assert log.fallbacks == 0
+    err = np.linalg.norm(log.x[-20:, :2] - q_ref, axis=1)
+    assert np.max(err) < 1e-3 * np.linalg.norm(q_ref)
     d_exact = gravity_torque_rods(q_ref, 1.0) - gravity_torque_rods(q_ref, 1.1)
     np.testing.assert_allclose(log.x_hat[-1, -2:], d_exact, atol=1e-4)
 
