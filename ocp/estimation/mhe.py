@@ -22,7 +22,8 @@ real-time iteration, exact for linear-quadratic windows, approximate otherwise.
 
 The covariance returned with the estimate is the Gauss-Newton one of x_n, G (JᵀJ)⁻¹ Gᵀ, J
 the Jacobian of the weighted residuals and G that of x_n with respect to (x_0, w); active
-bounds are not taken into account in it.
+bounds are not taken into account in it. A solve that fails raises ``SolverError`` (IPOPT);
+in RTI mode the single iterate is used as it is.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from models.model import Model
-from ocp.errors import InvalidInputError
+from ocp.errors import InvalidInputError, SolverError
 from ocp.estimation.base import Estimator
 from ocp.estimation.ekf import EKF
 from ocp.estimation.measurement import Measurement, covariance
@@ -241,6 +242,9 @@ class MHE(Estimator):
         res = win.solver.solve(w0, lbx=lbx, ubx=ubx, p=params, best_iterate=self._rti,
                                check=not win.solved)
         win.solved = True
+        if not np.all(np.isfinite(res.x)):
+            raise SolverError(f"MHE at t = {self._t:.6g} s: the solver returned non-finite "
+                              "values", status=res.status, stats=res.stats)
         Xs, Ws = self._unstack(res.x, n)
         self._guess = (Xs, Ws)
         self.last_result = res
