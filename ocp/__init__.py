@@ -13,7 +13,16 @@ from ocp.errors import (
     UnknownNameError,
     ValidationError,
 )
+from ocp.estimation import (
+    EKF,
+    MHE,
+    Measurement,
+    augment,
+    fit_parameters,
+    offset_free_loop,
+)
 from ocp.mpc import MPC, StepInfo
+from ocp.multistage import MultiStageMPC
 from ocp.phases import Link, MultiPhaseOCP, MultiPhaseSolution
 from ocp.polynomial import PiecewisePolynomial
 from ocp.problem import OCP, FreeTime
@@ -35,3 +44,5 @@ __all__ += ["MPC", "StepInfo", "ClosedLoopLog", "closed_loop", "BatchResult", "s
             "closed_loop_many", "grid", "monte_carlo"]
 __all__ += ["FunctionPath", "SplinePath", "TimingInfeasibleError", "TimingResult", "parametrize",
             "time_optimal", "TrackingReport", "validate_tracking"]
+__all__ += ["EKF", "MHE", "Measurement", "augment", "fit_parameters", "offset_free_loop",
+            "MultiStageMPC"]
