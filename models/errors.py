@@ -4,9 +4,11 @@ from solvers.errors import (
     DimensionError,
     InvalidInputError,
     NonFiniteError,
+    SimulationError,
+    SolverError,
     ToolboxError,
     UnknownNameError,
 )
 
-__all__ = ["DimensionError", "InvalidInputError", "NonFiniteError", "ToolboxError",
-           "UnknownNameError"]
+__all__ = ["DimensionError", "InvalidInputError", "NonFiniteError", "SimulationError",
+           "SolverError", "ToolboxError", "UnknownNameError"]

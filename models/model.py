@@ -15,17 +15,16 @@ import numpy as np
 
 from models._checks import column, is_symbolic, numeric_vector, to_output
 from models.errors import DimensionError, InvalidInputError, UnknownNameError
+from models.integrators import (
+    GuardedFunction,
+    cvodes,
+    explicit_rk_step,
+    guard,
+    implicit_step_function,
+    semi_implicit_euler_step,
+)
+from models.tableaus import EXPLICIT_TABLEAUS, IMPLICIT_TABLEAUS, TABLEAUS
 from solvers.names import casadi_identifier
-
-EXPLICIT_RK_TABLEAUS: dict[str, tuple[list[list[float]], list[float]]] = {
-    "euler": ([[]], [1.0]),
-    "midpoint": ([[], [0.5]], [0.0, 1.0]),
-    "heun": ([[], [1.0]], [0.5, 0.5]),
-    "rk3": ([[], [0.5], [-1.0, 2.0]], [1 / 6, 2 / 3, 1 / 6]),
-    "rk4": ([[], [0.5], [0.0, 0.5], [0.0, 0.0, 1.0]], [1 / 6, 1 / 3, 1 / 3, 1 / 6]),
-    "rk38": ([[], [1 / 3], [-1 / 3, 1.0], [1.0, -1.0, 1.0]], [1 / 8, 3 / 8, 3 / 8, 1 / 8]),
-}
-"""Butcher tableaus (lower-triangular A rows, weights b) of the explicit RK methods."""
 
 
 def _names(given: Sequence[str] | None, prefix: str, n: int, what: str) -> tuple[str, ...]:
@@ -37,6 +36,12 @@ def _names(given: Sequence[str] | None, prefix: str, n: int, what: str) -> tuple
     if len(set(names)) != n:
         raise InvalidInputError(f"{what}: names must be unique, got {names}")
     return names
+
+
+def _integer_at_least(value: Any, low: int, what: str) -> int:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < low:
+        raise InvalidInputError(f"{what}: expected an integer >= {low}, got {value!r}")
+    return int(value)
 
 
 def _check_name(name: Any) -> None:
@@ -259,70 +264,67 @@ class Model:
         )
 
     # ------------------------------------------------------------------ discretisation
-    def discretize(self, dt: float | None = None, method: str = "rk4",
-                   substeps: int = 1) -> ca.Function:
-        """One step of length ``dt`` with the control held constant.
+    def discretize(self, dt: float | None = None, method: str = "rk4", substeps: int = 1, *,
+                   n_q: int | None = None) -> ca.Function:
+        """One step of length ``dt`` (s) with the control held constant.
 
         Returns ``F(x, u, p) -> x_next`` when ``dt`` is a number, or
         ``F(x, u, p, dt) -> x_next`` when ``dt`` is None (a free step, for free final time).
-        ``method``: an explicit RK name of ``EXPLICIT_RK_TABLEAUS`` (``substeps`` steps of
-        ``dt / substeps``), or ``"cvodes"`` (adaptive BDF, tolerances 1e-10).
+        ``method``: a tableau of ``models.tableaus.TABLEAUS`` (explicit: euler, midpoint, heun,
+        rk3, rk4, rk38; implicit: gauss1-3, radau1-3, stages solved by Newton), or
+        ``"semi_implicit_euler"`` (x = (q, v) with ``n_q`` positions, from the argument or
+        ``meta["n_q"]``), each with ``substeps`` steps of ``dt / substeps``; or ``"cvodes"``
+        (adaptive BDF, tolerances 1e-10). Integration failures raise ``SimulationError``.
         """
-        if not isinstance(substeps, (int, np.integer)) or isinstance(substeps, bool) \
-                or substeps < 1:
-            raise InvalidInputError(f"substeps: expected an integer >= 1, got {substeps!r}")
+        substeps = _integer_at_least(substeps, 1, "substeps")
         if dt is not None and (not isinstance(dt, (int, float, np.floating, np.integer))
                                or isinstance(dt, bool) or not np.isfinite(dt) or not dt > 0):
             raise InvalidInputError(f"dt: expected a positive step in s, got {dt!r}")
-        x = ca.SX.sym("x", self.nx)
-        u = ca.SX.sym("u", self.nu)
-        p = ca.SX.sym("p", self.np)
-        h = ca.SX.sym("dt")
+        base = f"{casadi_identifier(self.name)}_{method}"
         if method == "cvodes":
-            return self._cvodes_step(dt)
-        if method not in EXPLICIT_RK_TABLEAUS:
+            fn: ca.Function = self._cvodes_step()
+        elif method in IMPLICIT_TABLEAUS:
+            fn = implicit_step_function(self.f, self.nx, self.nu, self.np, method, substeps,
+                                        name=base)
+        elif method in EXPLICIT_TABLEAUS or method == "semi_implicit_euler":
+            x, u, p = self.symbols()
+            h = ca.SX.sym("dt")
+            if method == "semi_implicit_euler":
+                x_next = semi_implicit_euler_step(self.f, x, u, p, h, self._n_q(n_q), substeps)
+            else:
+                x_next = explicit_rk_step(self.f, x, u, p, h, method, substeps).x_next
+            fn = ca.Function(base, [x, u, p, h], [x_next], ["x", "u", "p", "dt"], ["x_next"])
+        else:
             raise UnknownNameError(
-                f"method: unknown {method!r}; expected 'cvodes' or one of "
-                f"{sorted(EXPLICIT_RK_TABLEAUS)}")
-        a_rows, b = EXPLICIT_RK_TABLEAUS[method]
-        step = h / substeps
-        xk = x
-        for _ in range(substeps):
-            ks: list[Any] = []
-            for row in a_rows:
-                xs = xk
-                for aij, kj in zip(row, ks):
-                    if aij != 0.0:
-                        xs = xs + step * aij * kj
-                ks.append(self.f(xs, u, p))
-            xk = xk + step * sum(bi * ki for bi, ki in zip(b, ks) if bi != 0.0)
-        fn = ca.Function(f"{self.name}_{method}", [x, u, p, h], [xk],
-                         ["x", "u", "p", "dt"], ["x_next"])
+                f"method: unknown {method!r}; expected 'cvodes', 'semi_implicit_euler' or one "
+                f"of {sorted(TABLEAUS)}")
         if dt is None:
             return fn
-        return ca.Function(f"{self.name}_{method}_dt", [x, u, p], [fn(x, u, p, dt)],
-                           ["x", "u", "p"], ["x_next"])
+        x, u, p = self.symbols(ca.MX if isinstance(fn, GuardedFunction) else ca.SX)
+        fixed = ca.Function(f"{base}_dt", [x, u, p], [fn(x, u, p, float(dt))],
+                            ["x", "u", "p"], ["x_next"])
+        return guard(fixed, f"{self.name}: {method} step") if isinstance(fn, GuardedFunction) \
+            else fixed
 
-    def _cvodes_step(self, dt: float | None) -> ca.Function:
-        x = ca.MX.sym("x", self.nx)
-        u = ca.MX.sym("u", self.nu)
-        p = ca.MX.sym("p", self.np)
-        h = ca.MX.sym("dt")
-        xs = ca.SX.sym("x", self.nx)
-        us = ca.SX.sym("u", self.nu)
-        ps = ca.SX.sym("p", self.np)
+    def _n_q(self, n_q: int | None) -> int:
+        value = self.meta.get("n_q") if n_q is None else n_q
+        if value is None:
+            raise InvalidInputError(f"{self.name}: semi_implicit_euler needs the number of "
+                                    "positions n_q (argument n_q or meta['n_q'])")
+        return _integer_at_least(value, 1, "n_q")
+
+    def _cvodes_step(self) -> GuardedFunction:
+        xs, us, ps = self.symbols()
         hs = ca.SX.sym("dt")
         # time scaled to [0, 1] so that the step length is a parameter
         dae = {"x": xs, "p": ca.vertcat(us, ps, hs), "ode": hs * self.f(xs, us, ps)}
-        integ = ca.integrator(f"{casadi_identifier(self.name)}_cvodes", "cvodes", dae, 0.0, 1.0,
-                              {"abstol": 1e-10, "reltol": 1e-10})
+        integ = cvodes(f"{self.name}_cvodes", dae, 1.0, rtol=1e-10, atol=1e-10)
+        x, u, p = self.symbols(ca.MX)
+        h = ca.MX.sym("dt")
         out = integ(x0=x, p=ca.vertcat(u, p, h))["xf"]
-        fn = ca.Function(f"{self.name}_cvodes_step", [x, u, p, h], [out],
+        fn = ca.Function(f"{casadi_identifier(self.name)}_cvodes_step", [x, u, p, h], [out],
                          ["x", "u", "p", "dt"], ["x_next"])
-        if dt is None:
-            return fn
-        return ca.Function(f"{self.name}_cvodes_dt", [x, u, p], [fn(x, u, p, dt)],
-                           ["x", "u", "p"], ["x_next"])
+        return guard(fn, f"{self.name}: cvodes step")
 
     def linearize(self, x: Any, u: Any, p: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Jacobians A = ∂f/∂x (nx, nx) and B = ∂f/∂u (nx, nu) at a numeric point."""

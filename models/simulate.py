@@ -1,4 +1,7 @@
-"""Forward simulation of a ``Model`` with CVODES at tight tolerances."""
+"""Forward simulation of a ``Model`` with CVODES at tight tolerances.
+
+A failed integration (CVODES gives up, a state becomes non-finite) raises ``SimulationError``.
+"""
 
 from __future__ import annotations
 
@@ -11,9 +14,11 @@ import casadi as ca
 import numpy as np
 
 from models._checks import numeric_vector, time_major
-from models.errors import DimensionError, InvalidInputError, NonFiniteError, ToolboxError
+from models.errors import DimensionError, InvalidInputError, NonFiniteError, SimulationError
+from models.integrators import cvodes, guard
 from models.model import Model
-from solvers.names import casadi_identifier
+
+__all__ = ["Policy", "Simulation", "SimulationError", "simulate"]
 
 Policy = Callable[[float, np.ndarray], Any]
 """A control law u = policy(t, x), sampled at each grid time and held until the next."""
@@ -36,10 +41,6 @@ class Simulation:
     model: Model
 
 
-class SimulationError(ToolboxError, RuntimeError):
-    """The integrator failed (stiffness, blow-up, or a non-finite state)."""
-
-
 @lru_cache(maxsize=64)
 def _interval_integrator(model: Model, hold: str, rtol: float, atol: float) -> ca.Function:
     """F(x0, u0, u1, p, h) -> x(h) over one interval, time scaled to [0, 1]."""
@@ -51,13 +52,14 @@ def _interval_integrator(model: Model, hold: str, rtol: float, atol: float) -> c
     tau = ca.SX.sym("tau")
     u = u0 if hold == "zoh" else u0 + tau * (u1 - u0)
     dae = {"x": x, "t": tau, "p": ca.vertcat(u0, u1, p, h), "ode": h * model.f(x, u, p)}
-    integ = ca.integrator(f"{casadi_identifier(model.name)}_sim_{hold}", "cvodes", dae, 0.0, 1.0,
-                          {"abstol": atol, "reltol": rtol, "max_num_steps": 200000})
+    integ = cvodes(f"{model.name}_sim_{hold}", dae, 1.0, rtol=rtol, atol=atol,
+                   max_num_steps=200000)
     xm, u0m, u1m, pm, hm = (ca.MX.sym(n, s) for n, s in
                             (("x", model.nx), ("u0", model.nu), ("u1", model.nu),
                              ("p", model.np), ("h", 1)))
     xf = integ(x0=xm, p=ca.vertcat(u0m, u1m, pm, hm))["xf"]
-    return ca.Function("interval", [xm, u0m, u1m, pm, hm], [xf])
+    return guard(ca.Function("interval", [xm, u0m, u1m, pm, hm], [xf]),
+                 f"{model.name}: simulation")
 
 
 def _function_integrator(model: Model, control: ca.Function, rtol: float,
@@ -70,12 +72,13 @@ def _function_integrator(model: Model, control: ca.Function, rtol: float,
     tau = ca.SX.sym("tau")
     u = control(t0 + tau * h)
     dae = {"x": x, "t": tau, "p": ca.vertcat(t0, p, h), "ode": h * model.f(x, u, p)}
-    integ = ca.integrator(f"{casadi_identifier(model.name)}_sim_fn", "cvodes", dae, 0.0, 1.0,
-                          {"abstol": atol, "reltol": rtol, "max_num_steps": 200000})
+    integ = cvodes(f"{model.name}_sim_fn", dae, 1.0, rtol=rtol, atol=atol,
+                   max_num_steps=200000)
     xm, t0m, pm, hm = ca.MX.sym("x", model.nx), ca.MX.sym("t0"), ca.MX.sym("p", model.np), \
         ca.MX.sym("h")
-    return ca.Function("interval", [xm, t0m, pm, hm],
-                       [integ(x0=xm, p=ca.vertcat(t0m, pm, hm))["xf"]])
+    return guard(ca.Function("interval", [xm, t0m, pm, hm],
+                             [integ(x0=xm, p=ca.vertcat(t0m, pm, hm))["xf"]]),
+                 f"{model.name}: simulation")
 
 
 def simulate(

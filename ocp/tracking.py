@@ -22,6 +22,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from models.integrators import cvodes
 from ocp.controllers import JointController, StepMetrics, step_metrics
 from solvers.errors import DimensionError, InvalidInputError, SolverError
 
@@ -186,8 +187,7 @@ def _segment_integrator(ref: Reference, controller: JointController,
     qdd = _plant_qdd(plant, scale, friction, q, qd, tau)
     dae = {"x": x, "t": r, "p": ca.vertcat(p, h), "ode": h * ca.vertcat(qd, qdd)}
     grid = list(np.linspace(0.0, 1.0, m + 1)[1:])
-    integ = ca.integrator("closed_loop", "cvodes", dae, 0.0, grid,
-                          {"abstol": tol, "reltol": tol, "max_num_steps": 100000})
+    integ = cvodes("closed_loop", dae, grid, rtol=tol, atol=tol, max_num_steps=100000)
     xm, pm, hm = ca.MX.sym("x", 2 * n), ca.MX.sym("p", ref.params.shape[1]), ca.MX.sym("h")
     xf = integ(x0=xm, p=ca.vertcat(pm, hm))["xf"]
     return ca.Function("segment", [xm, pm, hm], [ca.horzcat(xm, xf)])

@@ -31,9 +31,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from models.integrators import cvodes
 from ocp.errors import DimensionError, InvalidInputError, ValidationError
 from ocp.trajectory import PathConstraint, Trajectory
-from solvers.names import casadi_identifier
 
 __all__ = ["BoundCheck", "PathConstraint", "StateCheck", "ValidationReport", "validate"]
 
@@ -232,8 +232,8 @@ def _segment_integrator(model: Any, degree: int, n_sub: int, tol: float) -> ca.F
         u = u * s + cm[:, j]
     dae = {"x": x, "t": tau, "p": ca.vertcat(c, off, h, p), "ode": h * model.f(x, u, p)}
     grid = [float(v) for v in np.linspace(0.0, 1.0, n_sub + 1)[1:]]
-    integ = ca.integrator(f"{casadi_identifier(model.name)}_validate", "cvodes", dae, 0.0, grid,
-                          {"abstol": tol, "reltol": tol, "max_num_steps": 20000})
+    integ = cvodes(f"{model.name}_validate", dae, grid, rtol=tol, atol=tol,
+                   max_num_steps=20000)
     xm, cm_, om, hm, pm = (ca.MX.sym(n, k) for n, k in
                            (("x", nx), ("c", nu * (degree + 1)), ("o", 1), ("h", 1), ("p", n_p)))
     xf = integ(x0=xm, p=ca.vertcat(cm_, om, hm, pm))["xf"]

@@ -64,5 +64,10 @@ class ConflictingBoundsError(SolverError, InvalidInputError):
     RuntimeError with ``status == "conflicting_bounds"``), so either ``except`` catches it."""
 
 
+class SimulationError(ToolboxError, RuntimeError):
+    """A time integration failed: CVODES/IDAS or a rootfinder gave up, or a state became
+    non-finite (stiffness, blow-up, a singular model)."""
+
+
 class ValidationError(ToolboxError, RuntimeError):
     """A result failed its validation by simulation and the caller asked for it to raise."""

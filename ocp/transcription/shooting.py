@@ -7,7 +7,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from models.model import EXPLICIT_RK_TABLEAUS
+from models.integrators import cvodes, explicit_rk_step
+from models.tableaus import EXPLICIT_TABLEAUS
 from ocp.errors import InvalidInputError, UnknownNameError
 from ocp.problem import OCP
 from ocp.trajectory import PiecewisePolynomial
@@ -18,7 +19,7 @@ class MultipleShooting(Transcription):
     """Direct multiple shooting: u constant on each interval, x_{k+1} = F(x_k, u_k).
 
     Args:
-        integrator: an explicit RK method of ``models.model.EXPLICIT_RK_TABLEAUS`` (``"rk4"``
+        integrator: an explicit RK method of ``models.tableaus.EXPLICIT_TABLEAUS`` (``"rk4"``
             default) or ``"cvodes"`` (adaptive; no SX expansion or FATROP then).
         substeps: RK steps per interval.
     The running cost is integrated with the same RK steps (exact h u² for u² and ZOH u).
@@ -27,9 +28,9 @@ class MultipleShooting(Transcription):
     name = "multiple_shooting"
 
     def __init__(self, integrator: str = "rk4", substeps: int = 1) -> None:
-        if integrator != "cvodes" and integrator not in EXPLICIT_RK_TABLEAUS:
+        if integrator != "cvodes" and integrator not in EXPLICIT_TABLEAUS:
             raise UnknownNameError(f"integrator: unknown {integrator!r}; expected 'cvodes' or "
-                                   f"one of {sorted(EXPLICIT_RK_TABLEAUS)}")
+                                   f"one of {sorted(EXPLICIT_TABLEAUS)}")
         if not isinstance(substeps, (int, np.integer)) or substeps < 1:
             raise InvalidInputError(f"substeps: expected a positive integer, got {substeps!r}")
         self.integrator = integrator
@@ -44,26 +45,9 @@ class MultipleShooting(Transcription):
 
     def _rk(self, f: Any, L: Any, x: Any, u: Any, t: Any, h: Any, p: Any, P: Any,
             keep: bool = False) -> tuple[Any, Any, list[Any]]:
-        a_rows, b = EXPLICIT_RK_TABLEAUS[self.integrator]
-        cs = [sum(row) for row in a_rows]
-        step = h / self.substeps
-        xk, q = x, 0
-        states = [x]
-        for j in range(self.substeps):
-            tj = t + j * step
-            ks: list[Any] = []
-            ls: list[Any] = []
-            for row, ci in zip(a_rows, cs):
-                xs = xk
-                for aij, kj in zip(row, ks):
-                    if aij != 0.0:
-                        xs = xs + step * aij * kj
-                ks.append(f(xs, u, p))
-                ls.append(L(xs, u, p, tj + ci * step, P))
-            xk = xk + step * sum(bi * ki for bi, ki in zip(b, ks) if bi != 0.0)
-            q = q + step * sum(bi * li for bi, li in zip(b, ls) if bi != 0.0)
-            states.append(xk)
-        return xk, q, states
+        step = explicit_rk_step(f, x, u, p, h, self.integrator, self.substeps,
+                                quad=lambda xs, us, ps, ts: L(xs, us, ps, ts, P), t=t)
+        return step.x_next, step.quad, step.states
 
     def interval(self, f: Any, L: Any, x: Any, uc: Any, v: Any, t: Any, h: Any, p: Any,
                  P: Any, nx: int, nu: int) -> tuple[Any, Any, Any, Any, Any, list[Any]]:
@@ -86,8 +70,7 @@ class MultipleShooting(Transcription):
         ts, hs = par[nu + n_par], par[nu + n_par + 1]
         dae = {"x": xs, "t": tau, "p": par, "ode": hs * f(xs, us, ps),
                "quad": hs * L(xs, us, ps, ts + tau * hs, Ps, TT=hs * self._N)}
-        integ = ca.integrator("cvodes_step", "cvodes", dae, 0.0, 1.0,
-                              {"abstol": 1e-10, "reltol": 1e-10})
+        integ = cvodes("cvodes_step", dae, 1.0, rtol=1e-10, atol=1e-10)
         res = integ(x0=x, p=ca.vertcat(u, p, P, t, h))
         return res["xf"], res["qf"]
 
