@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import os
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -183,13 +184,24 @@ def _read_root(path_or_xml: Any) -> ET.Element:
     return root
 
 
-def parse_urdf(path_or_xml: Any, snap_angles: bool = False,
-               floating_root: bool = False) -> URDFRobot:
-    """Parse a URDF file path or XML string into a :class:`URDFRobot` (no dynamics built).
-    ``snap_angles``: read rpy angles within ``SNAP_ANGLE`` of a multiple of π/2 as exact.
-    ``floating_root``: accept one ``floating`` joint from a massless root link (a "world"
-    dummy) and drop both, so that its child becomes the root (for :mod:`models.floating`)."""
-    root = _read_root(path_or_xml)
+def _parse_inertial(name: str, inertial: ET.Element, snap: bool) -> URDFInertial:
+    where = f"link {name!r} inertial"
+    mass_el = inertial.find("mass")
+    mass = 0.0 if mass_el is None else _float(mass_el, "value", f"{where} mass")
+    if mass < 0:
+        raise URDFError(f"{where}: mass expected >= 0, got {mass}")
+    inertia = np.zeros((3, 3))
+    iel = inertial.find("inertia")
+    if iel is not None:
+        v = {k: _float(iel, k, f"{where} inertia", 0.0)
+             for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        inertia = np.array([[v["ixx"], v["ixy"], v["ixz"]],
+                            [v["ixy"], v["iyy"], v["iyz"]],
+                            [v["ixz"], v["iyz"], v["izz"]]])
+    return URDFInertial(mass, _origin(inertial.find("origin"), where, snap), inertia)
+
+
+def _parse_links(root: ET.Element, snap: bool) -> dict[str, URDFInertial | None]:
     links: dict[str, URDFInertial | None] = {}
     for el in root.findall("link"):
         name = el.get("name")
@@ -198,103 +210,120 @@ def parse_urdf(path_or_xml: Any, snap_angles: bool = False,
         if name in links:
             raise URDFError(f"load_urdf: link {name!r} defined twice")
         inertial = el.find("inertial")
-        if inertial is None:
-            links[name] = None
-            continue
-        where = f"link {name!r} inertial"
-        mass_el = inertial.find("mass")
-        mass = 0.0 if mass_el is None else _float(mass_el, "value", f"{where} mass")
-        if mass < 0:
-            raise URDFError(f"{where}: mass expected >= 0, got {mass}")
-        inertia = np.zeros((3, 3))
-        iel = inertial.find("inertia")
-        if iel is not None:
-            v = {k: _float(iel, k, f"{where} inertia", 0.0)
-                 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-            inertia = np.array([[v["ixx"], v["ixy"], v["ixz"]],
-                                [v["ixy"], v["iyy"], v["iyz"]],
-                                [v["ixz"], v["iyz"], v["izz"]]])
-        links[name] = URDFInertial(mass, _origin(inertial.find("origin"), where, snap_angles),
-                                   inertia)
+        links[name] = None if inertial is None else _parse_inertial(name, inertial, snap)
     if not links:
         raise URDFError("load_urdf: the robot has no <link>")
-    joints = []
-    children: set[str] = set()
-    floating: list[tuple[str, str | None, str | None]] = []
-    for el in root.findall("joint"):
-        name = el.get("name") or ""
-        kind = el.get("type") or ""
-        where = f"joint {name!r}"
-        if kind == "floating" and floating_root:
-            parent_el, child_el = el.find("parent"), el.find("child")
-            floating.append((name, parent_el.get("link") if parent_el is not None else None,
-                             child_el.get("link") if child_el is not None else None))
-            continue
-        if kind in ("floating", "planar"):
-            raise URDFError(f"{where}: type {kind!r} is not supported (expected one of "
-                            f"{list(SUPPORTED)}); build a floating base with models.floating")
-        if kind not in SUPPORTED:
-            raise URDFError(f"{where}: unknown type {kind!r}; expected one of {list(SUPPORTED)}")
-        parent_el, child_el = el.find("parent"), el.find("child")
-        parent = parent_el.get("link") if parent_el is not None else None
-        child = child_el.get("link") if child_el is not None else None
-        for role, link in (("parent", parent), ("child", child)):
-            if link not in links:
-                raise URDFError(f"{where}: {role} link {link!r} is not a <link> of the robot")
-        if parent is None or child is None:  # pragma: no cover - caught just above
-            raise URDFError(f"{where}: parent and child links expected")
-        if child in children:
-            raise URDFError(f"{where}: link {child!r} has several parent joints")
-        children.add(child)
-        axis_el = el.find("axis")
-        axis = _floats(axis_el.get("xyz") if axis_el is not None else None, 3, f"{where} axis",
-                       (1, 0, 0))
-        norm = float(np.linalg.norm(axis))
-        if kind != "fixed" and norm < 1e-12:
-            raise URDFError(f"{where}: axis expected non-zero, got {axis}")
-        axis = axis / norm if norm > 0 else np.array([1.0, 0, 0])
-        lower, upper, velocity, effort = -np.inf, np.inf, np.inf, np.inf
-        lim = el.find("limit")
-        if lim is not None:
-            velocity = _float(lim, "velocity", f"{where} limit", np.inf)
-            effort = _float(lim, "effort", f"{where} limit", np.inf)
-            if kind in ("revolute", "prismatic"):
-                lower = _float(lim, "lower", f"{where} limit", 0.0)
-                upper = _float(lim, "upper", f"{where} limit", 0.0)
-                if lower > upper:
-                    raise URDFError(f"{where}: limit lower {lower} > upper {upper}")
-                if lower == upper == 0.0 and lim.get("lower") is None \
-                        and lim.get("upper") is None:
-                    lower, upper = -np.inf, np.inf
-        velocity = velocity if velocity > 0 else np.inf
-        effort = effort if effort > 0 else np.inf
-        dyn = el.find("dynamics")
-        damping = _float(dyn, "damping", f"{where} dynamics", 0.0) if dyn is not None else 0.0
-        friction = _float(dyn, "friction", f"{where} dynamics", 0.0) if dyn is not None \
-            else 0.0
-        mim = el.find("mimic")
-        mimic = None
-        if mim is not None:
-            mimic = (mim.get("joint") or "", _float(mim, "multiplier", f"{where} mimic", 1.0),
-                     _float(mim, "offset", f"{where} mimic", 0.0))
-        joints.append(URDFJoint(name, kind, parent, child,
-                                _origin(el.find("origin"), where, snap_angles), axis, lower,
-                                upper, velocity, effort, damping, friction, mimic))
-    names = [j.name for j in joints]
-    if len(set(names)) != len(names) or "" in names:
-        raise URDFError(f"load_urdf: joint names must be unique and non-empty, got {names}")
+    return links
+
+
+def _parent_child(el: ET.Element) -> tuple[str | None, str | None]:
+    parent_el, child_el = el.find("parent"), el.find("child")
+    return (parent_el.get("link") if parent_el is not None else None,
+            child_el.get("link") if child_el is not None else None)
+
+
+def _joint_axis(el: ET.Element, kind: str, where: str) -> np.ndarray:
+    axis_el = el.find("axis")
+    axis = _floats(axis_el.get("xyz") if axis_el is not None else None, 3, f"{where} axis",
+                   (1, 0, 0))
+    norm = float(np.linalg.norm(axis))
+    if kind != "fixed" and norm < 1e-12:
+        raise URDFError(f"{where}: axis expected non-zero, got {axis}")
+    return axis / norm if norm > 0 else np.array([1.0, 0, 0])
+
+
+def _joint_limits(el: ET.Element, kind: str, where: str) -> tuple[float, float, float, float]:
+    """(lower, upper, velocity, effort); absent or non-positive velocity/effort: inf."""
+    lower, upper, velocity, effort = -np.inf, np.inf, np.inf, np.inf
+    lim = el.find("limit")
+    if lim is not None:
+        velocity = _float(lim, "velocity", f"{where} limit", np.inf)
+        effort = _float(lim, "effort", f"{where} limit", np.inf)
+        if kind in ("revolute", "prismatic"):
+            lower = _float(lim, "lower", f"{where} limit", 0.0)
+            upper = _float(lim, "upper", f"{where} limit", 0.0)
+            if lower > upper:
+                raise URDFError(f"{where}: limit lower {lower} > upper {upper}")
+            if lower == upper == 0.0 and lim.get("lower") is None \
+                    and lim.get("upper") is None:
+                lower, upper = -np.inf, np.inf
+    return (lower, upper, velocity if velocity > 0 else np.inf,
+            effort if effort > 0 else np.inf)
+
+
+def _parse_joint(el: ET.Element, links: Mapping[str, Any], children: set[str],
+                 snap: bool) -> URDFJoint:
+    name = el.get("name") or ""
+    kind = el.get("type") or ""
+    where = f"joint {name!r}"
+    if kind in ("floating", "planar"):
+        raise URDFError(f"{where}: type {kind!r} is not supported (expected one of "
+                        f"{list(SUPPORTED)}); build a floating base with models.floating")
+    if kind not in SUPPORTED:
+        raise URDFError(f"{where}: unknown type {kind!r}; expected one of {list(SUPPORTED)}")
+    parent, child = _parent_child(el)
+    for role, link in (("parent", parent), ("child", child)):
+        if link not in links:
+            raise URDFError(f"{where}: {role} link {link!r} is not a <link> of the robot")
+    if parent is None or child is None:  # pragma: no cover - caught just above
+        raise URDFError(f"{where}: parent and child links expected")
+    if child in children:
+        raise URDFError(f"{where}: link {child!r} has several parent joints")
+    children.add(child)
+    lower, upper, velocity, effort = _joint_limits(el, kind, where)
+    dyn = el.find("dynamics")
+    damping = _float(dyn, "damping", f"{where} dynamics", 0.0) if dyn is not None else 0.0
+    friction = _float(dyn, "friction", f"{where} dynamics", 0.0) if dyn is not None else 0.0
+    mim = el.find("mimic")
+    mimic = None
+    if mim is not None:
+        mimic = (mim.get("joint") or "", _float(mim, "multiplier", f"{where} mimic", 1.0),
+                 _float(mim, "offset", f"{where} mimic", 0.0))
+    return URDFJoint(name, kind, parent, child, _origin(el.find("origin"), where, snap),
+                     _joint_axis(el, kind, where), lower, upper, velocity, effort, damping,
+                     friction, mimic)
+
+
+def _drop_floating_root(floating: list[tuple[str, str | None, str | None]],
+                        links: dict[str, URDFInertial | None], joints: list[URDFJoint],
+                        children: set[str]) -> None:
+    """Remove the massless "world" link of the one accepted floating joint (in place)."""
     if len(floating) > 1:
         raise URDFError(f"load_urdf: expected at most one floating joint, got "
                         f"{[f[0] for f in floating]}")
-    if floating:
-        fname, world, base = floating[0]
-        used = {j.parent for j in joints} | {j.child for j in joints}
-        if world not in links or base not in links or world in used or world in children \
-                or (links[world] is not None and links[world].mass > 0):  # type: ignore[union-attr]
-            raise URDFError(f"joint {fname!r}: a floating joint is accepted only from a "
-                            f"massless root link used by no other joint, got {world!r} -> "
-                            f"{base!r}")
-        del links[world]
+    if not floating:
+        return
+    fname, world, base = floating[0]
+    used = {j.parent for j in joints} | {j.child for j in joints}
+    world_link = links.get(world) if world is not None else None
+    if world not in links or base not in links or world in used or world in children \
+            or (world_link is not None and world_link.mass > 0):
+        raise URDFError(f"joint {fname!r}: a floating joint is accepted only from a "
+                        f"massless root link used by no other joint, got {world!r} -> "
+                        f"{base!r}")
+    del links[world]  # type: ignore[arg-type]
+
+
+def parse_urdf(path_or_xml: Any, snap_angles: bool = False,
+               floating_root: bool = False) -> URDFRobot:
+    """Parse a URDF file path or XML string into a :class:`URDFRobot` (no dynamics built).
+    ``snap_angles``: read rpy angles within ``SNAP_ANGLE`` of a multiple of π/2 as exact.
+    ``floating_root``: accept one ``floating`` joint from a massless root link (a "world"
+    dummy) and drop both, so that its child becomes the root (for :mod:`models.floating`)."""
+    root = _read_root(path_or_xml)
+    links = _parse_links(root, snap_angles)
+    joints: list[URDFJoint] = []
+    children: set[str] = set()
+    floating: list[tuple[str, str | None, str | None]] = []
+    for el in root.findall("joint"):
+        if el.get("type") == "floating" and floating_root:
+            floating.append((el.get("name") or "", *_parent_child(el)))
+            continue
+        joints.append(_parse_joint(el, links, children, snap_angles))
+    names = [j.name for j in joints]
+    if len(set(names)) != len(names) or "" in names:
+        raise URDFError(f"load_urdf: joint names must be unique and non-empty, got {names}")
+    _drop_floating_root(floating, links, joints, children)
     roots = [nm for nm in links if nm not in children]
     if len(roots) != 1:
         raise URDFError(f"load_urdf: expected exactly one root link (a link that is no joint's "

@@ -40,21 +40,37 @@ geometry written independently of it.
 Reference: P. F. Muir and C. P. Neuman, "Kinematic Modeling of Wheeled Mobile Robots",
 CMU-RI-TR-86-12, 1986 (Mustafa 2015); K. M. Lynch and F. C. Park, "Modern Robotics", CUP 2017,
 ch. 13 (wheeled mobile robots, Eq. 13.10 for Swedish/mecanum wheels).
+
+Code layout: the car-like models live here; the rolling constraints in ``models.rolling``, the
+omnidirectional bases in ``models.omni``, the published parameters in
+``models.vehicle_params``; every public name is re-exported here.
 """
 
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from models._checks import column, is_symbolic, time_major, to_output
 from models.errors import DimensionError, InvalidInputError
 from models.model import Model
+from models.omni import OmniWheel, mecanum_robot, omni_robot, three_wheel_omni, wheel_jacobian
+from models.rolling import (
+    _POSE_UNITS,
+    RollingConstraints,
+    _build_rolling,
+    _offset,
+    _planar,
+    _Wheel,
+    check_rolling,
+    contact_jacobian,
+    rolling_constraints,
+    rolling_residual,
+)
+from models.vehicle_params import MECANUM_YOUBOT, TURTLEBOT3_BURGER
 
 __all__ = [
     "MECANUM_YOUBOT",
@@ -76,196 +92,6 @@ __all__ = [
     "unicycle",
     "wheel_jacobian",
 ]
-
-TURTLEBOT3_BURGER: dict[str, float] = {
-    "wheel_radius": 0.033,
-    "track": 0.160,
-    "v_max": 0.22,
-    "omega_max": 2.84,
-    "mass": 1.0,
-}
-"""ROBOTIS TurtleBot3 Burger (ROBOTIS e-Manual, TurtleBot3 specifications; the same wheel
-radius 0.033 m and wheel separation 0.160 m are in ROBOTIS' turtlebot3 ROS packages):
-wheel radius (m), track = wheel separation (m), maximum linear speed (m/s), maximum angular
-speed (rad/s), mass (kg)."""
-
-MECANUM_YOUBOT: dict[str, float] = {"wheel_radius": 0.0475, "half_length": 0.235,
-                                    "half_width": 0.15}
-"""KUKA youBot mobile base with four mecanum wheels, as used in Lynch & Park, "Modern
-Robotics" (2017), §13.2 and its capstone project: wheel radius r (m), half the front-back
-wheel distance l (m), half the side-side wheel distance w (m)."""
-
-
-# ====================================================================== rolling constraints
-@dataclass(frozen=True)
-class RollingConstraints:
-    """The rolling-without-slipping constraints J_c(q) q̇ = 0 of a wheeled model.
-
-    Attributes:
-        coord_names: names of the generalised coordinates q (configuration, then the spin
-            angles of the wheels whose spin rate is known).
-        row_names: one name per constraint row (``"<wheel>.roll"``, ``"<wheel>.slip"``).
-        config: Function ``(x, u, p) -> q_config`` (the configuration part of q).
-        jacobian: Function ``(x, u, p) -> J_c`` of shape (rows, nq).
-        qdot: Function ``(x, u, p) -> q̇`` (nq): configuration rates from the model's
-            velocities, wheel spin rates from the controls or states.
-        n_config: number of configuration coordinates (the first entries of q).
-    """
-
-    coord_names: tuple[str, ...]
-    row_names: tuple[str, ...]
-    config: ca.Function
-    jacobian: ca.Function
-    qdot: ca.Function
-    n_config: int
-
-
-@dataclass(frozen=True)
-class _Wheel:
-    name: str
-    center: Callable[[Any], Any]     # q_config (SX) -> (2,) wheel centre in W
-    heading: Callable[[Any], Any]    # q_config (SX) -> rolling-direction angle in W
-    radius: Any                      # SX or float, m
-    spin: Any = None                 # SX expression of the spin rate (rad/s) or None (passive)
-    gamma: float | None = None       # roller angle (rad) for a Swedish wheel
-
-
-def _build_rolling(cfg: Any, cfg_names: Sequence[str], cfg_rate: Any, wheels: Sequence[_Wheel],
-                   x: Any, u: Any, p: Any) -> RollingConstraints:
-    """Assemble J_c from wheel-centre geometry by differentiation (see module docstring)."""
-    nc = len(cfg_names)
-    qs = ca.SX.sym("q", nc)
-    spinning = [w for w in wheels if w.spin is not None]
-    nq = nc + len(spinning)
-    rows: list[Any] = []
-    names: list[str] = []
-    k = 0
-    for w in wheels:
-        jc = ca.jacobian(w.center(qs), qs)  # (2, nc)
-        h = w.heading(qs)
-        d = ca.horzcat(ca.cos(h), ca.sin(h))
-        n = ca.horzcat(-ca.sin(h), ca.cos(h))
-        spin_col = ca.SX.zeros(1, nq - nc)
-        if w.spin is not None:
-            spin_col[0, k] = -w.radius * (1.0 if w.gamma is None else np.cos(w.gamma))
-            k += 1
-        if w.gamma is not None:
-            a = ca.horzcat(ca.cos(h + w.gamma), ca.sin(h + w.gamma))
-            rows.append(ca.horzcat(a @ jc, spin_col))
-            names.append(f"{w.name}.roll")
-            continue
-        if w.spin is not None:
-            rows.append(ca.horzcat(d @ jc, spin_col))
-            names.append(f"{w.name}.roll")
-        rows.append(ca.horzcat(n @ jc, ca.SX.zeros(1, nq - nc)))
-        names.append(f"{w.name}.slip")
-    jac = ca.substitute(ca.vertcat(*rows), qs, cfg)
-    spins = [w.spin for w in spinning]
-    qdot = ca.vertcat(cfg_rate, *spins)
-    coord_names = tuple(cfg_names) + tuple(f"phi_{w.name}" for w in spinning)
-    return RollingConstraints(
-        coord_names=coord_names,
-        row_names=tuple(names),
-        config=ca.Function("rolling_config", [x, u, p], [cfg], ["x", "u", "p"], ["q"]),
-        jacobian=ca.Function("rolling_jacobian", [x, u, p], [jac], ["x", "u", "p"], ["J_c"]),
-        qdot=ca.Function("rolling_qdot", [x, u, p], [qdot], ["x", "u", "p"], ["qdot"]),
-        n_config=nc,
-    )
-
-
-def rolling_constraints(model: Model) -> RollingConstraints:
-    """The ``RollingConstraints`` of a wheeled model built by this module."""
-    rc = model.meta.get("rolling") if isinstance(model, Model) else None
-    if not isinstance(rc, RollingConstraints):
-        raise InvalidInputError(
-            f"expected a wheeled Model from models.wheeled (meta['rolling']), got "
-            f"{getattr(model, 'name', type(model).__name__)!r}")
-    return rc
-
-
-def contact_jacobian(model: Model, x: Any, u: Any, p: Any = None) -> Any:
-    """Contact Jacobian J_c(q) (rows, nq) at state x (nx) and control u (nu)."""
-    rc = rolling_constraints(model)
-    sym = is_symbolic(x, u, p)
-    out = rc.jacobian(column(x, model.nx, "x"), column(u, model.nu, "u"), model.params(p))
-    return out if sym else np.array(ca.DM(out).full())
-
-
-def rolling_residual(model: Model, x: Any, u: Any, p: Any = None) -> Any:
-    """J_c(q) q̇ (rows,) in m/s: the contact-point velocities that should vanish."""
-    rc = rolling_constraints(model)
-    xc, uc, pc = column(x, model.nx, "x"), column(u, model.nu, "u"), model.params(p)
-    return to_output(rc.jacobian(xc, uc, pc) @ rc.qdot(xc, uc, pc), is_symbolic(x, u, p))
-
-
-def check_rolling(model: Model, states: Any, controls: Any, *, p: Any = None,
-                  t: Any = None) -> float:
-    """Worst rolling-constraint violation max_k ||J_c(q_k) q̇_k||_∞ (m/s) along a trajectory.
-
-    Args:
-        model: a wheeled model of this module.
-        states: (K, nx) time-major states.
-        controls: (K, nu) controls at the same times, or (K-1, nu) held on each interval
-            (then each interval is checked at both of its ends with its control).
-        p: parameters (default: nominal).
-        t: optional times (K,) s. If given, the configuration rates are taken from the
-            trajectory itself (second-order finite differences of q_config), so a trajectory
-            from any source (a plant model, logged data) is checked against the wheel
-            geometry; otherwise they come from the model's velocities. With ``t`` the
-            controls must have K rows.
-    """
-    rc = rolling_constraints(model)
-    xs = time_major(states, model.nx, "states")
-    us = time_major(controls, model.nu, "controls")
-    k = xs.shape[0]
-    pv = model.params(p)
-    if t is not None:
-        tg = np.asarray(t, dtype=float).reshape(-1)
-        if tg.shape != (k,) or k < 3 or not np.all(np.diff(tg) > 0):
-            raise DimensionError(f"t: expected {k} >= 3 increasing times, got shape {tg.shape}")
-        if us.shape[0] != k:
-            raise DimensionError(f"controls: expected {k} rows with t given, got {us.shape[0]}")
-        cfg = np.array(rc.config.map(k)(xs.T, us.T, pv).full()).T
-        rates = np.gradient(cfg, tg, axis=0, edge_order=2)
-        qd = np.array(rc.qdot.map(k)(xs.T, us.T, pv).full()).T
-        qd[:, :rc.n_config] = rates
-        jacs = np.array(rc.jacobian.map(k)(xs.T, us.T, pv).full())
-        m = len(rc.row_names)
-        res = np.einsum("rkq,kq->kr", jacs.reshape(m, k, -1), qd)
-        return float(np.max(np.abs(res))) if res.size else 0.0
-    if us.shape[0] == k:
-        pairs = [(xs, us)]
-    elif us.shape[0] == k - 1:
-        pairs = [(xs[:-1], us), (xs[1:], us)]
-    else:
-        raise DimensionError(f"controls: expected {k} or {k - 1} rows, got {us.shape[0]}")
-    res_map = _residual_function(rc, model)
-    worst = 0.0
-    for xa, ua in pairs:
-        res = np.array(res_map.map(xa.shape[0])(xa.T, ua.T, pv).full())
-        if res.size:
-            worst = max(worst, float(np.max(np.abs(res))))
-    return worst
-
-
-def _residual_function(rc: RollingConstraints, model: Model) -> ca.Function:
-    x, u, p = model.symbols()
-    return ca.Function("rolling_residual", [x, u, p], [rc.jacobian(x, u, p) @ rc.qdot(x, u, p)])
-
-
-# ====================================================================== helpers
-def _planar(x: Any) -> tuple[Any, Any, Any]:
-    return x[0], x[1], x[2]
-
-
-def _offset(q: Any, bx: Any, by: Any, heading_index: int = 2) -> Any:
-    """World position of the body point (bx, by) of the body whose pose is q[0:2], q[h]."""
-    th = q[heading_index]
-    return ca.vertcat(q[0] + ca.cos(th) * bx - ca.sin(th) * by,
-                      q[1] + ca.sin(th) * bx + ca.cos(th) * by)
-
-
-_POSE_UNITS = ("m", "m", "rad")
 
 
 # ====================================================================== unicycle
@@ -526,121 +352,3 @@ def steady_turn(wheelbase: float, trailer_lengths: Sequence[float] | np.ndarray,
         radii.append(float(np.sqrt(radii[-1] ** 2 - li**2)))
         betas.append(np.sign(steering) * float(np.arctan(li / radii[-1])))
     return np.array(radii), np.array(betas)
-
-
-# ====================================================================== omnidirectional
-@dataclass(frozen=True)
-class OmniWheel:
-    """A Swedish (omni or mecanum) wheel of an omnidirectional base.
-
-    Attributes:
-        x, y: wheel-centre position in the body frame, m.
-        drive_angle: direction in which the wheel rolls when it spins, from body x, rad.
-        roller_angle: angle γ of the roller axis (at the contact) from the rolling direction,
-            rad: 0 for an omni-wheel (rollers across the axle), ±π/4 for mecanum wheels.
-        radius: wheel radius, m.
-    """
-
-    x: float
-    y: float
-    drive_angle: float
-    roller_angle: float
-    radius: float
-
-
-def wheel_jacobian(wheels: Sequence[OmniWheel] | Model) -> np.ndarray:
-    """Wheel Jacobian J (n, 3): wheel speeds [rad/s] = J (v_x, v_y, ω) body twist.
-
-    Row i: (1 / (r_i cos γ_i)) a_iᵀ [[1, 0, -y_i], [0, 1, x_i]], with a_i the roller-axis
-    direction at angle β_i + γ_i: the wheel-centre velocity along a_i must be produced by
-    the wheel's spin (Muir & Neuman 1986; Lynch & Park 2017, Eq. 13.10).
-    """
-    if isinstance(wheels, Model):
-        jac = wheels.meta.get("wheel_jacobian")
-        if jac is None:
-            raise InvalidInputError(f"{wheels.name}: not an omnidirectional model of this module")
-        return np.array(jac)
-    rows = []
-    for w in wheels:
-        if abs(np.cos(w.roller_angle)) < 1e-9:
-            raise InvalidInputError(f"roller_angle: ±90° rollers cannot drive, got {w}")
-        a = np.array([np.cos(w.drive_angle + w.roller_angle),
-                      np.sin(w.drive_angle + w.roller_angle)])
-        rows.append(a @ np.array([[1.0, 0.0, -w.y], [0.0, 1.0, w.x]])
-                    / (w.radius * np.cos(w.roller_angle)))
-    return np.array(rows)
-
-
-def omni_robot(wheels: Sequence[OmniWheel], *, name: str = "omni",
-               wheel_speed_max: float = 20.0) -> Model:
-    """Omnidirectional base driven by Swedish wheels, from its wheel Jacobian.
-
-    x = (X, Y, θ) [m, m, rad]; u = wheel speeds (n,) [rad/s]. The body twist is the least-
-    squares one, (v_x, v_y, ω) = J⁺ u (J⁺ the pseudo-inverse of ``wheel_jacobian``); it is
-    exact when u lies in the range of J, otherwise the wheels slip and ``check_rolling``
-    reports by how much. World rates: (Ẋ, Ẏ) = R(θ) (v_x, v_y), θ̇ = ω. No parameters
-    (the geometry is fixed at construction). meta["wheel_jacobian"] holds J.
-    """
-    wheels = list(wheels)
-    jac = wheel_jacobian(wheels)
-    if np.linalg.matrix_rank(jac) < 3:
-        raise InvalidInputError(f"{name}: the wheel Jacobian has rank "
-                                f"{np.linalg.matrix_rank(jac)} < 3; the base is not holonomic")
-    pinv = np.linalg.pinv(jac)
-    n = len(wheels)
-    x = ca.SX.sym("x", 3)
-    u = ca.SX.sym("u", n)
-    p = ca.SX.sym("p", 0)
-    twist = ca.DM(pinv) @ u
-    th = x[2]
-    xdot = ca.vertcat(ca.cos(th) * twist[0] - ca.sin(th) * twist[1],
-                      ca.sin(th) * twist[0] + ca.cos(th) * twist[1], twist[2])
-    def centre(q: Any, w: OmniWheel) -> Any:
-        return _offset(q, w.x, w.y)
-
-    def head(q: Any, w: OmniWheel) -> Any:
-        return q[2] + w.drive_angle
-
-    rolling = [_Wheel(f"w{i}", functools.partial(centre, w=w), functools.partial(head, w=w),
-                      w.radius, spin=u[i], gamma=w.roller_angle) for i, w in enumerate(wheels)]
-    rc = _build_rolling(x, ("X", "Y", "theta"), xdot, rolling, x, u, p)
-    return Model.from_expressions(
-        name, x, u, xdot, p, state_names=["X", "Y", "theta"],
-        control_names=[f"omega_{i}" for i in range(n)], state_units=_POSE_UNITS,
-        control_units=["rad/s"] * n, u_lb=[-wheel_speed_max] * n, u_ub=[wheel_speed_max] * n,
-        meta={"xy": (0, 1), "heading": 2, "rolling": rc, "wheel_jacobian": jac,
-              "wheels": tuple(wheels)})
-
-
-def mecanum_robot(*, wheel_radius: float = MECANUM_YOUBOT["wheel_radius"],
-                  half_length: float = MECANUM_YOUBOT["half_length"],
-                  half_width: float = MECANUM_YOUBOT["half_width"],
-                  wheel_speed_max: float = 20.0) -> Model:
-    """Four mecanum wheels (45° rollers) at (±l, ±w), rolling along body x.
-
-    Wheel order: front-left, front-right, rear-left, rear-right; roller angles -45°, +45°,
-    +45°, -45° (the usual "X" roller pattern seen from above), so that
-    u = (1/r) [v_x - v_y - (l+w) ω, v_x + v_y + (l+w) ω, v_x + v_y - (l+w) ω,
-    v_x - v_y + (l+w) ω]. Defaults: KUKA youBot (``MECANUM_YOUBOT``); the speed bound is
-    illustrative.
-    """
-    q = np.pi / 4
-    geo = [(half_length, half_width, -q), (half_length, -half_width, q),
-           (-half_length, half_width, q), (-half_length, -half_width, -q)]
-    wheels = [OmniWheel(xw, yw, 0.0, g, wheel_radius) for xw, yw, g in geo]
-    return omni_robot(wheels, name="mecanum", wheel_speed_max=wheel_speed_max)
-
-
-def three_wheel_omni(*, wheel_radius: float = 0.05, base_radius: float = 0.2,
-                     wheel_speed_max: float = 20.0) -> Model:
-    """Three omni-wheels (γ = 0) at 120° on a circle of ``base_radius``, rolling tangentially.
-
-    Wheel i sits at angle π/2 + 2π i / 3 from body x (wheel 0 on the +y axis) and rolls
-    perpendicular to its radius, counter-clockwise about the centre. Illustrative dimensions.
-    """
-    wheels = []
-    for i in range(3):
-        ang = np.pi / 2 + 2 * np.pi * i / 3
-        wheels.append(OmniWheel(base_radius * np.cos(ang), base_radius * np.sin(ang),
-                                ang + np.pi / 2, 0.0, wheel_radius))
-    return omni_robot(wheels, name="omni3", wheel_speed_max=wheel_speed_max)

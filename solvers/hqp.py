@@ -166,6 +166,39 @@ class Level:
         return float(np.sqrt(r))
 
 
+def _within(rows: np.ndarray, lower: np.ndarray, upper: np.ndarray, x: np.ndarray,
+            tiny: float) -> bool:
+    """lower - tiny <= rows x <= upper + tiny for every row (True when there are none)."""
+    if not rows.shape[0]:
+        return True
+    val = rows @ x
+    return bool((val >= lower - tiny).all() and (val <= upper + tiny).all())
+
+
+def _residuals(levels: Sequence[Level], x: np.ndarray
+               ) -> tuple[list[np.ndarray], list[np.ndarray], list[float]]:
+    """Per level: equality residuals A x - b, inequality violations, weighted residual norm."""
+    eq, viol, res = [], [], []
+    for lev in levels:
+        e = lev.A @ x - lev.b if lev.A is not None else np.zeros(0)
+        if lev.C is not None:
+            cx = lev.C @ x
+            v = cx - np.clip(cx, lev.l, lev.u)
+        else:
+            v = np.zeros(0)
+        s2 = 0.0
+        if e.size:
+            we = lev.weight * e
+            s2 += float(we @ we)
+        if v.size:
+            wv = lev.c_weight * v
+            s2 += float(wv @ wv)
+        eq.append(e)
+        viol.append(v)
+        res.append(float(np.sqrt(s2)))
+    return eq, viol, res
+
+
 @dataclass(frozen=True)
 class HQPResult:
     """Solution of a hierarchical problem.
@@ -274,6 +307,16 @@ class HQP:
             self._qps[key] = qp
         return qp
 
+    def _check_levels(self, levels: Sequence[Level]) -> None:
+        if len(levels) == 0:
+            raise InvalidInputError("levels: expected at least one level, got none")
+        for k, lev in enumerate(levels):
+            if not isinstance(lev, Level):
+                raise InvalidInputError(f"levels[{k}]: expected a Level, got {type(lev)}")
+            if lev.n != self.n:
+                raise DimensionError(f"levels[{k}] ({lev.name!r}): expected {self.n} columns, "
+                                     f"got {lev.n}")
+
     def solve(self, levels: Sequence[Level], x0: Any = None,
               damping: float | None = None) -> HQPResult:
         """Solve the stack; level 0 of ``levels`` has the highest priority.
@@ -290,14 +333,7 @@ class HQP:
         """
         t_start = time.perf_counter()
         n = self.n
-        if len(levels) == 0:
-            raise InvalidInputError("levels: expected at least one level, got none")
-        for k, lev in enumerate(levels):
-            if not isinstance(lev, Level):
-                raise InvalidInputError(f"levels[{k}]: expected a Level, got {type(lev)}")
-            if lev.n != n:
-                raise DimensionError(f"levels[{k}] ({lev.name!r}): expected {n} columns, "
-                                     f"got {lev.n}")
+        self._check_levels(levels)
         x = np.zeros(n) if x0 is None else vector(x0, n, "x0", 0.0, allow_inf=False)
         lam = self.damping if damping is None else float(damping)
         if not (np.isfinite(lam) and lam >= 0):
@@ -331,14 +367,8 @@ class HQP:
                     dx = None
                 # is the unconstrained step feasible for the frozen and this level's rows?
                 xt = x if dx is None else x + dx
-                ok = True
-                if F.shape[0]:
-                    fx = F @ xt
-                    ok = bool((fx >= Fl - tiny).all() and (fx <= Fu + tiny).all())
-                if ok and C is not None:
-                    cx = C @ xt
-                    ok = bool((cx >= lev.l - tiny).all() and (cx <= lev.u + tiny).all())
-                if ok:
+                if _within(F, Fl, Fu, xt, tiny) and (C is None
+                                                     or _within(C, lev.l, lev.u, xt, tiny)):
                     info["method"] = "lstsq"
                     x = xt
                 else:
@@ -366,24 +396,7 @@ class HQP:
                 Fu = np.concatenate([Fu, np.maximum(lev.u, cxn) + tiny])
             ranks.append(r)
             stats.append(info)
-        eq, viol, res = [], [], []
-        for lev in levels:
-            e = lev.A @ x - lev.b if lev.A is not None else np.zeros(0)
-            if lev.C is not None:
-                cx = lev.C @ x
-                v = cx - np.clip(cx, lev.l, lev.u)
-            else:
-                v = np.zeros(0)
-            s2 = 0.0
-            if e.size:
-                we = lev.weight * e
-                s2 += float(we @ we)
-            if v.size:
-                wv = lev.c_weight * v
-                s2 += float(wv @ wv)
-            eq.append(e)
-            viol.append(v)
-            res.append(float(np.sqrt(s2)))
+        eq, viol, res = _residuals(levels, x)
         sat = [rv <= self.feas_tol for rv in res]
         return HQPResult(x=x, residuals=res, eq_residuals=eq, violations=viol, satisfied=sat,
                          ranks=ranks, stats=stats, solve_time=time.perf_counter() - t_start)
