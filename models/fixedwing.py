@@ -50,6 +50,7 @@ from models import spatial
 from models.errors import InvalidInputError
 from models.model import Model
 from solvers.errors import SolverError
+from solvers.nlp import NLPSolver
 
 STATE_NAMES = ("north", "east", "down", "u", "v", "w", "phi", "theta", "psi", "p", "q", "r")
 STATE_UNITS = ("m", "m", "m", "m/s", "m/s", "m/s", "rad", "rad", "rad", "rad/s", "rad/s",
@@ -296,13 +297,16 @@ def trim(model: Model, airspeed: float, flight_path_angle: float = 0.0,
     radius R [m] (inf: straight; > 0 turns right, < 0 left), in still air.
 
     As in Beard & McLain ch. 5: minimise ||ẋ - ẋ*||² over the state and inputs (IPOPT via
-    ``casadi.nlpsol``) with ẋ* = (-, -, -V_a sin γ, 0, 0, 0, 0, 0, V_a cos γ / R, 0, 0, 0)
+    ``solvers.nlp.NLPSolver``) with ẋ* = (-, -, -V_a sin γ, 0, 0, 0, 0, 0, V_a cos γ / R, 0, 0, 0)
     (north and east rates free) at ψ = 0, position 0, subject to |V_a^b| = V_a and zero
     sideslip (v = 0: the coordinated turn), inputs within the model's bounds; the result is
     then polished with
     ``casadi.rootfinder`` (Newton) on the square system. Wind and gust parameters are set
-    to zero. Raises ``SolverError`` (with IPOPT's status and statistics) if the residual
-    ||ẋ - ẋ*|| stays above 1e-9 or the inputs leave their bounds.
+    to zero. Raises ``SolverError`` if the residual ||ẋ - ẋ*|| stays above 1e-9 (status
+    ``"trim_not_found"``, whatever IPOPT reported: a zero-residual trim is what succeeds, a
+    converged least-squares minimum above zero is a failure) or the inputs leave their bounds
+    (``"trim_inputs_out_of_bounds"``); IPOPT's own status is in the message, its statistics
+    in ``stats["ipopt"]``.
     """
     va, gamma, radius = float(airspeed), float(flight_path_angle), float(turn_radius)
     if not (np.isfinite(va) and va > 0):
@@ -329,13 +333,12 @@ def trim(model: Model, airspeed: float, flight_path_angle: float = 0.0,
     lbz = [0.0, -va, -1.4, -1.4, -10, -10, -10, *model.u_lb]
     ubz = [2 * va, va, 1.4, 1.4, 10, 10, 10, *model.u_ub]
     nlp = {"x": z, "f": ca.sumsqr(res[2:]), "g": speed}
-    solver = ca.nlpsol("trim", "ipopt", nlp, {
-        "ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12,
-        "ipopt.sb": "yes", "ipopt.max_iter": 500})
-    sol = solver(x0=z0, lbx=lbz, ubx=ubz, lbg=0, ubg=0)
-    stats = {"ipopt": dict(solver.stats())}
-    status = str(stats["ipopt"].get("return_status", ""))
-    zsol = np.array(sol["x"].full()).reshape(-1)
+    solver = NLPSolver(nlp, "ipopt", lbg=[0.0], ubg=[0.0], tol=1e-12, max_iter=500,
+                       name="trim")
+    sol = solver.solve(z0, lbx=lbz, ubx=ubz, best_iterate=True)  # judged by the residual
+    stats: dict[str, Any] = {"ipopt": sol.stats}
+    status = sol.status
+    zsol = sol.x
     # Newton polish on the square system (10 residuals + the airspeed constraint)
     root = ca.rootfinder("trim_polish", "newton",
                          ca.Function("g", [z], [ca.vertcat(res[2:], speed)]),
@@ -353,12 +356,14 @@ def trim(model: Model, airspeed: float, flight_path_angle: float = 0.0,
     residual = float(np.linalg.norm(xdot - xstar))
     if not residual <= 1e-9:
         raise SolverError(f"fixed-wing trim: residual ||xdot - xdot*|| = {residual:.3e} above "
-                          "1e-9 after IPOPT and the Newton polish", status=status,
-                          stats=stats["ipopt"], hint="the requested trim may be infeasible "
-                          "within the input bounds (too slow, too steep or too tight a turn)")
+                          f"1e-9 after IPOPT ({status}) and the Newton polish",
+                          status="trim_not_found", stats=stats, hint="the requested trim may be "
+                          "infeasible within the input bounds (too slow, too steep or too "
+                          "tight a turn)")
     if np.any(us < model.u_lb - 1e-9) or np.any(us > model.u_ub + 1e-9):
         raise SolverError(f"fixed-wing trim: trim inputs {us} outside the bounds "
-                          f"[{model.u_lb}, {model.u_ub}]", status=status, stats=stats["ipopt"])
+                          f"[{model.u_lb}, {model.u_ub}] (IPOPT: {status})",
+                          status="trim_inputs_out_of_bounds", stats=stats)
     alpha = float(np.arctan2(xs[5], xs[3]))
     beta = float(np.arcsin(xs[4] / np.linalg.norm(xs[3:6])))
     return TrimResult(x=xs, u=us, xdot_star=xstar, residual=residual, airspeed=va,

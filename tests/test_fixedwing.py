@@ -211,3 +211,13 @@ def test_elevator_doublet_response_returns_to_trim(model, level):
     np.testing.assert_allclose(sim.x[:, [4, 6, 8, 9, 11]], 0.0, atol=1e-8)
     # a stable aircraft returns to its trim (up to an altitude offset)
     np.testing.assert_allclose(sim.x[-1, 3:12], level.x[3:12], atol=1e-3)
+
+
+def test_failed_trim_reports_a_failure_status_not_ipopt_success(model):
+    # 5 m/s is far below the Aerosonde's stall speed: IPOPT may converge to a least-squares
+    # minimum with a non-zero residual; that is a failed trim, never "Solve_Succeeded"
+    with pytest.raises(SolverError) as info:
+        fw.trim(model, 5.0)
+    assert info.value.status == "trim_not_found"
+    assert "Solve_Succeeded" not in info.value.status
+    assert "ipopt" in info.value.stats and info.value.stats["ipopt"]
