@@ -38,7 +38,6 @@ through compiled Functions bound to buffers, ``batch`` maps over (K, ·) arrays.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -54,6 +53,7 @@ from models.errors import DimensionError, InvalidInputError, NonFiniteError, Unk
 from models.model import Model
 from models.tree import KinematicTree
 from solvers.buffers import BatchFunction, FastFunction
+from solvers.names import casadi_identifier
 
 __all__ = ["FloatingBase", "load_floating"]
 
@@ -88,7 +88,7 @@ class FloatingBase:
                                     " must be the identity (the base pose is in q)")
         self.tree = tree
         self.name = name or f"{tree.name}_floating"
-        self._fname = re.sub(r"\W", "_", self.name)
+        self._fname = casadi_identifier(self.name, "fb")
         self.n = tree.n
         self.nq, self.nu = tree.n + 7, tree.n + 6
         self.joint_names = tree.joint_names
@@ -305,7 +305,7 @@ class FloatingBase:
         else:
             raise UnknownNameError(f"{self.name}: unknown function {key!r}")
         outs = [ca.densify(o) for o in ca.cse(outs)]
-        label = re.sub(r"\W", "_", key)
+        label = casadi_identifier(key)
         return ca.Function(f"{self._fname}_{label}", [s for _, s in ins], outs,
                            [nm for nm, _ in ins], onames)
 
