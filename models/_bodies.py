@@ -9,9 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from models._checks import numeric_matrix, numeric_vector
+from models._checks import finite_scalar, numeric_matrix, numeric_vector
 from models.errors import DimensionError, InvalidInputError, NonFiniteError
 from models.friction import JointFriction
+from solvers.checks import vector
 
 _JOINT_KINDS = {"R": "R", "revolute": "R", "P": "P", "prismatic": "P", "F": "F",
                 "fixed": "F"}
@@ -135,8 +136,8 @@ class Body:
         if norm < 1e-12:
             raise InvalidInputError(f"{label}: axis expected a non-zero vector, got {axis}")
         object.__setattr__(self, "axis", axis / norm)
-        mass = float(self.mass)
-        if not (np.isfinite(mass) and mass >= 0):
+        mass = finite_scalar(self.mass, f"{label}: mass")
+        if not mass >= 0:
             raise InvalidInputError(f"{label}: mass expected a finite value >= 0, got {mass}")
         object.__setattr__(self, "mass", mass)
         object.__setattr__(self, "com", numeric_vector(self.com, 3, f"{label}: com"))
@@ -150,7 +151,7 @@ class Body:
                                     f"got eigenvalues {np.linalg.eigvalsh(inertia)}")
         object.__setattr__(self, "inertia", inertia)
         for nm in ("q_min", "q_max", "qd_max", "tau_max", "armature"):
-            value = float(getattr(self, nm))
+            value = vector(getattr(self, nm), 1, f"{label}: {nm}")[0]
             if np.isnan(value):
                 raise NonFiniteError(f"{label}: {nm} is NaN")
             object.__setattr__(self, nm, value)

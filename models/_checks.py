@@ -8,9 +8,18 @@ import casadi as ca
 import numpy as np
 
 from models.errors import DimensionError
-from solvers.checks import is_symbolic, numeric_matrix, numeric_vector, time_major
+from solvers.checks import (
+    finite_scalar,
+    is_symbolic,
+    numeric_matrix,
+    numeric_vector,
+    ordered_bounds,
+    positive,
+    time_major,
+)
 
-__all__ = ["column", "is_symbolic", "numeric_matrix", "numeric_vector", "time_major",
+__all__ = ["column", "finite_scalar", "is_symbolic", "numeric_matrix", "numeric_vector",
+           "ordered_bounds", "positive", "require_finite", "require_positive", "time_major",
            "to_output"]
 
 
@@ -34,3 +43,18 @@ def to_output(value: Any, symbolic: bool) -> Any:
     if arr.shape[1] == 1:
         return arr[:, 0]
     return arr
+
+
+def require_positive(where: str, **values: Any) -> None:
+    """Each given value (None skipped) must be a finite number > 0 (masses, lengths, radii,
+    limits of constructors); the error names ``where`` and the parameter."""
+    for key, value in values.items():
+        if value is not None:
+            positive(value, f"{where}: {key}")
+
+
+def require_finite(where: str, **values: Any) -> None:
+    """Each given value (None skipped) must be a finite number."""
+    for key, value in values.items():
+        if value is not None:
+            finite_scalar(value, f"{where}: {key}")

@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 
 from models._checks import is_symbolic, numeric_matrix, numeric_vector
-from models.errors import DimensionError, UnknownNameError
+from models.errors import DimensionError, InvalidInputError, UnknownNameError
 
 EULER_SEQUENCES: tuple[str, ...] = ("zyz", "zxz", "zyx", "xyz")
 """Supported intrinsic Euler sequences."""
@@ -94,6 +94,8 @@ def _cross_list(a: Any, b: Any) -> list[Any]:
 def _inv3(m: Any, sym: bool) -> Any:
     """Closed-form inverse of a 3x3 matrix (adjugate over determinant)."""
     if not sym:
+        _refuse_singular(np.linalg.det(m) / max(1.0, float(np.max(np.abs(m)))) ** 3, sym,
+                         "the 3x3 rate map")
         return np.linalg.inv(m)
     return ca.inv(m) if isinstance(m, ca.MX) else ca.solve(m, ca.SX.eye(3))
 
@@ -109,3 +111,31 @@ def _frame(frame: str) -> str:
     if frame not in ("world", "body"):
         raise UnknownNameError(f"frame: expected 'world' or 'body', got {frame!r}")
     return frame
+
+
+_NOT_ROTATION = 1e-6
+"""A numeric matrix C with max |CᵀC - I| above this (or det C < 0) is not a rotation."""
+
+
+def _rotation_in(m: Any, name: str) -> tuple[Any, bool]:
+    """(C, symbolic) like ``_mat_in`` (3, 3); a numeric C that is not a rotation is refused."""
+    m, sym = _mat_in(m, (3, 3), name)
+    if not sym:
+        err = float(np.max(np.abs(m.T @ m - np.eye(3))))
+        if err > _NOT_ROTATION or np.linalg.det(m) <= 0:
+            raise InvalidInputError(
+                f"{name}: expected a rotation matrix (orthonormal, det +1), got max|CᵀC - I| = "
+                f"{err:.2e}, det = {np.linalg.det(m):.3g}")
+    return m, sym
+
+
+_SINGULAR = 1e-12
+"""A numeric pivot below this in magnitude makes an inverse rate map singular: refused."""
+
+
+def _refuse_singular(pivot: Any, sym: bool, what: str) -> None:
+    """Raise ``InvalidInputError`` for a numeric point where ``what`` is singular
+    (|pivot| < _SINGULAR); symbols pass (the expression is the caller's to guard)."""
+    if not sym and abs(float(pivot)) < _SINGULAR:
+        raise InvalidInputError(f"{what} is singular at this point (pivot {float(pivot):.3g});"
+                                " choose a point off the singular set")

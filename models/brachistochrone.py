@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from models._checks import finite_scalar, positive
 from models.errors import InvalidInputError
 from models.model import Model
 
@@ -45,10 +46,8 @@ def brachistochrone(*, g: float = 9.81, v0: float = 0.0) -> Model:
         the ``Model``; bounds: y >= -v0²/(2g) (where the speed vanishes), θ in [0, π];
         ``meta["xy"] = (0, 1)`` and ``meta["y_down"] = True``.
     """
-    if not (np.isfinite(g) and g > 0):
-        raise InvalidInputError(f"g: expected a positive gravity in m/s^2, got {g!r}")
-    if not (np.isfinite(v0) and v0 >= 0):
-        raise InvalidInputError(f"v0: expected a speed >= 0 in m/s, got {v0!r}")
+    g = positive(g, "brachistochrone: g (m/s^2)")
+    v0 = positive(v0, "brachistochrone: v0 (m/s)", allow_zero=True)
     x = ca.SX.sym("x", 2)
     u = ca.SX.sym("u", 1)
     p = ca.SX.sym("p", 2)
@@ -107,7 +106,11 @@ def cycloid(x_end: float, y_end: float, *, g: float = 9.81, v0: float = 0.0) -> 
     """
     from scipy.optimize import brentq, fsolve
 
-    if not (x_end > 0 and np.isfinite(x_end) and np.isfinite(y_end)):
+    x_end = finite_scalar(x_end, "cycloid: x_end")
+    y_end = finite_scalar(y_end, "cycloid: y_end")
+    g = positive(g, "cycloid: g")
+    v0 = positive(v0, "cycloid: v0", allow_zero=True)
+    if not x_end > 0:
         raise InvalidInputError(f"cycloid: expected x_end > 0 and finite y_end, got "
                                 f"({x_end}, {y_end})")
     h = v0 ** 2 / (2 * g)

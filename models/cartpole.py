@@ -26,6 +26,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from models._checks import numeric_vector
 from models.errors import InvalidInputError
 from models.model import Model
 
@@ -94,12 +95,12 @@ def cartpole_rhs(x: Any, u: Any, p: Any = None) -> Any:
     if p is None:
         p = [CARTPOLE_KELLY[k] for k in _PARAMS]
     if not symbolic:
-        x = np.asarray(x, dtype=float).reshape(-1)
-        u = np.asarray(u, dtype=float).reshape(-1)
-        p = np.asarray(p, dtype=float).reshape(-1)
-        if x.shape != (4,) or u.shape != (1,) or p.shape != (4,):
-            raise InvalidInputError(f"cartpole_rhs: expected x (4,), u (1,), p (4,), got "
-                                    f"{x.shape}, {u.shape}, {p.shape}")
+        x = numeric_vector(x, 4, "cartpole_rhs: x")
+        u = numeric_vector(u, 1, "cartpole_rhs: u")
+        p = numeric_vector(p, 4, "cartpole_rhs: p")
+        if p[2] <= 0 or p[0] <= 0 or p[1] < 0:
+            raise InvalidInputError(f"cartpole_rhs: expected m1 > 0, m2 >= 0, l > 0, got "
+                                    f"p = {p.tolist()}")
     m1, m2, length, g = p[0], p[1], p[2], p[3]
     q2, dq1, dq2 = x[1], x[2], x[3]
     uu = u[0]

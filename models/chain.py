@@ -330,11 +330,33 @@ class SerialChain:
                 self._check_inputs(inputs, labels)
         return [o.copy() for o in ff.outputs]
 
-    @staticmethod
-    def _check_inputs(inputs: list[np.ndarray], labels: tuple[str, ...]) -> None:
+    def _check_inputs(self, inputs: list[np.ndarray], labels: tuple[str, ...]) -> None:
+        """A non-finite result: blame a non-finite input, else the point (never return NaN)."""
         for arr, label in zip(inputs, labels):
             if not np.isfinite(arr).all():
                 raise NonFiniteError(f"{label}: expected finite values, got {arr}")
+        raise NonFiniteError(f"{self.name}: the result is not finite at these finite inputs "
+                             f"({', '.join(labels)}): a singular point of the chain (e.g. a "
+                             "singular mass matrix)")
+
+    def _require_inertia(self) -> None:
+        """Refuse forward dynamics when a joint moves no mass, no inertia and no armature
+        (its row of M is zero: q̈ is undefined)."""
+        inert = [b.mass + float(np.trace(np.asarray(b.inertia))) for b in self.bodies]
+        for i in reversed(range(len(self.bodies))):
+            parent = self.bodies[i].parent
+            if parent is not None and parent >= 0:
+                inert[parent] += inert[i]
+        k = 0
+        for i, b in enumerate(self.bodies):
+            if b.kind == "F":
+                continue
+            if inert[i] <= 0 and self.armature[k] <= 0:
+                raise InvalidInputError(
+                    f"{self.name}: joint {self.joint_names[k]!r} moves no mass, inertia or "
+                    "armature, so the mass matrix is singular and forward dynamics is "
+                    "undefined; give the links mass (or the joint armature)")
+            k += 1
 
     # ------------------------------------------------------------------ kinematics
     def fk(self, q: Any) -> Any:
@@ -425,7 +447,8 @@ class SerialChain:
 
     def forward_dynamics(self, q: Any, qd: Any, tau: Any, f_tool: Any = None) -> Any:
         """Joint accelerations q̈ (n,) solving M q̈ = τ - b - g - τ_f + J_toolᵀ f_tool
-        (explicit LDLᵀ of M)."""
+        (explicit LDLᵀ of M). A chain with a massless joint subtree is refused."""
+        self._require_inertia()
         if f_tool is None:
             return self._call("forward_dynamics", q, qd, tau)
         return self._call("forward_dynamics_ext", q, qd, tau, f_tool)
@@ -458,6 +481,7 @@ class SerialChain:
     def model(self, friction: bool = True) -> Model:
         """The ``Model`` ẋ = f(x, u): x = (q, q̇) (2n), u = τ (n), with the limits as
         default bounds and ``meta={"chain": self}``."""
+        self._require_inertia()
         n = self.n
         x = SX.sym("x", 2 * n)
         u = SX.sym("u", n)

@@ -47,6 +47,7 @@ import casadi as ca
 import numpy as np
 
 from models import spatial
+from models._checks import finite_scalar, positive, require_positive
 from models.errors import InvalidInputError
 from models.model import Model
 from solvers.errors import SolverError
@@ -119,6 +120,10 @@ AEROSONDE: dict[str, tuple[float, str, str]] = {
     "gust_v": (0.0, "m/s", "gust along body y"),
     "gust_w": (0.0, "m/s", "gust along body z"),
 }
+
+_POSITIVE_PARAMS = ("mass", "Jx", "Jy", "Jz", "S_wing", "b", "c", "e", "M", "g")
+"""Parameters that must be > 0 (mass, inertias, wing geometry, efficiency, rate, gravity);
+``rho`` and ``S_prop`` must be >= 0 (0: no air, no propeller)."""
 
 WIND_PARAMS = ("wind_n", "wind_e", "wind_d", "gust_u", "gust_v", "gust_w")
 
@@ -229,7 +234,13 @@ def fixedwing(params: Mapping[str, float] | None = None, name: str = "aerosonde"
         if key not in values:
             raise InvalidInputError(f"params: unknown parameter {key!r}; expected some of "
                                     f"{list(values)}")
-        values[key] = float(val)
+        values[key] = finite_scalar(val, f"params[{key!r}]")
+    require_positive("fixedwing params", **{k: values[k] for k in _POSITIVE_PARAMS})
+    for key in ("rho", "S_prop"):
+        positive(values[key], f"fixedwing params: {key}", allow_zero=True)
+    if values["Jx"] * values["Jz"] - values["Jxz"] ** 2 <= 0:
+        raise InvalidInputError(f"params: the inertia is not positive definite: Jx Jz - Jxz^2 ="
+                                f" {values['Jx'] * values['Jz'] - values['Jxz'] ** 2} <= 0")
     x = ca.SX.sym("x", 12)
     u = ca.SX.sym("u", 4)
     psym = ca.SX.sym("p", len(AEROSONDE))

@@ -64,6 +64,10 @@ class JointFriction:
             raise InvalidInputError(
                 "JointFriction: expected coulomb_sharpness > 0 and stribeck_rise > 0, got "
                 f"{self.coulomb_sharpness} and {self.stribeck_rise}")
+        if self.viscous < 0 or self.coulomb < 0 or self.stribeck < 0:
+            raise InvalidInputError(
+                "JointFriction: friction dissipates, expected viscous, coulomb and stribeck >= 0,"
+                f" got {self.viscous}, {self.coulomb} and {self.stribeck}")
         if self.stribeck_decay < 0:
             raise InvalidInputError(
                 f"JointFriction.stribeck_decay: expected >= 0, got {self.stribeck_decay}")

@@ -13,8 +13,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from models._checks import column, is_symbolic, numeric_vector, to_output
-from models.errors import DimensionError, InvalidInputError, UnknownNameError
+from models._checks import column, is_symbolic, numeric_vector, ordered_bounds, to_output
+from models.errors import DimensionError, InvalidInputError, NonFiniteError, UnknownNameError
 from models.integrators import (
     GuardedFunction,
     cvodes,
@@ -24,6 +24,7 @@ from models.integrators import (
     semi_implicit_euler_step,
 )
 from models.tableaus import EXPLICIT_TABLEAUS, IMPLICIT_TABLEAUS, TABLEAUS
+from solvers.checks import vector
 from solvers.names import casadi_identifier
 
 
@@ -59,16 +60,13 @@ def _units(given: Sequence[str] | None, n: int, what: str) -> tuple[str, ...]:
 
 
 def _bounds(given: Any, n: int, default: float, what: str) -> np.ndarray:
-    if given is None:
-        return np.full(n, default)
-    arr = np.asarray(given, dtype=float).reshape(-1)
-    if arr.size == 1 and n != 1:
-        arr = np.full(n, float(arr[0]))
-    if arr.shape != (n,):
-        raise DimensionError(f"{what}: expected {n} values, got {arr.shape}")
-    if np.any(np.isnan(arr)):
-        raise InvalidInputError(f"{what}: NaN in bounds {arr}")
-    return arr
+    """(n,) bounds: None gives ``default``, a scalar is repeated, NaN is refused."""
+    return vector(given, n, what, default)
+
+
+def _checked_bounds(lb: np.ndarray, ub: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
+    ordered_bounds(lb, ub, what)
+    return lb, ub
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,6 +171,10 @@ class Model:
         nx, nu, n_p = f.numel_in(0), f.numel_in(1), f.numel_in(2)
         if f.numel_out(0) != nx:
             raise DimensionError(f"{name}: xdot must have nx = {nx} entries, got {f.numel_out(0)}")
+        x_lb, x_ub = _checked_bounds(_bounds(x_lb, nx, -np.inf, "x_lb"),
+                                     _bounds(x_ub, nx, np.inf, "x_ub"), f"{name}: x_lb/x_ub")
+        u_lb, u_ub = _checked_bounds(_bounds(u_lb, nu, -np.inf, "u_lb"),
+                                     _bounds(u_ub, nu, np.inf, "u_ub"), f"{name}: u_lb/u_ub")
         return cls(
             name=name,
             f=f,
@@ -182,11 +184,11 @@ class Model:
             state_units=_units(state_units, nx, "state_units"),
             control_units=_units(control_units, nu, "control_units"),
             param_units=_units(param_units, n_p, "param_units"),
-            x_lb=_bounds(x_lb, nx, -np.inf, "x_lb"),
-            x_ub=_bounds(x_ub, nx, np.inf, "x_ub"),
-            u_lb=_bounds(u_lb, nu, -np.inf, "u_lb"),
-            u_ub=_bounds(u_ub, nu, np.inf, "u_ub"),
-            p_nominal=_bounds(p_nominal, n_p, 0.0, "p_nominal"),
+            x_lb=x_lb,
+            x_ub=x_ub,
+            u_lb=u_lb,
+            u_ub=u_ub,
+            p_nominal=vector(p_nominal, n_p, "p_nominal", 0.0, allow_inf=False),
             meta=dict(meta or {}),
         )
 
@@ -243,7 +245,14 @@ class Model:
         symbolic = is_symbolic(x, u, p)
         xc = column(x, self.nx, f"{self.name}: x")
         uc = column(u, self.nu, f"{self.name}: u")
-        return to_output(self.f(xc, uc, self.params(p)), symbolic)
+        out = to_output(self.f(xc, uc, self.params(p)), symbolic)
+        if not symbolic and not np.all(np.isfinite(out)):
+            raise NonFiniteError(
+                f"{self.name}: xdot is not finite at x = {np.asarray(ca.DM(xc).full()).ravel()},"
+                f" u = {np.asarray(ca.DM(uc).full()).ravel()} (entries "
+                f"{np.flatnonzero(~np.isfinite(out)).tolist()}): a singular model at this point "
+                "(e.g. a zero mass or length)")
+        return out
 
     __call__ = rhs
 
@@ -254,14 +263,14 @@ class Model:
 
     def with_bounds(self, *, x_lb: Any = None, x_ub: Any = None, u_lb: Any = None,
                     u_ub: Any = None) -> Model:
-        """A copy with some default bounds replaced."""
-        return replace(
-            self,
-            x_lb=self.x_lb if x_lb is None else _bounds(x_lb, self.nx, -np.inf, "x_lb"),
-            x_ub=self.x_ub if x_ub is None else _bounds(x_ub, self.nx, np.inf, "x_ub"),
-            u_lb=self.u_lb if u_lb is None else _bounds(u_lb, self.nu, -np.inf, "u_lb"),
-            u_ub=self.u_ub if u_ub is None else _bounds(u_ub, self.nu, np.inf, "u_ub"),
-        )
+        """A copy with some default bounds replaced (lower <= upper is checked)."""
+        new_x_lb = self.x_lb if x_lb is None else _bounds(x_lb, self.nx, -np.inf, "x_lb")
+        new_x_ub = self.x_ub if x_ub is None else _bounds(x_ub, self.nx, np.inf, "x_ub")
+        new_u_lb = self.u_lb if u_lb is None else _bounds(u_lb, self.nu, -np.inf, "u_lb")
+        new_u_ub = self.u_ub if u_ub is None else _bounds(u_ub, self.nu, np.inf, "u_ub")
+        _checked_bounds(new_x_lb, new_x_ub, f"{self.name}: x_lb/x_ub")
+        _checked_bounds(new_u_lb, new_u_ub, f"{self.name}: u_lb/u_ub")
+        return replace(self, x_lb=new_x_lb, x_ub=new_x_ub, u_lb=new_u_lb, u_ub=new_u_ub)
 
     # ------------------------------------------------------------------ discretisation
     def discretize(self, dt: float | None = None, method: str = "rk4", substeps: int = 1, *,

@@ -11,6 +11,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from models._checks import require_finite, require_positive
 from models.errors import InvalidInputError
 from models.model import Model
 from models.rolling import _POSE_UNITS, _build_rolling, _offset, _Wheel
@@ -35,6 +36,11 @@ class OmniWheel:
     drive_angle: float
     roller_angle: float
     radius: float
+
+    def __post_init__(self) -> None:
+        require_finite("OmniWheel", x=self.x, y=self.y, drive_angle=self.drive_angle,
+                       roller_angle=self.roller_angle)
+        require_positive("OmniWheel", radius=self.radius)
 
 
 def wheel_jacobian(wheels: Sequence[OmniWheel] | Model) -> np.ndarray:

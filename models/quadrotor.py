@@ -56,7 +56,7 @@ import casadi as ca
 import numpy as np
 
 from models import spatial
-from models._checks import is_symbolic, numeric_vector
+from models._checks import is_symbolic, numeric_vector, require_finite, require_positive
 from models.errors import InvalidInputError, UnknownNameError
 from models.model import Model
 
@@ -107,6 +107,17 @@ class QuadrotorParams:
     rotor_speed_max: float
     rotor_radius: float
     source: str
+
+    def __post_init__(self) -> None:
+        where = f"QuadrotorParams {self.name!r}"
+        require_positive(where, mass=self.mass, thrust_coeff=self.thrust_coeff,
+                         drag_coeff=self.drag_coeff, arm_length=self.arm_length,
+                         rotor_speed_max=self.rotor_speed_max, rotor_radius=self.rotor_radius)
+        require_finite(where, arm_angle=self.arm_angle)
+        inertia = numeric_vector(self.inertia, 3, f"{where}: inertia")
+        if np.any(inertia <= 0):
+            raise InvalidInputError(f"{where}: inertia expected 3 positive principal moments "
+                                    f"in kg m^2, got {inertia.tolist()}")
 
 
 CRAZYFLIE_2 = QuadrotorParams(
@@ -335,9 +346,11 @@ def hover_power(thrust: Any, rotor_radius: Any, rho: float = 1.225) -> Any:
     kg/m³ (1.225 at sea level, ISA). Seed 002, "Propeller aerodynamics".
     """
     if not is_symbolic(thrust, rotor_radius):
-        t = np.asarray(thrust, dtype=float)
-        r = np.asarray(rotor_radius, dtype=float)
-        if np.any(t < 0) or np.any(r <= 0) or not rho > 0:
+        t = np.asarray(numeric_vector(thrust, np.size(thrust), "hover_power: thrust")
+                       ).reshape(np.shape(thrust))
+        r = np.asarray(numeric_vector(rotor_radius, np.size(rotor_radius),
+                                      "hover_power: rotor_radius")).reshape(np.shape(rotor_radius))
+        if np.any(t < 0) or np.any(r <= 0) or not (np.isfinite(rho) and rho > 0):
             raise InvalidInputError(f"hover_power: expected T >= 0, R > 0, rho > 0, got "
                                     f"T = {thrust}, R = {rotor_radius}, rho = {rho}")
         return t**1.5 / np.sqrt(2 * rho * np.pi * r**2)

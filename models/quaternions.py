@@ -20,16 +20,28 @@ from models._spatial_core import (
     _dot3,
     _frame,
     _mat,
-    _mat_in,
     _mm,
+    _rotation_in,
     _vec_in,
 )
 from models.errors import (
     InvalidInputError,
 )
 
-
 # ---------------------------------------------------------------------------- quaternions
+_ZERO_NORM = 1e-12
+"""A quaternion whose norm is below this has no rotation: refused."""
+
+
+def _rotation_quat(q: Any) -> tuple[Any, bool]:
+    """(q, symbolic) like ``_vec_in``; a numeric q of norm (almost) 0 is refused."""
+    q, sym = _vec_in(q, 4, "q")
+    if not sym and float(np.linalg.norm(q)) < _ZERO_NORM:
+        raise InvalidInputError(f"q: expected a non-zero (unit) quaternion, got {q.tolist()}: "
+                                "a quaternion of norm 0 describes no rotation")
+    return q, sym
+
+
 def quat_multiply(q: Any, p: Any) -> Any:
     """Hamilton product q ⊗ p (4,) of quaternions (w, x, y, z); C(q ⊗ p) = C(q) C(p)."""
     q, s1 = _vec_in(q, 4, "q")
@@ -50,7 +62,7 @@ def quat_conjugate(q: Any) -> Any:
 
 def quat_inverse(q: Any) -> Any:
     """Inverse q* / |q|² (4,); equals the conjugate for unit quaternions."""
-    q, sym = _vec_in(q, 4, "q")
+    q, sym = _rotation_quat(q)
     n2 = q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2
     return quat_conjugate(q) / n2
 
@@ -68,7 +80,7 @@ def quat_normalize(q: Any) -> Any:
 
 def quat_to_matrix(q: Any) -> Any:
     """Rotation matrix (3x3) of a unit quaternion (w, x, y, z)."""
-    q, sym = _vec_in(q, 4, "q")
+    q, sym = _rotation_quat(q)
     w, x, y, z = q[0], q[1], q[2], q[3]
     return _mat([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
                  [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
@@ -98,7 +110,7 @@ def matrix_to_quat(c: Any) -> Any:
     the sign is flipped to w >= 0: exact for every rotation, smooth except where the
     pivot or the sign of w changes.
     """
-    c, sym = _mat_in(c, (3, 3), "C")
+    c, sym = _rotation_in(c, "C")
     tr = c[0, 0] + c[1, 1] + c[2, 2]
     if sym:
         cands = [ca.vertcat(*_shepperd_branch(c, k, lambda a: ca.sqrt(ca.fmax(a, 1e-12))))
@@ -137,7 +149,7 @@ def quat_from_rotvec(phi: Any) -> Any:
 def quat_to_rotvec(q: Any) -> Any:
     """Rotation vector φ (3,) with |φ| in [0, π] of a unit quaternion (q and -q agree):
     φ = 2 atan2(|v|, |w|) sign(w) v / |v|."""
-    q, sym = _vec_in(q, 4, "q")
+    q, sym = _rotation_quat(q)
     w, v = q[0], [q[1], q[2], q[3]]
     n2 = v[0] ** 2 + v[1] ** 2 + v[2] ** 2
     small = 1e-16
@@ -163,7 +175,7 @@ def quat_to_rotvec(q: Any) -> Any:
 def quat_rotate(q: Any, v: Any) -> Any:
     """C(q) v (3,) for a unit quaternion q and a vector v (3,), without forming C:
     v + 2w (u × v) + 2 u × (u × v), u the vector part."""
-    q, s1 = _vec_in(q, 4, "q")
+    q, s1 = _rotation_quat(q)
     v, s2 = _vec_in(v, 3, "v")
     sym = s1 or s2
     u = [q[1], q[2], q[3]]

@@ -26,6 +26,8 @@ from models._spatial_core import (
     _mat,
     _mat_in,
     _mm,
+    _refuse_singular,
+    _rotation_in,
     _scalar_in,
     _seq,
     _vec_in,
@@ -126,7 +128,7 @@ def matrix_to_euler(c: Any, seq: str) -> Any:
     (see module docstring); symbols use the plain formulas (atan2(0, 0) on the singular set).
     """
     seq = _seq(seq)
-    c, sym = _mat_in(c, (3, 3), "C")
+    c, sym = _rotation_in(c, "C")
     atan2 = ca.atan2 if sym else np.arctan2
     sqrt = ca.sqrt if sym else np.sqrt
     if seq == "zyz":
@@ -280,6 +282,7 @@ def rotvec_rate_matrix_inverse(phi: Any, frame: str = "world") -> Any:
         c = c_ser
     else:
         t = np.sqrt(t2)
+        _refuse_singular(np.sin(t / 2), sym, "the rotation-vector E inverse (|phi| = 2 pi k)")
         c = 1 / t2 - np.cos(t / 2) / (2 * t * np.sin(t / 2))
     sign = -1 if frame == "world" else 1
     return _eye(sym) + sign * 0.5 * k + c * _mm(k, k, sym)

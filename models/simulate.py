@@ -106,7 +106,7 @@ def simulate(
     if hold not in ("zoh", "linear"):
         raise InvalidInputError(f"hold: expected 'zoh' or 'linear', got {hold!r}")
     x0v = numeric_vector(x0, model.nx, f"{model.name}: x0")
-    tg = np.asarray(t, dtype=float).reshape(-1)
+    tg = time_major(t, 1, "t")[:, 0]
     if tg.size < 2 or not np.all(np.diff(tg) > 0):
         raise InvalidInputError("t: expected at least 2 strictly increasing times")
     k = tg.size

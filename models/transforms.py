@@ -21,6 +21,7 @@ from models._spatial_core import (
     _mat,
     _mat_in,
     _mm,
+    _refuse_singular,
     _vec_in,
 )
 from models.errors import (
@@ -172,8 +173,9 @@ def cylindrical_rate_matrix(chi: Any) -> Any:
 
 
 def cylindrical_rate_matrix_inverse(chi: Any) -> Any:
-    """E_P⁻¹ (3x3), χ̇ = E_P⁻¹ ṙ; singular at ρ = 0."""
+    """E_P⁻¹ (3x3), χ̇ = E_P⁻¹ ṙ; singular at ρ = 0 (refused for numbers)."""
     chi, sym = _vec_in(chi, 3, "chi")
+    _refuse_singular(chi[0], sym, "the cylindrical E_P inverse (rho = 0)")
     lib = ca if sym else np
     c, s = lib.cos(chi[1]), lib.sin(chi[1])
     return _mat([[c, s, 0], [-s / chi[0], c / chi[0], 0], [0, 0, 1]], sym)
@@ -212,10 +214,12 @@ def spherical_rate_matrix(chi: Any) -> Any:
 
 
 def spherical_rate_matrix_inverse(chi: Any) -> Any:
-    """E_P⁻¹ (3x3), χ̇ = E_P⁻¹ ṙ; singular at r = 0 and sin φ = 0 (on the z axis)."""
+    """E_P⁻¹ (3x3), χ̇ = E_P⁻¹ ṙ; singular at r = 0 and sin φ = 0 (on the z axis; refused
+    for numbers)."""
     chi, sym = _vec_in(chi, 3, "chi")
     lib = ca if sym else np
     rr, th, ph = chi[0], chi[1], chi[2]
+    _refuse_singular(rr * lib.sin(ph), sym, "the spherical E_P inverse (r = 0 or sin phi = 0)")
     ct, st, cp, sp = lib.cos(th), lib.sin(th), lib.cos(ph), lib.sin(ph)
     return _mat([[ct * sp, st * sp, cp],
                  [-st / (rr * sp), ct / (rr * sp), 0],

@@ -55,6 +55,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from models._checks import require_finite, require_positive
 from models.errors import DimensionError, InvalidInputError
 from models.model import Model
 from models.omni import OmniWheel, mecanum_robot, omni_robot, three_wheel_omni, wheel_jacobian
@@ -103,6 +104,7 @@ def unicycle(*, v_max: float = 1.0, omega_max: float = 2.0, wheel_radius: float 
     reference point, spinning at v / r). With constant inputs the path is a circle of radius
     v / ω (Muir & Neuman's monocycle, Mustafa 2015).
     """
+    require_positive("unicycle", v_max=v_max, omega_max=omega_max, wheel_radius=wheel_radius)
     x = ca.SX.sym("x", 3)
     u = ca.SX.sym("u", 2)
     p = ca.SX.sym("p", 1)
@@ -129,6 +131,8 @@ def differential_drive(*, wheel_radius: float = TURTLEBOT3_BURGER["wheel_radius"
     v = r (ω_R + ω_L) / 2 and ω = r (ω_R - ω_L) / b. Defaults: TurtleBot3 Burger
     (``TURTLEBOT3_BURGER``); the wheel-speed bound defaults to v_max / r = 6.67 rad/s.
     """
+    require_positive("differential_drive", wheel_radius=wheel_radius, track=track,
+                     wheel_speed_max=wheel_speed_max)
     if wheel_speed_max is None:
         wheel_speed_max = TURTLEBOT3_BURGER["v_max"] / TURTLEBOT3_BURGER["wheel_radius"]
     x = ca.SX.sym("x", 3)
@@ -174,6 +178,9 @@ def kinematic_bicycle(*, wheelbase: float = F1TENTH["wheelbase"], steering_rate:
     p = (L, r): wheelbase and wheel radius, m. Defaults: the F1TENTH car (``F1TENTH``).
     Singular at |δ| = 90°; the bounds keep |δ| <= steer_max.
     """
+    require_positive("kinematic_bicycle", wheelbase=wheelbase, steer_max=steer_max,
+                     steer_rate_max=steer_rate_max, v_max=v_max, wheel_radius=wheel_radius)
+    require_finite("kinematic_bicycle", v_min=v_min)
     nx = 4 if steering_rate else 3
     x = ca.SX.sym("x", nx)
     u = ca.SX.sym("u", 2)
@@ -229,6 +236,9 @@ def dynamic_unicycle(*, mass: float = TURTLEBOT3_BURGER["mass"], inertia: float 
     disc of the Burger's 0.105 m footprint radius, ½ m R² (an estimate, not a measurement);
     force and torque bounds are illustrative.
     """
+    require_positive("dynamic_unicycle", mass=mass, inertia=inertia, wheel_radius=wheel_radius,
+                     track=track, force_max=force_max, torque_max=torque_max)
+    require_finite("dynamic_unicycle", com_offset=com_offset)
     if inertia is None:
         inertia = 0.5 * mass * 0.105**2
     x = ca.SX.sym("x", 5)
@@ -271,6 +281,8 @@ def truck_trailer(n_trailers: int = 1, *, wheelbase: float = 1.0,
     only). Nominal lengths are illustrative (no particular vehicle); the hitch angles are
     bounded to ±90° (jack-knife).
     """
+    require_positive("truck_trailer", wheelbase=wheelbase, steer_max=steer_max, v_max=v_max,
+                     wheel_radius=wheel_radius)
     if n_trailers < 0 or int(n_trailers) != n_trailers:
         raise InvalidInputError(f"n_trailers: expected an integer >= 0, got {n_trailers}")
     n = int(n_trailers)
@@ -280,6 +292,7 @@ def truck_trailer(n_trailers: int = 1, *, wheelbase: float = 1.0,
         lengths = [float(v) for v in trailer_lengths]
     if len(lengths) != n:
         raise DimensionError(f"trailer_lengths: expected {n} values, got {len(lengths)}")
+    require_positive("truck_trailer", **{f"trailer_lengths[{i}]": v for i, v in enumerate(lengths)})
     x = ca.SX.sym("x", 3 + n)
     u = ca.SX.sym("u", 2)
     p = ca.SX.sym("p", 2 + n)
@@ -341,11 +354,13 @@ def steady_turn(wheelbase: float, trailer_lengths: Sequence[float] | np.ndarray,
     R_i = sqrt(R_{i-1}² - L_i²), and β_i = atan(L_i / R_i) (= asin(L_i / R_{i-1})).
     Signs follow δ (left turn: positive hitch angles).
     """
+    require_positive("steady_turn", wheelbase=wheelbase)
     if steering == 0 or not np.isfinite(steering):
         raise InvalidInputError(f"steering: expected a finite non-zero angle, got {steering}")
     radii = [wheelbase / abs(np.tan(steering))]
     betas = []
-    for li in trailer_lengths:
+    for i, li in enumerate(trailer_lengths):
+        require_positive("steady_turn", **{f"trailer_lengths[{i}]": li})
         if li >= radii[-1]:
             raise InvalidInputError(
                 f"trailer length {li} m exceeds the turn radius {radii[-1]:.4g} m in front of it")

@@ -98,3 +98,34 @@ def merge_options(base: Mapping[str, Any], extra: Mapping[str, Any] | None) -> d
         else:
             out[key] = val
     return out
+
+
+def finite_scalar(value: Any, name: str) -> float:
+    """``value`` as a finite float, or a toolbox error naming ``name`` and the value."""
+    if isinstance(value, bool):
+        raise InvalidInputError(f"{name}: expected a number, got {value!r}")
+    arr = _as_float_array(value, name, "a number")
+    if arr.size != 1:
+        raise DimensionError(f"{name}: expected a scalar, got shape {arr.shape}")
+    out = float(arr.reshape(-1)[0])
+    if not np.isfinite(out):
+        raise NonFiniteError(f"{name}: expected a finite number, got {out}")
+    return out
+
+
+def positive(value: Any, name: str, *, allow_zero: bool = False) -> float:
+    """``value`` as a finite float > 0 (>= 0 with ``allow_zero``), or a toolbox error."""
+    out = finite_scalar(value, name)
+    if out < 0 or (out == 0 and not allow_zero):
+        raise InvalidInputError(f"{name}: expected a finite number {'>=' if allow_zero else '>'}"
+                                f" 0, got {out}")
+    return out
+
+
+def ordered_bounds(lower: np.ndarray, upper: np.ndarray, name: str) -> None:
+    """Raise ``InvalidInputError`` naming the first index where lower > upper."""
+    bad = np.flatnonzero(np.asarray(lower) > np.asarray(upper))
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidInputError(f"{name}: expected lower <= upper, got lower[{i}] = "
+                                f"{lower[i]} > upper[{i}] = {upper[i]} ({bad.size} entries)")
