@@ -29,7 +29,6 @@ from solvers.errors import (
     DimensionError,
     InfeasibleError,
     InvalidInputError,
-    NonFiniteError,
     SolverError,
     UnknownNameError,
 )
@@ -41,6 +40,15 @@ SOLVERS = ("ipopt", "fatrop", "sqpmethod")
 
 QP_SOLVERS = ("qrqp", "osqp", "hpipm", "qpoases", "daqp", "proxqp", "piqp", "highs")
 """QP back-ends accepted by ``sqpmethod`` (CasADi conic plugins)."""
+
+DEFAULT_MAX_ITER: dict[str, int] = {"ipopt": 3000, "fatrop": 1000, "sqpmethod": 50}
+"""Iteration caps used when ``max_iter`` is not given (IPOPT's and CasADi's SQP defaults; FATROP
+gets 1000, so no solver iterates without a limit)."""
+
+DEFAULT_MAX_WALL_TIME = 600.0
+"""IPOPT's wall-time cap in s (``max_wall_time``) when ``max_wall_time`` is not given. FATROP and
+CasADi's SQP have no wall-time option: they are bounded by their iteration caps, and a NaN at
+the initial guess is refused before any of them starts."""
 
 _INFEASIBLE_MARKERS = ("infeasib", "INFEASIBLE", "Infeasible")
 
@@ -155,7 +163,10 @@ class NLPSolver:
             are silenced with ``-w``).
         tol: convergence tolerance (IPOPT ``tol``, FATROP ``tol``, SQP ``tol_pr``/``tol_du``);
             ``None`` keeps each solver's default (IPOPT: 1e-8 here).
-        max_iter: iteration limit (``None``: the solver's default).
+        max_iter: iteration limit (``None``: ``DEFAULT_MAX_ITER`` of the solver: IPOPT 3000,
+            FATROP 1000, SQP 50).
+        max_wall_time: IPOPT only: wall-time limit in s (``None``: ``DEFAULT_MAX_WALL_TIME``,
+            600 s); the solve then fails with IPOPT's ``Maximum_WallTime_Exceeded``.
         verbose: print the solver's own iteration log.
         progress: ``True`` for a progress line per iteration (``print_progress``; FATROP: its
             own iteration log), or a callable ``(iteration, f, max_violation)`` (IPOPT, SQP);
@@ -179,6 +190,7 @@ class NLPSolver:
         jit_flags: Sequence[str] = ("-O3", "-march=native"),
         tol: float | None = None,
         max_iter: int | None = None,
+        max_wall_time: float | None = None,
         verbose: bool = False,
         progress: bool | ProgressCallback = False,
         options: Mapping[str, Any] | None = None,
@@ -214,7 +226,19 @@ class NLPSolver:
         # numeric evaluation of f and g, used to check the initial point before solving
         self._fg = ca.Function(f"{name}_fg", [w, p], [nlp["f"], g])
 
-        opts = self._options(solver, qp_solver, tol, max_iter, verbose, equality)
+        if max_iter is None:
+            max_iter = DEFAULT_MAX_ITER[solver]
+        elif isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) \
+                or max_iter < 1:
+            raise InvalidInputError(f"max_iter: expected an integer >= 1, got {max_iter!r}")
+        wall = DEFAULT_MAX_WALL_TIME if max_wall_time is None else max_wall_time
+        if isinstance(wall, bool) or not isinstance(wall, (int, float, np.floating)) \
+                or not (np.isfinite(wall) and wall > 0):
+            raise InvalidInputError(f"max_wall_time: expected a positive time in s, got "
+                                    f"{max_wall_time!r}")
+        opts = self._options(solver, qp_solver, tol, int(max_iter), verbose, equality)
+        if solver == "ipopt":
+            opts["ipopt"]["max_wall_time"] = float(wall)
         if solver == "sqpmethod" and convexify:
             opts["convexify_strategy"] = convexify
         if jit:
@@ -311,8 +335,33 @@ class NLPSolver:
                               hint=("FATROP needs stage-ordered variables and constraints"
                                     if solver == "fatrop" else "")) from exc
 
+    def _check_initial_point(self, x0: np.ndarray, p: np.ndarray) -> tuple[float, np.ndarray]:
+        """f and g at the guess; a NaN/inf in either is named (which entry) before solving."""
+        f0, g0 = self._fg(x0, p)
+        f0v = float(f0)
+        g0v = np.array(g0.full()).reshape(-1)
+        bad = np.flatnonzero(~np.isfinite(g0v))
+        if not np.isfinite(f0v) or bad.size:
+            what = [] if np.isfinite(f0v) else [f"the objective f = {f0v}"]
+            if bad.size:
+                what.append(f"constraints g[{', '.join(str(i) for i in bad[:10])}]"
+                            f"{' ...' if bad.size > 10 else ''} = {g0v[bad[:10]].tolist()}")
+            raise SolverError(
+                f"not finite at the initial guess: {' and '.join(what)}",
+                status="nonfinite_initial_point",
+                hint="NaN at the initial point: move the guess away from singularities "
+                     "(e.g. division by zero, sqrt or log of a negative number)")
+        return f0v, g0v
+
     @staticmethod
     def _check_order(lb: np.ndarray, ub: np.ndarray, lb_name: str, ub_name: str) -> None:
+        for arr, nm, inf in ((lb, lb_name, np.inf), (ub, ub_name, -np.inf)):
+            wrong = np.flatnonzero(arr == inf)
+            if wrong.size:
+                raise ConflictingBoundsError(
+                    f"{nm}[{int(wrong[0])}] = {inf}: no point satisfies it "
+                    f"({wrong.size} such bounds)", status="conflicting_bounds",
+                    hint=f"{nm} is {inf} at indices {wrong[:10].tolist()}")
         bad = np.flatnonzero(lb > ub)
         if bad.size:
             i = int(bad[0])
@@ -333,16 +382,12 @@ class NLPSolver:
         unless ``best_iterate`` is True: then the last iterate is returned with
         ``converged=False``.
         """
-        x0v = vector(x0, self.nx, "x0", 0.0)
-        if not np.all(np.isfinite(x0v)):
-            raise NonFiniteError("x0: the initial guess must be finite")
+        x0v = vector(x0, self.nx, "x0 (initial guess)", 0.0, allow_inf=False)
         lbxv = vector(lbx, self.nx, "lbx", -np.inf)
         ubxv = vector(ubx, self.nx, "ubx", np.inf)
         lbgv = self.lbg if lbg is None else vector(lbg, self.ng, "lbg", -np.inf)
         ubgv = self.ubg if ubg is None else vector(ubg, self.ng, "ubg", np.inf)
-        pv = vector(p, self.np, "p", 0.0)
-        if not np.all(np.isfinite(pv)):
-            raise NonFiniteError("p: parameters must be finite")
+        pv = vector(p, self.np, "p (parameters)", 0.0, allow_inf=False)
         if self.solver == "fatrop" and (lbg is not None or ubg is not None):
             changed = (lbgv == ubgv) != self._equality
             if np.any(changed):
@@ -354,16 +399,7 @@ class NLPSolver:
         if check:
             self._check_order(lbxv, ubxv, "lbx", "ubx")
             self._check_order(lbgv, ubgv, "lbg", "ubg")
-            f0, g0 = self._fg(x0v, pv)
-            f0v = float(f0)
-            g0v = np.array(g0.full()).reshape(-1)
-            if not np.isfinite(f0v) or not np.all(np.isfinite(g0v)):
-                bad = np.flatnonzero(~np.isfinite(g0v))[:10].tolist()
-                raise SolverError(
-                    "the objective or constraints are not finite at the initial guess "
-                    f"(f = {f0v}, non-finite constraints {bad})", status="nonfinite_initial_point",
-                    hint="NaN at the initial point: move the guess away from singularities "
-                         "(e.g. division by zero, sqrt or log of a negative number)")
+            f0v, g0v = self._check_initial_point(x0v, pv)
             viol0 = max(_violation(g0v, lbgv, ubgv),
                         float(np.max(np.maximum(np.maximum(lbxv - x0v, x0v - ubxv), 0.0),
                                      initial=0.0)))
