@@ -166,7 +166,7 @@ class Level:
         return float(np.sqrt(r))
 
 
-def _within(rows: np.ndarray, lower: np.ndarray, upper: np.ndarray, x: np.ndarray,
+def _within(rows: np.ndarray, lower: Any, upper: Any, x: np.ndarray,
             tiny: float) -> bool:
     """lower - tiny <= rows x <= upper + tiny for every row (True when there are none)."""
     if not rows.shape[0]:
