@@ -376,3 +376,26 @@ def quaternion_to_euler_state(x: Any) -> np.ndarray:
         out.append(np.concatenate([row[:6], [phi, theta, psi], row[10:]]))
     res = np.array(out)
     return res[0] if np.ndim(x) == 1 else res
+
+
+def quadrotor_thrusts(params: QuadrotorParams = IRIS, **options: Any) -> Model:
+    """The quaternion quadrotor of ``quadrotor(params, **options)`` with the four rotor
+    thrusts T_i = b ω_i² (N) as inputs instead of ω_i² (rad²/s²).
+
+    Same states (13: position m, velocity m/s, unit quaternion, body rates rad/s), parameters
+    and dynamics; the inputs are bounded by [0, b ω_max²] (the rotors' thrust limits, 7.07 N
+    per rotor for the Iris). Thrusts are better scaled than ω² for MPC and OCP solvers.
+    """
+    base = quadrotor(params, **options)
+    if base.nu != 4 or base.control_units[0] != "rad^2/s^2":
+        raise InvalidInputError("quadrotor_thrusts: expected rotor speeds squared as the "
+                                f"base model's inputs, got {base.control_names}")
+    x, u, p = base.symbols()
+    b = p[base.param_index("b")]
+    t_max = params.thrust_coeff * params.rotor_speed_max ** 2
+    return Model.from_expressions(
+        base.name + "_thrusts", x, u, base.f(x, u / b, p), p, state_names=base.state_names,
+        control_names=[f"T{i}" for i in range(1, 5)], param_names=base.param_names,
+        state_units=base.state_units, control_units=["N"] * 4, param_units=base.param_units,
+        x_lb=base.x_lb, x_ub=base.x_ub, u_lb=np.zeros(4), u_ub=np.full(4, t_max),
+        p_nominal=base.p_nominal, meta=dict(base.meta))
