@@ -35,7 +35,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import batch_factories as bf  # noqa: E402
 
-from ocp.batch import BatchResult, grid, solve_many  # noqa: E402
+from ocp import BatchResult, grid, solve_many  # noqa: E402
 from ocp.plot_batch import plot_solve_times, plot_sweep  # noqa: E402
 
 M2 = np.round(np.linspace(0.15, 0.45, 7), 3)
@@ -44,9 +44,9 @@ U_MAX = np.linspace(6.0, 20.0, 8)
 """Force limits, N."""
 
 
-def sweep(executor: str, path: Path) -> BatchResult:
+def sweep(executor: str, path: Path, m2=M2, u_max=U_MAX) -> BatchResult:
     """The grid on ``executor`` ("serial", "process" or "dask": a local Dask cluster)."""
-    sets = grid(m2=M2, u_max=U_MAX)
+    sets = grid(m2=m2, u_max=u_max)
     options = {"transcription": bf.TRANSCRIPTION, "chunk_size": 8,
                "nlp_options": {"max_iter": 300}, "path": path}
     if executor != "dask":
@@ -59,7 +59,9 @@ def sweep(executor: str, path: Path) -> BatchResult:
         return solve_many(bf.swingup, sets, executor="dask", client=client, **options)
 
 
-def main(outdir: Path, resume: bool = False, executor: str = "process") -> int:
+def main(outdir: Path, resume: bool = False, executor: str = "process", m2=M2,
+         u_max=U_MAX) -> dict:
+    """Solve the grid ``m2`` x ``u_max`` (kg, N), print the table, write figures and CSV."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -67,50 +69,44 @@ def main(outdir: Path, resume: bool = False, executor: str = "process") -> int:
     path = outdir / "batch_cartpole.jsonl"
     if not resume and path.exists():
         path.unlink()
-    table = sweep(executor, path)
+    table = sweep(executor, path, m2, u_max)
     ok = table.column("success").astype(bool)
     print(f"{len(table)} swing-ups ({table.resumed} resumed from {path.name}) in "
           f"{table.wall_time:.1f} s on the {executor} executor: {int(ok.sum())} solved and "
           f"validated, {int((~ok).sum())} failed")
-    width = 9
     print("objective J [N² s] (--- : no solution); rows m2 [kg], columns u_max [N]")
-    print(" m2 \\ u_max " + "".join(f"{u:>{width}.1f}" for u in U_MAX))
+    print(" m2 \\ u_max " + "".join(f"{u:>9.1f}" for u in u_max))
     by = {(r["m2"], r["u_max"]): r for r in table.rows}
-    for m2 in M2:
-        cells = []
-        for u in U_MAX:
-            r = by[(float(m2), float(u))]
-            cells.append(f"{r['objective']:>{width}.3f}" if r["success"] else f"{'---':>{width}}")
-        print(f"{m2:>11.3f} " + "".join(cells))
-    nominal = by[(0.3, 20.0)]
-    print(f"nominal (m2 = 0.3 kg, u_max = 20 N): J = {nominal['objective']:.6f} "
-          f"(P1 reference 58.888336), validated: {nominal['valid']}")
-    failed_valid = [r for r in table.rows if r["status"] == "Solve_Succeeded" and not r["valid"]]
-    for r in failed_valid:
-        print(f"  converged but failed validation: m2 = {r['m2']}, u_max = {r['u_max']}, "
-              f"max rel. deviation {r['max_rel_deviation']:.2e}")
+    for m in m2:
+        print(f"{m:>11.3f} " + "".join(
+            f"{by[(float(m), float(u))]['objective']:>9.3f}" if by[(float(m), float(u))]["success"]
+            else f"{'---':>9}" for u in u_max))
     st = table.column("solve_time")
-    print(f"solver time per swing-up: median {1e3 * np.nanmedian(st):.1f} ms, "
-          f"max {1e3 * np.nanmax(st):.1f} ms; iterations median "
-          f"{np.median(table.column('iterations')):.0f}")
-    figs = [plot_sweep(table, "m2,u_max", "objective", outdir / "batch_cartpole_objective.png",
-                       title="cart-pole swing-up: objective J [N² s]"),
-            plot_sweep(table, "m2,u_max", "iterations", outdir / "batch_cartpole_success.png",
-                       title=f"success map ({int(ok.sum())}/{ok.size} solved and validated; "
-                             "x: failed), colour: iterations"),
-            plot_solve_times(table, outdir / "batch_cartpole_solve_times.png")]
-    del figs
+    print(f"solver time per swing-up: median {1e3 * np.nanmedian(st):.1f} ms")
+    figures = [outdir / "batch_cartpole_objective.png", outdir / "batch_cartpole_success.png",
+               outdir / "batch_cartpole_solve_times.png"]
+    plot_sweep(table, "m2,u_max", "objective", figures[0],
+               title="cart-pole swing-up: objective J [N² s] over m2 [kg] and u_max [N]")
+    plot_sweep(table, "m2,u_max", "iterations", figures[1],
+               title=f"success map ({int(ok.sum())}/{ok.size} solved and validated; "
+                     "x: failed), colour: IPOPT iterations")
+    plot_solve_times(table, figures[2])
     table.to_csv(outdir / "batch_cartpole.csv")
-    print("figures: " + ", ".join(str(outdir / n) for n in (
-        "batch_cartpole_objective.png", "batch_cartpole_success.png",
-        "batch_cartpole_solve_times.png")))
-    nominal_ok = nominal["success"] and abs(nominal["objective"] - 58.888336) < 1e-5 * 58.888336
-    return 0 if nominal_ok and ok.sum() > 0 else 1
+    result = {"table": table, "solved and validated": int(ok.sum()), "failed": int((~ok).sum()),
+              "figures": figures, "checks": {"no row raised": all(
+                  r["status"] != "error" for r in table.rows)}}
+    nominal = by.get((0.3, 20.0))
+    if nominal is not None:
+        result["nominal objective [N² s]"] = nominal["objective"]
+        result["checks"]["(0.3 kg, 20 N) reaches P1's J* = 58.888336 (1e-5)"] = bool(
+            nominal["success"]) and abs(nominal["objective"] - 58.888336) < 1e-5 * 58.888336
+    return result
 
 
 if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     default = Path(__file__).resolve().parent / "out"
     chosen = [e for e in ("serial", "dask") if f"--{e}" in sys.argv]
-    sys.exit(main(Path(args[0]) if args else default, "--resume" in sys.argv,
-                  chosen[0] if chosen else "process"))
+    result = main(Path(args[0]) if args else default, "--resume" in sys.argv,
+                  chosen[0] if chosen else "process")
+    sys.exit(0 if all(result["checks"].values()) else 1)

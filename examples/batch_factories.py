@@ -23,12 +23,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from models import Model
 from models import quadrotor as qr
 from models.cartpole import cartpole
-from models.model import Model
-from ocp.mpc import MPC
-from ocp.problem import OCP
-from ocp.transcription import MultipleShooting
+from ocp import MPC, OCP, MultipleShooting
 
 # ====================================================================== cart-pole swing-up
 U_MAX_NOMINAL = 20.0
@@ -38,7 +36,8 @@ TRANSCRIPTION = MultipleShooting("rk4", 1)
 """P1's transcription: one explicit RK4 step per interval (picklable, for ``solve_many``)."""
 
 
-def _swingup(n: int) -> OCP:
+def swingup_ocp(n: int) -> OCP:
+    """P1 on ``n`` intervals with the force limit ``u_max`` as a problem parameter."""
     ocp = OCP(cartpole(), N=n, T=2.0, name="cartpole swingup")
     u_max = ocp.parameter("u_max", 1, U_MAX_NOMINAL)
     ocp.running_cost(ocp.control("F") ** 2)
@@ -53,12 +52,12 @@ def _swingup(n: int) -> OCP:
 
 def swingup() -> OCP:
     """P1 (N = 100) with the problem parameter ``u_max`` (N) and model parameter ``m2`` (kg)."""
-    return _swingup(100)
+    return swingup_ocp(100)
 
 
 def swingup_small() -> OCP:
     """``swingup`` on N = 50 intervals of 0.04 s (a coarser problem, for quick demos)."""
-    return _swingup(50)
+    return swingup_ocp(50)
 
 
 # ====================================================================== quadrotor Monte Carlo
@@ -125,27 +124,28 @@ def quadrotor_ocp(model: Model, n: int = MPC_N, dt: float = MPC_DT) -> OCP:
     return ocp
 
 
-_CONTROLLERS: dict[str, MPC] = {}
+CONTROLLERS: dict[str, MPC] = {}
 
 
-def _controller() -> MPC:
+def controller() -> MPC:
     """The MPC, built once per worker process and reset before each run."""
-    if "mpc" not in _CONTROLLERS:
+    if "mpc" not in CONTROLLERS:
         model = qr.quadrotor(QUAD, inputs="thrust_rates")   # nominal mass, no wind model
         # the MPC's default QP for this size: stage-structured sparse, solved by qrqp
-        _CONTROLLERS["mpc"] = MPC(quadrotor_ocp(model), scheme="rti", reference="ref")
-    mpc = _CONTROLLERS["mpc"]
+        CONTROLLERS["mpc"] = MPC(quadrotor_ocp(model), scheme="rti", reference="ref")
+    mpc = CONTROLLERS["mpc"]
     mpc.reset(u_guess=qr.hover(mpc.model)[1])
     return mpc
 
 
-_PLANTS: dict[str, Model] = {}
+PLANTS: dict[str, Model] = {}
 
 
-def _plant() -> Model:
-    if "plant" not in _PLANTS:
-        _PLANTS["plant"] = windy_quadrotor(QUAD)
-    return _PLANTS["plant"]
+def plant() -> Model:
+    """The windy plant, built once per worker process."""
+    if "plant" not in PLANTS:
+        PLANTS["plant"] = windy_quadrotor(QUAD)
+    return PLANTS["plant"]
 
 
 def wind_velocity(speed: float, direction: float) -> np.ndarray:
@@ -169,16 +169,16 @@ def quadrotor_wind(params: dict[str, float]) -> dict[str, Any]:
     (m/s) and ``heading`` (rad) of a constant horizontal wind, ``seed`` of the measurement
     noise (standard deviations 1 cm, 0.01 m/s and 0.002 on the quaternion).
     """
-    plant = _plant()
-    pv = np.array(plant.p_nominal, dtype=float)
-    pv[plant.param_index("m")] = params["mass"]
+    windy = plant()
+    pv = np.array(windy.p_nominal, dtype=float)
+    pv[windy.param_index("m")] = params["mass"]
     mean = wind_velocity(params["wind"], params["heading"])
     x0, _ = qr.hover(qr.quadrotor(QUAD, inputs="thrust_rates"))
-    pv[plant.param_index("wind_x"):plant.param_index("wind_z") + 1] = mean
+    pv[windy.param_index("wind_x"):windy.param_index("wind_z") + 1] = mean
 
     noise = np.r_[np.full(3, 0.01), np.full(3, 0.01), np.full(4, 0.002)]
     scenario: dict[str, Any] = {
-        "plant": plant, "controller": _controller(), "x0": x0, "duration": DURATION,
+        "plant": windy, "controller": controller(), "x0": x0, "duration": DURATION,
         "plant_p": pv, "integrator": "rk4", "substeps": 4, "measurement_noise": noise,
         "seed": int(params["seed"]), "keep_predictions": [], "success": reached}
     return scenario

@@ -30,7 +30,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import batch_factories as bf  # noqa: E402
 
-from ocp.batch import closed_loop_many, monte_carlo  # noqa: E402
+from ocp import closed_loop_many, monte_carlo  # noqa: E402
 from ocp.plot_batch import plot_envelope, plot_solve_times, plot_sweep  # noqa: E402
 
 MASS = (1.3, 1.95)
@@ -46,7 +46,8 @@ def scenarios(n: int, seed: int = 0) -> list[dict[str, float]]:
                        heading=lambda r: r.uniform(0.0, 2 * np.pi))
 
 
-def main(outdir: Path, runs: int = 100, executor: str = "process") -> int:
+def main(outdir: Path, runs: int = 100, executor: str = "process") -> dict:
+    """``runs`` closed loops on ``executor``: success rate, envelopes, figures."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -82,10 +83,11 @@ def main(outdir: Path, runs: int = 100, executor: str = "process") -> int:
                title="closed-loop cost over plant mass and wind speed (x: task failed)")
     plot_solve_times(table, outdir / "batch_quadrotor_step_times.png",
                      column="median_solve_time")
-    print("figures: " + ", ".join(str(outdir / n) for n in (
-        "batch_quadrotor_envelope_z.png", "batch_quadrotor_envelope_x.png",
-        "batch_quadrotor_map.png", "batch_quadrotor_step_times.png")))
-    return 0 if not errors else 1
+    figures = [outdir / n for n in ("batch_quadrotor_envelope_z.png",
+                                    "batch_quadrotor_envelope_x.png", "batch_quadrotor_map.png",
+                                    "batch_quadrotor_step_times.png")]
+    return {"table": table, "success rate": rate, "95 % CI low": lo, "95 % CI high": hi,
+            "figures": figures, "checks": {"no run raised": not errors}}
 
 
 if __name__ == "__main__":
@@ -97,5 +99,6 @@ if __name__ == "__main__":
         del argv[i:i + 2]
     args = [a for a in argv if not a.startswith("--")]
     default = Path(__file__).resolve().parent / "out"
-    sys.exit(main(Path(args[0]) if args else default, n,
-                  "serial" if "--serial" in argv else "process"))
+    result = main(Path(args[0]) if args else default, n,
+                  "serial" if "--serial" in argv else "process")
+    sys.exit(0 if all(result["checks"].values()) else 1)

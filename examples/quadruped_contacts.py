@@ -3,7 +3,7 @@
 Run from the repository root:
 
     python examples/quadruped_contacts.py              # figure into examples/out/
-    python examples/quadruped_contacts.py --seconds 1 --out /tmp/solo
+    python examples/quadruped_contacts.py /tmp/solo   # figure into /tmp/solo
 
 The robot (example-robot-data's ``solo12.urdf``, floating base) starts in a bent stance with
 all four feet held by hard contacts (support-consistent dynamics, ``models.floating``). A joint
@@ -21,7 +21,6 @@ foot drift). Exit status 1 if a check fails.
 
 from __future__ import annotations
 
-import argparse
 import importlib.metadata
 import sys
 from pathlib import Path
@@ -54,21 +53,18 @@ def stance(fb: FloatingBase) -> np.ndarray:
     return q
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=1.0, help="simulated time, s")
-    parser.add_argument("--out", type=Path, default=Path(__file__).parent / "out",
-                        help="folder for the figure (default examples/out/)")
-    args = parser.parse_args(argv)
+def main(outdir: Path, seconds: float = 1.0) -> dict:
+    """Hutter's table, ``seconds`` s of PD-held stance, the impact; figure into ``outdir``."""
     fb = solo12()
     q0 = stance(fb)
-    ok = True
+    checks = {}
 
     print("feet in contact | total constraints | internal | uncontrollable base DoFs")
-    for k in range(5):
-        c = fb.controllability(q0, FEET[:k])
+    table = [fb.controllability(q0, FEET[:k]) for k in range(5)]
+    for k, c in enumerate(table):
         print(f"{k:>15} | {c['total']:>17} | {c['internal']:>8} | {c['uncontrollable']:>5}")
-        ok &= c["uncontrollable"] == (6, 3, 1, 0, 0)[k]
+    checks["uncontrollable base DoFs 6, 3, 1, 0, 0 (Hutter 2017)"] = [
+        c["uncontrollable"] for c in table] == [6, 3, 1, 0, 0]
 
     # ---- standing on four feet under joint PD control
     kp, kd = 3.0, 0.15
@@ -78,8 +74,8 @@ def main(argv: list[str] | None = None) -> int:
         return kp * (qj0 - x[7:fb.nq]) - kd * x[fb.nq + 6:]
 
     model = fb.model(FEET)
-    samples = int(round(args.seconds / 0.01))
-    t = np.linspace(0.0, args.seconds, samples + 1)
+    samples = int(round(seconds / 0.01))
+    t = np.linspace(0.0, seconds, samples + 1)
     x0 = np.concatenate([q0, np.zeros(fb.nu)])
     sim = simulate(model, x0, t, policy=policy, rtol=1e-9, atol=1e-9)
     feet0 = fb.contact_positions(q0)
@@ -91,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{drift.max():.1e} m")
     print(f"vertical ground forces at the end {fz[-1].sum():.3f} N for a weight of "
           f"{weight:.3f} N")
-    ok &= drift.max() < 1e-6
+    checks["stance feet drift < 1e-6 m"] = bool(drift.max() < 1e-6)
 
     # ---- impact of the fourth foot
     q_imp = q0.copy()
@@ -109,7 +105,17 @@ def main(argv: list[str] | None = None) -> int:
           f"{e_plus:.5f} J, loss {-delta_e:.5f} J "
           f"(-1/2 du'M du = {0.5 * du @ m @ du:.5f} J); impulse on {FEET[3]} "
           f"{impulse[9:]} N s")
-    ok &= abs(delta_e + 0.5 * du @ m @ du) < 1e-10
+    checks["impact energy loss = -1/2 du'M du (1e-10 J)"] = bool(
+        abs(delta_e + 0.5 * du @ m @ du) < 1e-10)
+    path = plot(sim, fz, weight, drift, delta_e, Path(outdir) / "quadruped_contacts.png")
+    return {"sim": sim, "robot": fb, "q0": q0, "table": table, "vertical forces": fz,
+            "weight [N]": float(weight), "max foot drift [m]": float(drift.max()),
+            "u_minus": u_minus, "u_plus": u_plus, "energy change [J]": float(delta_e),
+            "figures": [path], "checks": checks}
+
+
+def plot(sim, fz, weight, drift, delta_e, path: Path) -> Path:
+    """Base height, vertical ground forces against the weight, foot drift."""
 
     import matplotlib
 
@@ -119,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
     axes[0].plot(sim.t, sim.x[:, 2], label="base height")
     axes[0].set_ylabel("z_B [m]")
-    axes[0].set_title("Solo12 on four hard point contacts, joint PD control")
+    axes[0].set_title("Solo12 standing on four hard point contacts under joint PD control")
     for k, foot in enumerate(FEET):
         axes[1].plot(sim.t, fz[:, k], label=foot)
     axes[1].plot(sim.t, fz.sum(axis=1), "k", label="sum")
@@ -132,13 +138,12 @@ def main(argv: list[str] | None = None) -> int:
     axes[2].text(0.02, 0.9, f"impact of {FEET[3]} at 0.5 m/s: {-delta_e * 1e3:.2f} mJ lost",
                  transform=axes[2].transAxes, fontsize=8, va="top")
     fig.tight_layout()
-    args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / "quadruped_contacts.png"
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    print(f"figure: {path}")
-    return 0 if ok else 1
+    return path
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
+    sys.exit(0 if all(result["checks"].values()) else 1)

@@ -15,8 +15,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from solvers.checks import is_symbolic, time_major
 from ocp.errors import InvalidInputError
+from solvers.checks import is_symbolic, time_major
 
 
 @dataclass(frozen=True)

@@ -322,7 +322,7 @@ def test_quadruped_example_runs_and_writes_its_figure(tmp_path):
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert module.main(["--seconds", "0.1", "--out", str(tmp_path)]) == 0
+    assert all(module.main(tmp_path, seconds=0.1)["checks"].values())
     assert (tmp_path / "quadruped_contacts.png").stat().st_size > 10_000
 
 

@@ -59,7 +59,7 @@ SECTIONS: dict[str, Section] = {
     "timing": Section("PUMA 560: IK waypoints, TOPP-RA under torque limits, computed-torque "
                       "tracking", (("puma_topp_tracking", {}),)),
     "batch": Section("Batch solves: a swing-up parameter sweep and a quadrotor MPC Monte Carlo",
-                     (("batch_cartpole_grid", {"m2": (0.2, 0.3, 0.4),
+                     (("batch_cartpole_grid", {"m2": (0.2, 0.3),
                                                "u_max": (0.0, 15.0, 20.0)}),
                       ("batch_quadrotor_mc", {"runs": 8}))),
 }
