@@ -28,11 +28,12 @@ closed-loop cost sum_{t=0}^{99} (x_t - x_ref)' Q (x_t - x_ref) + R u_t², its de
 median step time and cost to Opti + IPOPT through a Function. Goal: median step time <= 0.06x
 that of Opti + IPOPT through a Function, with the closed-loop cost within 1 %.
 
-Quadrotor case (``ocp.demos.mpc.quadrotor_ocp``): the 1.5 kg Iris with 13 states and the four
-rotor thrusts as inputs in [0, 7.07 N], tracking a figure-eight given over the horizon
-(N = 20 stages of 0.05 s, one RK4 step each), the controller's mass 10 % high, 120 steps
-against a plant integrated by RK4 with 10 substeps; ours vs Opti + IPOPT through a Function
-(same cost, constraints and first guess: hover at the start point, hover thrust).
+Quadrotor case (``tracking_ocp`` of ``examples/mpc_quadrotor_figure8.py``): the 1.5 kg Iris
+with 13 states and the four rotor thrusts as inputs in [0, 7.07 N], tracking a figure-eight
+given over the horizon (N = 20 stages of 0.05 s, one RK4 step each), the controller's mass
+10 % high, 120 steps against a plant integrated by RK4 with 10 substeps; ours vs Opti +
+IPOPT through a Function (same cost, constraints and first guess: hover at the start point,
+hover thrust).
 
     .venv/bin/python benchmarks/mpc.py [--only rti-daqp,opti-ipopt-fn] [--no-jit]
                                        [--no-quad] [--no-p2]
@@ -458,12 +459,26 @@ class QuadCase:
     N: int
 
 
-def quad_case() -> QuadCase:
-    """Build the quadrotor case from ``ocp.demos.mpc`` (problem statement only)."""
-    from models import quadrotor as qr
-    from ocp.demos.mpc import figure8, quadrotor_ocp, rotor_thrust_quadrotor
+@functools.cache
+def _figure8_example() -> Any:
+    """``examples/mpc_quadrotor_figure8.py`` (the quadrotor case's problem), loaded by path."""
+    import importlib.util
 
-    plant = rotor_thrust_quadrotor(qr.IRIS)
+    path = _HERE.parent / "examples" / "mpc_quadrotor_figure8.py"
+    spec = importlib.util.spec_from_file_location("mpc_quadrotor_figure8", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def quad_case() -> QuadCase:
+    """Build the quadrotor case from ``examples/mpc_quadrotor_figure8.py`` (problem only)."""
+    from models import quadrotor as qr
+
+    ex = _figure8_example()
+    figure8, quadrotor_ocp = ex.figure8, ex.tracking_ocp
+    plant = qr.quadrotor_thrusts(qr.IRIS)
     m_true = float(plant.p_nominal[plant.param_index("m")])
     ctrl = plant.with_parameters({"m": (1 + QUAD_MASS_ERROR) * m_true})
     ocp = quadrotor_ocp(ctrl)
@@ -480,16 +495,13 @@ def quad_case() -> QuadCase:
 
 def _quad_ref(t: float, case: QuadCase) -> np.ndarray:
     """The figure-eight reference over the horizon from t: (N + 1, 6)."""
-    from ocp.demos.mpc import figure8
-
+    figure8 = _figure8_example().figure8
     return np.array([figure8(t + j * case.dt) for j in range(case.N + 1)])
 
 
 def _quad_loop(res: Result, case: QuadCase, step: Step, restart: Callable[[], None]) -> Loop:
     """The quadrotor's closed loop: RK4 plant with the true mass, cost sum dt L."""
-    from ocp.demos.mpc import figure8
-
-    end = figure8(QUAD_STEPS * case.dt)[:3]
+    end = _figure8_example().figure8(QUAD_STEPS * case.dt)[:3]
     return Loop(res, step, case.x0,
                 lambda x, u: np.array(case.plant(x, u, case.p_plant)).reshape(-1),
                 lambda x, u, R: case.dt * float(case.L(x, u, case.p_ctrl, R[0])),
