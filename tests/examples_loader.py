@@ -1,7 +1,7 @@
 """Load the repository's example scripts for the tests (``examples/`` is a folder of scripts,
 not a package): ``load_example("cartpole_swingup")`` imports ``examples/cartpole_swingup.py``.
 
-The tests import the examples directly, never ``ocp.demos`` (the demo only runs them)."""
+The tests import the examples directly, never the demo package (the demo only runs them)."""
 
 from __future__ import annotations
 

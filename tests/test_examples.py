@@ -2,8 +2,8 @@
 checked here against outside truth, recomputed from what it returns (trajectories, logs,
 simulations), never from the verdicts the example computes for itself.
 
-* rules: every example is written with the public API (no ``ocp.demos``, no underscore
-  names), has a docstring, a ``main(outdir, ...)`` and a ``__main__`` entry point;
+* rules: every example is written with the public API (nothing of the demo package, no
+  underscore names), has a docstring, a ``main(outdir, ...)`` and a ``__main__`` entry point;
 * cart-pole (``models.cartpole``): the equations of PROBLEMS.md written out again here; energy
   conserved without force (physics); P1's objective 58.888336 (every tool of the shared
   benchmark), the plan re-simulated by scipy with those typed-in equations;
@@ -53,11 +53,12 @@ def test_every_example_is_written_with_the_public_api(path):
             module = node.module or ""
             if module == "__future__":
                 continue
-            assert not module.startswith("ocp.demos"), f"{path.name} imports {module}"
+            assert module.split(".")[:2] != ["ocp", "demos"], f"{path.name} imports {module}"
             assert not any(part.startswith("_") for part in module.split(".")), module
             assert not any(a.name.startswith("_") for a in node.names), (path.name, module)
         elif isinstance(node, ast.Import):
-            assert not any(a.name.startswith("ocp.demos") for a in node.names), path.name
+            assert not any(a.name.split(".")[:2] == ["ocp", "demos"] for a in node.names), (
+                path.name)
     if path.stem == "batch_factories":       # the factory module of the batch examples
         return
     mains = [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "main"]

@@ -228,13 +228,14 @@ def test_bad_input_errors(p2_ocp):
 def test_qp_fallback_solver_takes_over_when_the_first_fails():
     # qrqp stalls at its iteration limit on two QPs of the Aerosonde manoeuvre (reported by
     # the examples); the fallback (daqp) solves them, so no step falls back to the old plan
-    import ocp.demos.mpc as demo
+    from examples_loader import load_example
 
-    run = demo.fixedwing_manoeuvre(qp_solver="qrqp")
-    rescued = [s for s in run.log.statuses if "solved by daqp" in s]
-    assert rescued and run.log.failures == 0 and run.ok
-    bare = demo.fixedwing_manoeuvre(qp_solver="qrqp", qp_fallback=None)
-    assert bare.log.failures >= 1                    # without it the loop falls back
+    manoeuvre = load_example("mpc_fixedwing").climb_and_turn
+    log = manoeuvre(qp_solver="qrqp")
+    rescued = [s for s in log.statuses if "solved by daqp" in s]
+    assert rescued and log.failures == 0
+    bare = manoeuvre(qp_solver="qrqp", qp_fallback=None)
+    assert bare.failures >= 1                    # without it the loop falls back
 
 
 def test_state_only_path_constraints_do_not_act_on_the_measured_state():

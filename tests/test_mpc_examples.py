@@ -1,4 +1,4 @@
-"""The MPC examples (``ocp.demos.mpc``, run by ``examples/mpc_*.py``) reach their goals.
+"""The MPC examples (``examples/mpc_*.py``) reach their goals.
 
 Every number asserted comes from the problem statements: the shared benchmark P2
 (benchmarks/PROBLEMS.md: closed-loop cost 5.1857170, final error 0.00386, |u| <=
@@ -15,9 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from examples_loader import load_example
 from scipy.integrate import solve_ivp
-
-from ocp.demos import mpc as demo
 
 P2_COST = 5.1857170          # PROBLEMS.md, P2
 P2_FINAL_ERROR = 0.00386     # PROBLEMS.md, P2
@@ -55,8 +54,7 @@ def _rk4_plant(x: np.ndarray, u: float, dt: float = 0.05, sub: int = 10) -> np.n
     ("nlp", {"solver": "fatrop"}, 1e-6),
 ])
 def test_cartpole_p2(scheme: str, options: dict, rel_tol: float) -> None:
-    run = demo.cartpole_stabilisation(scheme, **options)
-    log = run.log
+    log = load_example("mpc_cartpole").stabilise(scheme=scheme, **options)
     assert log.x.shape == (101, 4) and log.failures == 0
     # the plant log is the P2 plant (numpy RK4, 10 substeps) driven by the logged inputs
     np.testing.assert_allclose(log.x[0], [0.0, np.pi - 0.2, 0.0, 0.0], atol=0)
@@ -69,13 +67,13 @@ def test_cartpole_p2(scheme: str, options: dict, rel_tol: float) -> None:
     assert abs(float(np.linalg.norm(log.x[-1] - X_REF)) - P2_FINAL_ERROR) <= 0.05 * P2_FINAL_ERROR
     assert np.all(np.abs(log.u) <= 20.0 + 1e-9)
     assert np.all(np.abs(log.x[:, 0]) <= 2.0)
-    assert run.ok
 
 
 # ---------------------------------------------------------------------- quadrotor
 @pytest.fixture(scope="module")
-def quad_run() -> demo.MPCRun:
-    return demo.quadrotor_figure8(duration=6.0)
+def quad_run(tmp_path_factory) -> dict:
+    return load_example("mpc_quadrotor_figure8").main(tmp_path_factory.mktemp("quad"),
+                                                      duration=6.0)
 
 
 def _figure8(t: float) -> np.ndarray:
@@ -84,11 +82,11 @@ def _figure8(t: float) -> np.ndarray:
     return np.array([1.5 * np.sin(w * t), 1.5 * np.sin(w * t) * np.cos(w * t), 1.0])
 
 
-def test_quadrotor_figure8(quad_run: demo.MPCRun) -> None:
-    log = quad_run.log
+def test_quadrotor_figure8(quad_run: dict) -> None:
+    log = quad_run["log"]
     assert log.x.shape == (121, 13) and log.failures == 0
     # the controller's model is 10 % heavier than the plant (Iris: 1.5 kg)
-    m_ctrl = quad_run.mpc.model.p_nominal[quad_run.mpc.model.param_index("m")]
+    m_ctrl = quad_run["mpc"].model.p_nominal[quad_run["mpc"].model.param_index("m")]
     m_plant = log.model.p_nominal[log.model.param_index("m")]
     assert m_plant == pytest.approx(1.5) and m_ctrl == pytest.approx(1.65)
     # rotor thrust limits b ω_max² of the Iris, applied inputs inside them and reached
@@ -126,9 +124,8 @@ def _arc(pose: np.ndarray, wr: float, wl: float, tau: np.ndarray) -> np.ndarray:
                      y - v / om * (np.cos(th + om * tau) - np.cos(th)), th + om * tau], axis=1)
 
 
-def test_diffdrive_obstacles() -> None:
-    run = demo.diffdrive_obstacles()
-    log = run.log
+def test_diffdrive_obstacles(tmp_path: Path) -> None:
+    log = load_example("mpc_diffdrive_obstacles").main(tmp_path)["log"]
     assert log.failures == 0
     dt = log.t[1] - log.t[0]
     tau = np.linspace(0.0, dt, 11)
@@ -166,9 +163,8 @@ def _two_link_rhs(x: np.ndarray, tau: np.ndarray) -> np.ndarray:
     return np.array([d1, d2, *qdd])
 
 
-def test_arm_tracking() -> None:
-    run = demo.arm_tracking()
-    log = run.log
+def test_arm_tracking(tmp_path: Path) -> None:
+    log = load_example("mpc_arm_tracking").main(tmp_path)["log"]
     assert log.failures == 0
     tau_max = np.array([25.0, 7.0])   # the limits stated in the example
     dt = log.t[1] - log.t[0]
@@ -187,8 +183,7 @@ def test_arm_tracking() -> None:
 
 # ---------------------------------------------------------------------- fixed wing
 def test_fixedwing_manoeuvre() -> None:
-    run = demo.fixedwing_manoeuvre()
-    log = run.log
+    log = load_example("mpc_fixedwing").climb_and_turn()
     assert log.failures == 0
     x0, xf = log.x[0], log.x[-1]
     assert np.linalg.norm(x0[3:6]) == pytest.approx(25.0, abs=1e-9)      # trim airspeed
@@ -203,12 +198,3 @@ def test_fixedwing_manoeuvre() -> None:
     lb = np.array([-np.radians(30.0)] * 3 + [0.0])
     ub = np.array([np.radians(30.0)] * 3 + [1.0])
     assert np.all(log.u >= lb - 1e-9) and np.all(log.u <= ub + 1e-9)
-
-
-# ---------------------------------------------------------------------- demo section
-@pytest.mark.slow
-def test_demo_section(tmp_path: Path) -> None:
-    res = demo.run(tmp_path)
-    assert res.ok, res.lines
-    assert isinstance(demo.TITLE, str) and demo.TITLE
-    assert all(Path(f).is_file() and Path(f).stat().st_size > 0 for f in res.figures)

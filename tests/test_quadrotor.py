@@ -236,15 +236,10 @@ def test_bad_inputs_raise_toolbox_errors():
 
 
 def test_vehicle_demo_passes_its_checks(tmp_path):
-    import matplotlib
+    from examples_loader import load_example
 
-    matplotlib.use("Agg")
-    from ocp.demos import vehicles
-
-    result = vehicles.run(tmp_path)
-    assert result.ok, result.lines
-    assert all(f.exists() for f in result.figures)
-    flip = vehicles.quadrotor_flip(dt=0.004)
+    flip = load_example("quadrotor_flip").main(tmp_path, dt=0.004)
+    assert all(f.exists() for f in flip["figures"])
     # the flip turns the body once about x (∫ω_x dt over the flip ≈ 2π) and recovers
-    assert flip.roll_turned == pytest.approx(2 * np.pi, abs=0.05)
-    assert flip.final_position_error < 0.01
+    assert flip["roll turned [rad]"] == pytest.approx(2 * np.pi, abs=0.05)
+    assert flip["final position error [m]"] < 0.01

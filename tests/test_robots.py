@@ -417,10 +417,14 @@ def test_planar_bad_input():
 # ------------------------------------------------------------------ physics of a ready arm
 def test_puma_free_fall_conserves_energy():
     """Torque-free, frictionless motion: T + V is constant (CVODES at 1e-10)."""
-    from ocp.demos.arm_falling import simulate_fall
+    from models import simulate
 
-    fall = simulate_fall(duration=0.5, samples=51)
-    assert fall.kinetic.max() > 1.0            # it really falls
-    assert fall.drift < 1e-6
-    energy = fall.kinetic + fall.potential
+    chain = robots.puma560()
+    t = np.linspace(0.0, 0.5, 51)
+    x0 = np.r_[0.3, 0.4, -1.2, 0.5, 0.8, 0.2, np.zeros(6)]       # at rest, bent (the example's)
+    sim = simulate(chain.model(friction=False), x0, t, np.zeros((50, 6)))
+    kinetic = chain.batch("kinetic_energy", sim.x[:, :6], sim.x[:, 6:])
+    energy = kinetic + chain.batch("potential_energy", sim.x[:, :6])
+    assert kinetic.max() > 1.0                 # it really falls
+    assert np.abs(energy - energy[0]).max() / kinetic.max() < 1e-6
     assert np.abs(energy - energy[0]).max() < 1e-5

@@ -53,7 +53,7 @@ def examples_dir() -> Path:
     """
     folder = Path(os.environ.get("OCP_EXAMPLES", Path(__file__).resolve().parents[2]
                                  / "examples"))
-    if not (folder / "cartpole_swingup.py").is_file():
+    if not folder.is_dir():
         raise InvalidInputError(
             f"ocp demo: expected the examples folder of the repository at {folder}, found none;"
             " install from a checkout with `pip install -e .` or set OCP_EXAMPLES")
