@@ -79,7 +79,7 @@ def main(outdir: Path, dt: float = 0.002, duration: float = 4.0) -> dict:
     print(f"Crazyflie flip: rolled {np.degrees(roll_turned):.1f} deg, back within "
           f"{1e3 * end_error:.1f} mm of the hover point")
     figure = plot(sim, params, Path(outdir) / "quadrotor_flip.png")
-    return {"sim": sim, "x_hover": x_hover, "u_hover": u_hover, "dt": dt,
+    return {"sim": sim, "x_hover": x_hover, "u_hover": u_hover,
             "roll turned [rad]": roll_turned, "final position error [m]": end_error,
             "figures": [figure],
             "checks": {"rolled 360° (within 0.2 rad)": abs(roll_turned - 2 * np.pi) < 0.2,
