@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from models import simulate
 from models.floating import FloatingBase, load_floating
-from models.simulate import simulate
 
 FEET = ("FL", "FR", "HL", "HR")
 STANCE = {"HAA": (0.0, 0.0, 0.0, 0.0), "HFE": (0.8, 0.8, -0.8, -0.8),

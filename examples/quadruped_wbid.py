@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from models import simulate
 from models.floating import load_floating
-from models.simulate import simulate
 from ocp.ik import ContactForceTask, FrameMotionTask, WholeBodyID
 
 FEET = ("FL", "FR", "HL", "HR")
