@@ -360,6 +360,106 @@ def test_posture_subset_of_joints(panda_chain):
     np.testing.assert_allclose(step.dq, expected, atol=1e-12)
 
 
+# ---------------------------------------------------------------------- conflicting levels
+# Panda with joint 4 at 0.03 rad from its upper limit: the flange position p is reachable (it is
+# the forward kinematics of Q_STRETCHED), the orientation R together with it is not.
+Q_STRETCHED = np.array([1.075, 0.53, 1.092, -0.1, -2.114, 2.703, 0.147])
+R_CONFLICT = Rotation.from_rotvec([0.092, 0.909, -1.811]).as_matrix()
+
+
+def _angle(R, Rs):
+    return float(np.linalg.norm(Rotation.from_matrix(Rs @ R.T).as_rotvec()))
+
+
+@pytest.fixture(scope="module")
+def best_orientation_with_position(panda_chain, pin_panda):
+    """Independent reference: min over q of the angle between R_CONFLICT and the flange
+    orientation subject to the flange position = p and the joint limits (scipy SLSQP on
+    Pinocchio's kinematics, 12 random starts, the best kept)."""
+    c = panda_chain
+    p = _pin_pose(pin_panda, Q_STRETCHED)[:3, 3]
+    rng = np.random.default_rng(5)
+    best = np.inf
+    for _ in range(12):
+        opt = minimize(lambda x: _angle(_pin_pose(pin_panda, x)[:3, :3], R_CONFLICT) ** 2,
+                       random_configuration(c, rng), method="SLSQP",
+                       constraints=[{"type": "eq",
+                                     "fun": lambda x: _pin_pose(pin_panda, x)[:3, 3] - p}],
+                       bounds=list(zip(c.q_min, c.q_max)),
+                       options={"ftol": 1e-12, "maxiter": 500})
+        x = opt.x
+        if opt.success and np.abs(_pin_pose(pin_panda, x)[:3, 3] - p).max() < 1e-8:
+            best = min(best, _angle(_pin_pose(pin_panda, x)[:3, :3], R_CONFLICT))
+    assert np.isfinite(best)
+    return p, best
+
+
+def test_position_kept_when_orientation_conflicts(panda_chain, pin_panda,
+                                                  best_orientation_with_position):
+    # limits > position > orientation, position reachable alone: the position is met and
+    # the orientation is the best the position allows, never better (that would need to give
+    # up some of the position, as the old pick by the largest goal error did: 3.8 mm off, 0.25°)
+    p, best = best_orientation_with_position
+    stack = TaskStack(panda_chain, [JointLimitTask(), PositionTask(p),
+                                    OrientationTask(R_CONFLICT)])
+    res = solve_ik(stack, None, seed=1)
+    assert not res.converged  # the orientation cannot be met
+    T = _pin_pose(pin_panda, res.q)
+    assert np.abs(T[:3, 3] - p).max() < 1e-6
+    angle = _angle(T[:3, :3], R_CONFLICT)
+    # cannot beat the constrained optimum (1e-6 rad: SLSQP's accuracy on θ² at ftol 1e-12);
+    # the goal phase stops at a stall within 1 % of it (its line search on the error norm)
+    assert angle >= best - 1e-6
+    assert angle <= 1.01 * best
+    assert np.all(res.q >= panda_chain.q_min) and np.all(res.q <= panda_chain.q_max)
+
+
+def test_non_goal_orientation_optimised_within_position(panda_chain, pin_panda,
+                                                         best_orientation_with_position):
+    # the same orientation as a preference (goal=False): the position is met to tol and the
+    # orientation reaches the constrained optimum scipy finds (the old solver stopped at the
+    # goals and returned 56° where 3.75° is reachable)
+    p, best = best_orientation_with_position
+    stack = TaskStack(panda_chain, [JointLimitTask(), PositionTask(p),
+                                    OrientationTask(R_CONFLICT, goal=False)])
+    res = solve_ik(stack, None, seed=1)
+    assert res.converged and res.shaping_iterations > 0
+    T = _pin_pose(pin_panda, res.q)
+    assert np.abs(T[:3, 3] - p).max() < 1e-9
+    # the shaping phase converges linearly here (a non-zero residual); it stops within 1e-3
+    # of the optimum (measured 6e-5 relative)
+    assert _angle(T[:3, :3], R_CONFLICT) <= best * (1 + 1e-3)
+    assert res.costs[2] == pytest.approx(0.5 * _angle(T[:3, :3], R_CONFLICT) ** 2, rel=1e-9)
+
+
+def test_lexicographic_order_with_tolerances():
+    from ocp.ik.iterative import lex_compare
+
+    assert lex_compare(np.array([0.0, 5.0]), np.array([1e-3, 0.0]), 1e-9) == -1
+    assert lex_compare(np.array([1.0, 2.0]), np.array([1.0, 3.0]), 1e-9) == -1
+    assert lex_compare(np.array([1.0, 3.0]), np.array([1.0 + 1e-12, 2.0]), 1e-9) == 1
+    assert lex_compare(np.array([1.0, 2.0]), np.array([1.0, 2.0]), 1e-9) == 0
+
+
+def test_per_level_tolerance_and_goal_flag(panda_chain):
+    c = panda_chain
+    rng = np.random.default_rng(23)
+    q_true = random_configuration(c, rng)
+    task = FrameTask(c.fk(q_true))
+    stack = TaskStack(c, [JointLimitTask(), task])
+    res = solve_ik(stack, np.clip(q_true + 0.2, c.q_min, c.q_max), tol=[1e-12, 1e-4],
+                   restarts=0)
+    assert res.converged and res.level_errors[1] <= np.sqrt(6) * 1e-4
+    with pytest.raises(DimensionError, match="per-level"):
+        solve_ik(stack, None, tol=[1e-6, 1e-6, 1e-6])
+    with pytest.raises(InvalidInputError, match="goal"):
+        PositionTask(np.zeros(3), goal="yes")
+    with pytest.raises(InvalidInputError, match="cannot be a goal"):
+        ManipulabilityTask(goal=True)
+    assert not PostureTask(np.zeros(7)).goal and OrientationTask(np.eye(3)).goal
+    assert not OrientationTask(np.eye(3), goal=False).goal
+
+
 # ---------------------------------------------------------------------- trajectory control
 def test_resolved_rate_error_decays_like_linear_theory(panda_chain):
     # constant target, small initial error: e_k = (1 - kp dt)^k e_0 to first order

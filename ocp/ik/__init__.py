@@ -2,19 +2,18 @@
 
 Tasks (:mod:`ocp.ik.tasks`) are stacked in priority levels (:class:`TaskStack`) and solved for
 the joint displacement with ``solvers.hqp``: differential IK (one resolved-rate step),
-iterative IK (Newton steps with step-size control and random restarts), task-space
+iterative IK (Newton steps with step-size control and random restarts, the best attempt
+chosen level by level, non-goal tasks optimised within the goals), task-space
 trajectory control, and Cartesian paths to joint waypoints (:mod:`ocp.ik.solve`).
 """
 
+from ocp.ik.iterative import IKResult, random_configuration, solve_ik
 from ocp.ik.solve import (
     CartesianPathResult,
     DiffIKResult,
-    IKResult,
     TrackingResult,
     cartesian_path,
     differential_ik,
-    random_configuration,
-    solve_ik,
     track_trajectory,
 )
 from ocp.ik.stack import TaskStack

@@ -1,4 +1,5 @@
-"""Differential IK, iterative IK, task-space trajectory control and Cartesian paths.
+"""Differential IK, task-space trajectory control and Cartesian paths (iterative IK:
+:mod:`ocp.ik.iterative`).
 
 All of them solve, at a configuration q, the task stack for the displacement Δq with
 ``solvers.hqp`` (strict priorities), or with the seed's closed forms (null-space projection,
@@ -8,19 +9,19 @@ weighted pseudo-inverse) for equality-only stacks.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from ocp.ik.iterative import solve_ik
 from ocp.ik.stack import TaskStack
 from ocp.ik.tasks import FrameTask
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError
 from solvers.hqp import HQPResult, nullspace_projection, weighted_pseudo_inverse
 
-__all__ = ["CartesianPathResult", "DiffIKResult", "IKResult", "TrackingResult",
-           "cartesian_path", "differential_ik", "random_configuration", "solve_ik",
-           "track_trajectory"]
+__all__ = ["CartesianPathResult", "DiffIKResult", "TrackingResult", "cartesian_path",
+           "differential_ik", "track_trajectory"]
 
 METHODS = ("hqp", "nullspace", "weighted")
 
@@ -96,135 +97,6 @@ def differential_ik(stack: TaskStack, q: Any, dt: float, *, method: str = "hqp",
         raise InvalidInputError(f"method: expected one of {METHODS}, got {method!r}")
     return _step(stack, stack.check_q(q), _check_dt(dt), method, float(damping), solver,
                  level_weights)
-
-
-# ---------------------------------------------------------------------- iterative IK
-@dataclass(frozen=True)
-class IKResult:
-    """Outcome of iterative IK.
-
-    Attributes:
-        q: (n,) the final configuration. converged: whether every goal task error and limit
-            violation is at most ``tol``.
-        error: the largest goal error at q (m or rad). level_errors: per level, the norm of its
-            goal-task errors and limit violations at q.
-        iterations: Newton steps taken in total. restarts: random restarts used.
-        history: the goal error after every step of the successful (or last) attempt.
-    """
-
-    q: np.ndarray
-    converged: bool
-    error: float
-    level_errors: np.ndarray
-    iterations: int
-    restarts: int
-    history: list[float] = field(default_factory=list)
-
-
-def random_configuration(chain: Any, rng: np.random.Generator, margin: float = 0.0
-                         ) -> np.ndarray:
-    """Uniform random configuration within the chain's limits ([-π, π] where unlimited)."""
-    lo = np.where(np.isfinite(chain.q_min), chain.q_min, -np.pi) + margin
-    hi = np.where(np.isfinite(chain.q_max), chain.q_max, np.pi) - margin
-    return rng.uniform(lo, hi)
-
-
-def _lex_better(new: np.ndarray, old: np.ndarray, rel: float = 1e-12) -> bool:
-    """Lexicographic decrease: the first level whose error changes noticeably decides."""
-    for a, b in zip(new, old):
-        tol = rel * max(1.0, b) + 1e-15
-        if a < b - tol:
-            return True
-        if a > b + tol:
-            return False
-    return False
-
-
-def solve_ik(stack: TaskStack, q0: Any = None, *, tol: float = 1e-10, max_iter: int = 100,
-             restarts: int = 30, seed: int | np.random.Generator | None = None,
-             damping: float = 1e-10, lm: float = 1.0, solver: str = "daqp",
-             line_search: bool = True, min_alpha: float = 1.0 / 64,
-             step_tol: float | None = None, patience: int | None = 15,
-             patience_factor: float = 0.5) -> IKResult:
-    """Iterative IK (Hutter 2018): Newton steps q <- q + α Δq on the stack, Δq from the HQP.
-
-    Each step solves the stack at q (dt = 1, so a task with gain 1 asks for its whole error);
-    the step size α is halved until the per-level goal errors decrease lexicographically
-    (the highest level that changes must improve). An attempt that finds no decrease down to
-    ``min_alpha`` (a local minimum), or runs out of ``max_iter`` steps, restarts from a
-    uniformly random configuration within the limits (``restarts`` times at most).
-
-    Args:
-        stack: the tasks, highest priority first (put ``JointLimitTask`` at the top to keep q
-            within its limits at every step).
-        q0: (n,) start (default: a random configuration). tol: success when every goal
-            error and limit violation is at most this (m or rad).
-        seed: random generator or seed for starts and restarts.
-        patience, patience_factor: abandon an attempt (and restart) when its goal error has
-            not dropped below ``patience_factor`` times its value ``patience`` steps earlier
-            (None: never).
-        step_tol: when given, keep iterating after the goals are met (they stay met) until
-            the step norm is at most this: the lower levels (posture, manipulability) then
-            converge too, not only the goals.
-        damping: the floor of the Tikhonov damping of the steps.
-        lm: Levenberg-Marquardt weight: each step is damped with λ² = damping² + lm · E,
-            E = ½ Σ (level errors)² (Sugihara's choice), large far away, vanishing at the
-            solution (so the final steps are Newton steps).
-
-    Returns:
-        :class:`IKResult` (``converged`` False if no attempt succeeded: the best attempt's q).
-    """
-    chain = stack.chain
-    if not isinstance(restarts, (int, np.integer)) or restarts < 0:
-        raise InvalidInputError(f"restarts: expected a non-negative integer, got {restarts!r}")
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    if max_iter < 1:
-        raise InvalidInputError(f"max_iter: expected >= 1, got {max_iter}")
-    q = random_configuration(chain, rng) if q0 is None else stack.check_q(q0).copy()
-    hqp = stack.hqp(float(damping), solver)
-    total = 0
-    best: tuple[float, np.ndarray, np.ndarray, list[float]] | None = None
-    for attempt in range(restarts + 1):
-        if attempt > 0:
-            q = random_configuration(chain, rng)
-        errs, gerr = stack.goal_errors(q)
-        hist = [gerr]
-        step = np.inf
-        for _ in range(max_iter):
-            if hist[-1] <= tol and (step_tol is None or step <= step_tol):
-                break
-            lam = np.sqrt(damping ** 2 + lm * 0.5 * float(errs @ errs))
-            dq = hqp.solve(stack.hqp_levels(q, 1.0), damping=lam).x
-            total += 1
-            alpha = 1.0
-            accepted = False
-            met = hist[-1] <= tol
-            while True:
-                q_new = q + alpha * dq
-                errs_new, gerr_new = stack.goal_errors(q_new)
-                if not line_search or _lex_better(errs_new, errs) or (met and gerr_new <= tol):
-                    accepted = True
-                    break
-                if alpha <= min_alpha:
-                    break
-                alpha *= 0.5
-            if not accepted:
-                break  # no descent along the step: a local minimum (or a stall), restart
-            step = alpha * float(np.linalg.norm(dq))
-            q, errs = q_new, errs_new
-            hist.append(gerr_new)
-            if patience and len(hist) > patience and hist[-1] > tol and \
-                    hist[-1] > patience_factor * hist[-1 - patience]:
-                break  # too slow over the last `patience` steps: restart
-        err = hist[-1]
-        if best is None or err < best[0]:
-            best = (err, q.copy(), errs.copy(), hist)
-        if err <= tol:
-            return IKResult(q=q, converged=True, error=err, level_errors=errs,
-                            iterations=total, restarts=attempt, history=hist)
-    assert best is not None
-    return IKResult(q=best[1], converged=False, error=best[0], level_errors=best[2],
-                    iterations=total, restarts=restarts, history=best[3])
 
 
 # ---------------------------------------------------------------------- trajectory control

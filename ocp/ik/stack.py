@@ -169,42 +169,46 @@ class TaskStack:
             self._weights[id(t)] = cached
         return cached[1]
 
-    def hqp_levels(self, q: np.ndarray, dt: float = 1.0) -> list[Level]:
-        """The HQP levels for the displacement Δq at q (one per priority level)."""
+    def hqp_levels(self, q: np.ndarray, dt: float = 1.0, *, goals_only: bool = False,
+                   upto: int | None = None) -> list[Level]:
+        """The HQP levels for the displacement Δq at q (one per priority level).
+
+        ``upto``: only the priority levels 0..upto (all when None). ``goals_only``: keep only
+        the goal tasks and the inequality tasks (limits), dropping levels left empty: the
+        stack iterative IK projects back onto its goals with."""
         kin = self._kin(q)
         out = []
-        for k, tasks in enumerate(self.levels):
-            As, bs, ws, Cs, ls, us, cws = [], [], [], [], [], [], []
-            for t in tasks:
-                rows = t.rows(q, kin, dt)
-                if t.kind == "eq":
-                    As.append(rows[0])
-                    bs.append(rows[1])
-                    ws.append(self._task_weights(t))
-                else:
-                    Cs.append(rows[0])
-                    ls.append(rows[1])
-                    us.append(rows[2])
-                    cws.append(self._task_weights(t))
-            if As:
-                A = As[0] if len(As) == 1 else np.vstack(As)
-                b = bs[0] if len(bs) == 1 else np.concatenate(bs)
-                w = ws[0] if len(ws) == 1 else np.concatenate(ws)
-            else:
-                A = b = w = None
-            if Cs:
-                C = Cs[0] if len(Cs) == 1 else np.vstack(Cs)
-                lo = ls[0] if len(ls) == 1 else np.concatenate(ls)
-                hi = us[0] if len(us) == 1 else np.concatenate(us)
-                cw = cws[0] if len(cws) == 1 else np.concatenate(cws)
-            else:
-                C = lo = hi = cw = None
-            for arr in (b, lo, hi):
-                if arr is not None and np.isnan(arr).any():
-                    raise NonFiniteError(f"level {k}: a task produced NaN at q = {q}")
-            lev = Level.trusted(A, b, w, C, lo, hi, cw, self._names[k])
-            out.append(lev)
+        last = len(self.levels) - 1 if upto is None else upto
+        for k, tasks in enumerate(self.levels[:last + 1]):
+            if goals_only:
+                tasks = [t for t in tasks if t.goal or t.kind == "ineq"]
+                if not tasks:
+                    continue
+            out.append(self._level(k, tasks, q, kin, dt))
         return out
+
+    def _level(self, k: int, tasks: list[Task], q: np.ndarray, kin: dict, dt: float) -> Level:
+        """The HQP level of the tasks of priority level k at q."""
+        As, bs, ws, Cs, ls, us, cws = [], [], [], [], [], [], []
+        for t in tasks:
+            rows = t.rows(q, kin, dt)
+            if t.kind == "eq":
+                As.append(rows[0])
+                bs.append(rows[1])
+                ws.append(self._task_weights(t))
+            else:
+                Cs.append(rows[0])
+                ls.append(rows[1])
+                us.append(rows[2])
+                cws.append(self._task_weights(t))
+        A, b, w = (_stack_rows(As, np.vstack), _stack_rows(bs, np.concatenate),
+                   _stack_rows(ws, np.concatenate))
+        C, lo, hi, cw = (_stack_rows(Cs, np.vstack), _stack_rows(ls, np.concatenate),
+                         _stack_rows(us, np.concatenate), _stack_rows(cws, np.concatenate))
+        for arr in (b, lo, hi):
+            if arr is not None and np.isnan(arr).any():
+                raise NonFiniteError(f"level {k}: a task produced NaN at q = {q}")
+        return Level.trusted(A, b, w, C, lo, hi, cw, self._names[k])
 
     def errors(self, q: Any) -> list[list[np.ndarray]]:
         """Error of every task at q (target minus current; limit violations), per level."""
@@ -212,45 +216,39 @@ class TaskStack:
         kin = self._kin(q)
         return [[np.array(t.error(q, kin), dtype=float) for t in lev] for lev in self.levels]
 
-    def goal_error(self, q: np.ndarray, kin: dict | None = None) -> float:
-        """Largest |error| over the goal tasks and limit violations at q (m or rad)."""
-        if kin is None:
-            kin = self._kin(q)
-        worst = 0.0
-        for t in self.tasks:
-            if t.goal or isinstance(t, JointLimitTask):
-                e = t.error(q, kin)
-                if e.size:
-                    worst = max(worst, float(np.max(np.abs(e))))
-        return worst
-
-    def goal_errors(self, q: np.ndarray) -> tuple[np.ndarray, float]:
-        """(:meth:`level_errors`, :meth:`goal_error`) at q with one kinematics evaluation."""
+    def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per level at q, with one kinematics evaluation: the norm of its goal errors
+        (goal tasks and limit violations; m or rad, 0 for a level without goals), the largest
+        |component| of them, and the sum of its non-goal costs (:meth:`Task.cost`); each
+        (levels,)."""
         kin = self._kin(q)
-        out = np.zeros(len(self.levels))
-        worst = 0.0
+        L = len(self.levels)
+        norms, worst, costs = np.zeros(L), np.zeros(L), np.zeros(L)
         for k, lev in enumerate(self.levels):
-            s = 0.0
+            s2 = 0.0
             for t in lev:
-                if t.goal or isinstance(t, JointLimitTask):
+                if t.goal:
                     e = t.error(q, kin)
                     if e.size:
-                        s += float(e @ e)
-                        worst = max(worst, float(np.abs(e).max()))
-            out[k] = np.sqrt(s)
-        return out, worst
+                        s2 += float(e @ e)
+                        worst[k] = max(worst[k], float(np.abs(e).max()))
+                else:
+                    costs[k] += t.cost(q, kin)
+            norms[k] = np.sqrt(s2)
+        return norms, worst, costs
 
-    def level_errors(self, q: np.ndarray, kin: dict | None = None) -> np.ndarray:
+    def goal_error(self, q: np.ndarray) -> float:
+        """Largest |error| over the goal tasks and limit violations at q (m or rad)."""
+        return float(self.evaluate(q)[1].max())
+
+    def level_errors(self, q: np.ndarray) -> np.ndarray:
         """Per level, the norm of the stacked errors of its goal tasks and limit violations
         (0 for levels without any), (levels,)."""
-        if kin is None:
-            kin = self._kin(q)
-        out = np.zeros(len(self.levels))
-        for k, lev in enumerate(self.levels):
-            s = 0.0
-            for t in lev:
-                if t.goal or isinstance(t, JointLimitTask):
-                    e = t.error(q, kin)
-                    s += float(e @ e)
-            out[k] = np.sqrt(s)
-        return out
+        return self.evaluate(q)[0]
+
+
+def _stack_rows(parts: list[np.ndarray], join: Any) -> np.ndarray | None:
+    """The row blocks of one level joined (None when there are none)."""
+    if not parts:
+        return None
+    return parts[0] if len(parts) == 1 else join(parts)

@@ -22,8 +22,8 @@ class ComTask(Task):
     goal = True
 
     def __init__(self, target: Any, *, axes: str = "xyz", weight: Any = 1.0, gain: float = 1.0,
-                 name: str = "") -> None:
-        super().__init__(weight=weight, gain=gain, name=name)
+                 name: str = "", goal: bool | None = None) -> None:
+        super().__init__(weight=weight, gain=gain, name=name, goal=goal)
         if not axes or any(a not in "xyz" for a in axes) or len(set(axes)) != len(axes):
             raise InvalidInputError(f"{self.name} axes: expected distinct letters of 'xyz', got "
                                     f"{axes!r}")

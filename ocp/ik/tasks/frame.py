@@ -39,8 +39,8 @@ class FrameTask(Task):
 
     def __init__(self, target: Any = None, frame: int | None = None, *, offset: Any = None,
                  weight: Any = 1.0, gain: float = 1.0, feedforward: Any = None,
-                 exact_rotation: bool = True, name: str = "") -> None:
-        super().__init__(weight=weight, gain=gain, name=name)
+                 exact_rotation: bool = True, name: str = "", goal: bool | None = None) -> None:
+        super().__init__(weight=weight, gain=gain, name=name, goal=goal)
         self.frame = _frame_key(frame)
         self.offset = None if offset is None else _transform(offset, f"{self.name} offset")
         self.exact_rotation = exact_rotation

@@ -15,9 +15,11 @@ __all__ = ["JointLimitTask", "JointVelocityTask"]
 
 class JointLimitTask(Task):
     """Joint-position limits as inequalities: gain (q_min + margin - q) <= Δq <= gain (q_max -
-    margin - q). ``q_min``/``q_max`` default to the chain's."""
+    margin - q). ``q_min``/``q_max`` default to the chain's. A goal: iterative IK counts a
+    violation as an unmet requirement."""
 
     kind = "ineq"
+    goal = True
 
     def __init__(self, q_min: Any = None, q_max: Any = None, *, margin: float = 0.0,
                  gain: float = 1.0, weight: Any = 1.0, name: str = "") -> None:

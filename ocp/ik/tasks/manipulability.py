@@ -24,14 +24,17 @@ class ManipulabilityTask(Task):
 
     def __init__(self, frame: int | None = None, *, mode: str = "maximize", w_min: float = 0.0,
                  gain: float = 0.1, weight: Any = 1.0, rows: str = "all",
-                 name: str = "") -> None:
-        super().__init__(weight=weight, gain=gain, name=name)
+                 name: str = "", goal: bool | None = None) -> None:
+        super().__init__(weight=weight, gain=gain, name=name, goal=goal)
         if mode not in ("maximize", "threshold"):
             raise InvalidInputError(f"{self.name} mode: expected 'maximize' or 'threshold', "
                                     f"got {mode!r}")
         if rows not in ("all", "position", "orientation"):
             raise InvalidInputError(f"{self.name} rows: expected 'all', 'position' or "
                                     f"'orientation', got {rows!r}")
+        if mode == "maximize" and self.goal:
+            raise InvalidInputError(f"{self.name}: mode 'maximize' has no target to reach and "
+                                    "cannot be a goal; use mode='threshold' for a requirement")
         self.frame = _frame_key(frame)
         self.mode = mode
         self.kind = "eq" if mode == "maximize" else "ineq"
@@ -75,3 +78,11 @@ class ManipulabilityTask(Task):
         if self.mode == "maximize":
             return np.eye(self._n), self.gain * grad / max(w, 1e-6)
         return grad.reshape(1, -1), np.array([self.gain * (self.w_min - w)]), np.array([np.inf])
+
+    def cost(self, q: np.ndarray, kin: dict) -> float:
+        """Non-goal cost of iterative IK: -log w (``maximize``, w floored at 1e-12) or
+        ½ min(0, w - w_min)² (``threshold``)."""
+        w, _ = self.value_and_gradient(kin)
+        if self.mode == "threshold":
+            return 0.5 * min(0.0, w - self.w_min) ** 2
+        return -float(np.log(max(w, 1e-12)))

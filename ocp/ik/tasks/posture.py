@@ -22,8 +22,8 @@ class PostureTask(Task):
     """
 
     def __init__(self, target: Any, *, joints: Any = None, weight: Any = 1.0,
-                 gain: float = 1.0, name: str = "") -> None:
-        super().__init__(weight=weight, gain=gain, name=name)
+                 gain: float = 1.0, name: str = "", goal: bool | None = None) -> None:
+        super().__init__(weight=weight, gain=gain, name=name, goal=goal)
         self.joints = None if joints is None else np.asarray(joints, dtype=int).reshape(-1)
         self._raw_target = target
         self._target: np.ndarray | None = None

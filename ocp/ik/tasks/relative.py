@@ -28,8 +28,8 @@ class RelativePoseTask(Task):
 
     def __init__(self, target: Any, frame_a: int | None, frame_b: int | None, *,
                  weight: Any = 1.0, gain: float = 1.0, exact_rotation: bool = True,
-                 name: str = "") -> None:
-        super().__init__(weight=weight, gain=gain, name=name)
+                 name: str = "", goal: bool | None = None) -> None:
+        super().__init__(weight=weight, gain=gain, name=name, goal=goal)
         self.frame_a = _frame_key(frame_a)
         self.frame_b = _frame_key(frame_b)
         if self.frame_a == self.frame_b:
