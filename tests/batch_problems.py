@@ -39,3 +39,36 @@ def stabilise(params):
             "integrator": "rk4", "measurement_noise": [1e-3, 1e-3, 0.0, 0.0],
             "seed": int(params["seed"]),
             "success": lambda log: abs(log.x[-1, 1] - np.pi) < 0.05 and log.failures == 0}
+
+
+def rows_or_exit(settings, chunk):
+    """A chunk task for the worker pool: one row per set, but the worker process exits with
+    code 3 (no clean-up, like a crash) on a set with ``die`` = 1."""
+    import os
+
+    rows = []
+    for params in chunk:
+        if params["die"] == 1.0:
+            os._exit(3)
+        rows.append({**params, "status": "ok", "success": True, "pid": os.getpid()})
+    return rows
+
+
+def rows_or_raise(settings, chunk):
+    """A chunk task that raises a foreign exception (a bug in user code) on ``die`` = 1."""
+    if any(p["die"] == 1.0 for p in chunk):
+        raise ZeroDivisionError("division by zero in user code")
+    return [{**p, "status": "ok", "success": True} for p in chunk]
+
+
+def block_forever(settings, chunk):
+    """A chunk task that never returns (for killing its parent)."""
+    import time
+
+    while True:
+        time.sleep(0.1)
+
+
+def no_x0(params):
+    """A scenario without an initial state."""
+    return {"plant": None, "controller": None, "duration": 1.0}

@@ -83,6 +83,70 @@ def test_infeasible_set_is_a_failed_row():
     assert table.rows[1]["status"] and np.isnan(table.rows[1]["objective"])
 
 
+def test_reported_infeasibility_is_confirmed_from_extra_starts():
+    # u_max = -1 asks u <= -1 and u >= 1: infeasible (linear constraints, so every start's
+    # restoration phase sees it); u_max = 20 is feasible and keeps its solver status
+    sets = [{"m2": 0.3, "u_max": 20.0}, {"m2": 0.3, "u_max": -1.0}]
+    table = solve_many(batch_problems.swingup, sets, executor="serial", chunk_size=1,
+                       validate=False, feasibility_starts=2, loosens={"u_max": "increasing"})
+    ok, bad = table.rows
+    assert ok["success"] and ok["status"] == "Solve_Succeeded"
+    assert bad["status"] == "infeasible" and not bad["success"]
+    assert bad["solver_status"] == "Infeasible_Problem_Detected"
+    assert "infeasible, infeasible" in bad["error"] and table.flagged() == []
+    # without extra starts there is no evidence: a local failure
+    none = solve_many(batch_problems.swingup, sets[1:], executor="serial", validate=False,
+                      feasibility_starts=0)
+    assert none.rows[0]["status"] == "local failure"
+
+
+def test_failure_labels_follow_the_documented_rule():
+    from ocp.batch import classify_failure
+
+    assert classify_failure(["infeasible", "infeasible", "infeasible"]) == "infeasible"
+    assert classify_failure(["infeasible", "failed", "infeasible"]) == "local failure"
+    assert classify_failure([]) == "local failure"
+
+
+def test_objectives_that_contradict_a_looser_bound_are_flagged():
+    from ocp.batch import flag_monotonicity
+
+    # synthetic rows: at m2 = 0.3 loosening u_max from 15 to 20 raises the objective
+    rows = [{"m2": 0.3, "u_max": 15.0, "objective": 10.0, "success": True},
+            {"m2": 0.3, "u_max": 20.0, "objective": 12.0, "success": True},
+            {"m2": 0.3, "u_max": 30.0, "objective": 9.0, "success": True},
+            {"m2": 0.4, "u_max": 15.0, "objective": 11.0, "success": True},
+            {"m2": 0.4, "u_max": 20.0, "objective": 11.0 + 1e-9, "success": True}]
+    assert flag_monotonicity(rows, {"u_max": "increasing"}, ["m2", "u_max"]) == 1
+    assert "from 15.0 to 20.0" in rows[1]["flag"] and not rows[1]["success"]
+    assert all("flag" not in r for i, r in enumerate(rows) if i != 1)
+    # "decreasing": a smaller value is looser, so here the 30 -> 20 -> 15 order is checked
+    rows2 = [dict(r, success=True) for r in rows[:3]]
+    for r in rows2:
+        r.pop("flag", None)
+    assert flag_monotonicity(rows2, {"u_max": "decreasing"}, ["m2", "u_max"]) == 2
+    with pytest.raises(InvalidInputError, match="swept parameter"):
+        flag_monotonicity(rows, {"mass": "increasing"}, ["m2", "u_max"])
+    with pytest.raises(InvalidInputError, match="increasing"):
+        flag_monotonicity(rows, {"u_max": "up"}, ["m2", "u_max"])
+
+
+def test_real_sweep_is_monotone_in_the_force_limit(serial_table):
+    # the swing-up's optimal effort cannot rise when the force limit is loosened: the
+    # converged sweep has no flags, and its objectives do decrease with u_max
+    rows = [dict(r) for r in serial_table.rows]
+    assert flag_monotonicity_count(rows) == 0
+    for m2 in (0.25, 0.3, 0.35):
+        obj = {r["u_max"]: r["objective"] for r in rows if r["m2"] == m2}
+        assert obj[30.0] <= obj[15.0]
+
+
+def flag_monotonicity_count(rows):
+    from ocp.batch import flag_monotonicity
+
+    return flag_monotonicity(rows, {"u_max": "increasing"}, ["m2", "u_max"])
+
+
 def test_validated_rows():
     # every swept solution is re-simulated: rows pass, and the deviation is the RK4 error
     # of h = 2/60 s (well under the default 1e-3 relative tolerance, but not zero)
@@ -92,38 +156,165 @@ def test_validated_rows():
         assert 1e-6 < row["max_rel_deviation"] < 1e-3
 
 
+def _records(path):
+    """The parseable records of a results file."""
+    out = []
+    for raw in path.read_bytes().split(b"\n"):
+        try:
+            out.append(json.loads(raw.decode())["row"])
+        except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError):
+            pass
+    return out
+
+
 def test_killed_run_resumes_without_redoing_rows(tmp_path):
+    # the third chunk blocks until the test kills the run: exactly two rows are on file, on
+    # any machine speed (no polling window)
     path = tmp_path / "sweep.jsonl"
+    marker = tmp_path / "third-chunk-started"
     script = textwrap.dedent(f"""
-        import sys
+        import sys, time
         sys.path.insert(0, {str(Path(__file__).parent)!r})
         import batch_problems
-        from ocp.batch import solve_many, grid
-        solve_many(batch_problems.swingup, grid(m2=[0.25, 0.3, 0.35], u_max=[15.0, 30.0]),
-                   executor="serial", chunk_size=1, validate=False, path={str(path)!r})
+        import ocp.batch.sweep as sweep
+        original, calls = sweep.solve_chunk, [0]
+
+        def chunk(factory, settings, sets):
+            calls[0] += 1
+            if calls[0] == 3:
+                open({str(marker)!r}, "w").close()
+                while True:
+                    time.sleep(0.1)
+            return original(factory, settings, sets)
+
+        sweep.solve_chunk = chunk
+        sweep.solve_many(batch_problems.swingup, {SETS!r}, executor="serial", chunk_size=1,
+                         validate=False, path={str(path)!r})
     """)
     proc = subprocess.Popen([sys.executable, "-c", script], env=dict(os.environ))
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        if path.exists() and len(path.read_text().splitlines()) >= 2:
-            break
-        if proc.poll() is not None:
-            break
-        time.sleep(0.05)
-    proc.kill()
-    proc.wait()
-    finished = [json.loads(line)["row"] for line in path.read_text().splitlines()
-                if line.strip()]
-    assert 2 <= len(finished) < len(SETS), "the run was not interrupted half-way"
+    try:
+        deadline = time.time() + 600
+        while not marker.exists() and proc.poll() is None and time.time() < deadline:
+            time.sleep(0.05)
+        assert marker.exists(), "the run did not reach its third chunk"
+    finally:
+        proc.kill()
+        proc.wait()
+    finished = _records(path)
+    assert len(finished) == 2
+    # the kill may also cut a write: append half a record without its newline
+    with path.open("ab") as fh:
+        fh.write(b'{"__params__": ["m2", "u_max"], "row": {"m2": 0.3')
     table = solve_many(batch_problems.swingup, SETS, executor="serial", chunk_size=1,
                        validate=False, path=path)
-    assert table.resumed == len(finished)
-    lines = path.read_text().splitlines()
-    assert len(lines) == len(SETS)             # every row written exactly once
+    assert table.resumed == 2 and table.skipped_lines == 1
+    rows = _records(path)
+    assert len(rows) == len(SETS)             # every row once; none glued to the cut line
+    assert len({(r["m2"], r["u_max"]) for r in rows}) == len(SETS)
     fresh = solve_many(batch_problems.swingup, SETS, executor="serial", chunk_size=1,
                        validate=False)
     np.testing.assert_allclose(table.column("objective"), fresh.column("objective"),
                                rtol=1e-9)
+    # a malformed line, a JSON line that is no record and non-UTF-8 bytes are skipped too
+    with path.open("ab") as fh:
+        fh.write(b"\nnot json\n[1, 2]\n\xff\xfe\x00garbage\n")
+    again = solve_many(batch_problems.swingup, SETS, executor="serial", chunk_size=1,
+                       validate=False, path=path)
+    assert again.resumed == len(SETS) and again.skipped_lines == 4
+    np.testing.assert_array_equal(again.column("objective"), table.column("objective"))
+
+
+def test_results_path_that_is_a_directory_is_refused(tmp_path):
+    with pytest.raises(InvalidInputError, match="directory"):
+        solve_many(batch_problems.swingup, SETS[:1], executor="serial", path=tmp_path)
+    with pytest.raises(InvalidInputError, match="does not exist"):
+        solve_many(batch_problems.swingup, SETS[:1], executor="serial",
+                   path=tmp_path / "missing" / "sweep.jsonl")
+
+
+def _children(pid):
+    """Process ids whose parent is ``pid`` (from /proc)."""
+    kids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            kids.append(int(stat.parent.name))
+    return kids
+
+
+def test_dead_worker_gives_failed_rows_and_no_orphans():
+    from ocp.batch import run_chunks
+
+    sets = [{"die": 0.0, "k": float(k)} for k in range(6)]
+    sets[3]["die"] = 1.0
+    chunks = [sets[i:i + 2] for i in range(0, 6, 2)]     # the second chunk holds the crash
+    got = []
+    results = run_chunks(batch_problems.rows_or_exit, ({},), chunks, executor="process",
+                         workers=2, on_rows=got.extend)
+    rows = [r for chunk in results for r in chunk]
+    assert [r["k"] for r in rows] == [float(k) for k in range(6)]
+    assert [r["success"] for r in rows] == [True, True, False, False, True, True]
+    assert {rows[2]["status"], rows[3]["status"]} == {"worker died"}
+    assert "exited with code 3" in rows[3]["error"]
+    assert len(got) == 6                                  # every chunk reported
+    workers = {r["pid"] for r in rows if "pid" in r}
+    assert workers and not [w for w in workers if w in _children(os.getpid())]  # all reaped
+    # a foreign exception of user code is a failed row too, on every executor
+    for executor in ("serial", "process"):
+        out = run_chunks(batch_problems.rows_or_raise, ({},), chunks, executor=executor,
+                         workers=2)
+        assert [r["status"] for r in out[1]] == ["error", "error"]
+        assert "ZeroDivisionError" in out[1][0]["error"] and out[0][0]["success"]
+
+
+def test_workers_die_with_their_parent(tmp_path):
+    # a parent killed (SIGKILL, no clean-up) while its workers are busy: they exit by
+    # themselves (parent-death signal / watchdog) instead of running on as orphans
+    ready = tmp_path / "pids"
+    script = textwrap.dedent(f"""
+        import os, sys, threading, time
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        import batch_problems
+        from ocp.batch import run_chunks
+
+        def report():
+            time.sleep(1.0)
+            open({str(ready)!r}, "w").write(str(os.getpid()))
+
+        threading.Thread(target=report, daemon=True).start()
+        run_chunks(batch_problems.block_forever, ({{}},), [[{{"k": 0.0}}], [{{"k": 1.0}}]],
+                   executor="process", workers=2)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], env=dict(os.environ))
+    try:
+        deadline = time.time() + 120
+        workers = []
+        while time.time() < deadline and len(workers) < 2 and proc.poll() is None:
+            if ready.exists():
+                workers = _children(proc.pid)
+            time.sleep(0.1)
+        assert len(workers) == 2, "the parent did not start its two workers"
+    finally:
+        proc.kill()
+        proc.wait()
+    deadline = time.time() + 20
+    alive = workers
+    while alive and time.time() < deadline:
+        alive = [w for w in workers if Path(f"/proc/{w}").exists()
+                 and "Z" not in Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1][:3]]
+        time.sleep(0.1)
+    assert alive == [], f"orphaned workers {alive} outlived their parent"
+
+
+def test_scenario_without_x0_is_a_toolbox_error():
+    with pytest.raises(InvalidInputError, match="x0"):
+        closed_loop_many(batch_problems.no_x0, [{"k": 0.0}], executor="serial")
+    with pytest.raises(InvalidInputError, match="x0"):
+        closed_loop_many(batch_problems.no_x0, [{"k": 0.0}, {"k": 1.0}], executor="process",
+                         workers=2, chunk_size=1)
 
 
 def test_success_rate_interval_is_the_exact_binomial_one():
