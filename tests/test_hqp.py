@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg as sla
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import lsq_linear
 
@@ -166,25 +166,56 @@ def test_rank_cutoff_near_singularity():
     np.testing.assert_allclose(nullspace_projection(tasks), [1.0, 5.0, 5.0], atol=1e-9)
     res = solve_hqp([Level.equality(*tasks[0]), Level.equality(*tasks[1])])
     np.testing.assert_allclose(res.x, [1.0, 5.0, 5.0], atol=1e-9)
-    # with damping the solution stays bounded as a singular value goes to zero
+    # with damping λ each singular direction gets the gain σ/(σ² + λ²) (Tikhonov, closed form
+    # for this diagonal J), at most 1/(2λ) = 50 however small σ becomes
+    lam = 1e-2
     for eps in (1e-2, 1e-4, 1e-6, 1e-8):
         J = np.array([[1.0, 0, 0], [0, eps, 0]])
-        q = nullspace_projection([(J, [1.0, 1.0])], damping=1e-2)
-        assert np.linalg.norm(q) < 60
+        q = nullspace_projection([(J, [1.0, 1.0])], damping=lam)
+        np.testing.assert_allclose(q, [1 / (1 + lam**2), eps / (eps**2 + lam**2), 0.0],
+                                   rtol=1e-12, atol=1e-15)
+        assert abs(q[1]) <= 1 / (2 * lam) * (1 + 1e-12)
+        np.testing.assert_allclose(solve_hqp([Level.equality(J, [1.0, 1.0])], damping=lam).x,
+                                   q, rtol=1e-10, atol=1e-15)
+
+
+def _mixed_stack_reference(J, e, t, lb, ub):
+    """Independent lexicographic solution of [lb <= x <= ub; J x = e; x = t] with scipy:
+    level 2 by bounded least squares (BVLS; its optimal J x is unique), level 3 by SLSQP
+    over the bounded points with that J x. Returns the residuals of levels 2 and 3."""
+    from scipy.optimize import minimize
+
+    lvl2 = lsq_linear(J, e, bounds=(lb, ub), method="bvls", tol=1e-14)
+    fit = J @ lvl2.x
+    lvl3 = minimize(lambda x: 0.5 * np.sum((x - t) ** 2), lvl2.x, jac=lambda x: x - t,
+                    method="SLSQP", bounds=list(zip(lb, ub)),
+                    constraints=[{"type": "eq", "fun": lambda x: J @ x - fit,
+                                  "jac": lambda x: J}],
+                    options={"ftol": 1e-15, "maxiter": 500})
+    assert lvl3.success
+    return np.linalg.norm(fit - e), np.linalg.norm(lvl3.x - t), lvl3.x
 
 
 @pytest.mark.parametrize("solver", ["daqp", "qpoases", "osqp"])
 def test_solvers_agree_on_mixed_stack(solver):
+    # reference from scipy (BVLS, then SLSQP on the level-2 optimal set), not from a QP
+    # backend of the code under test
     rng = np.random.default_rng(12)
     n = 7
     q = rng.uniform(-1, 1, n)
     J, e = rng.standard_normal((6, n)), 2 * rng.standard_normal(6)
-    levels = [Level.bounds(-1 - q, 1 - q), Level.equality(J, e),
-              Level.equality(np.eye(n), 0.1 * rng.uniform(-1, 1, n))]
-    ref = solve_hqp(levels, solver="qpoases")
+    t = 0.1 * rng.uniform(-1, 1, n)
+    lb, ub = -1 - q, 1 - q
+    levels = [Level.bounds(lb, ub), Level.equality(J, e), Level.equality(np.eye(n), t)]
+    r2, r3, x3 = _mixed_stack_reference(J, e, t, lb, ub)
     res = HQP(n, solver=solver).solve(levels)
-    tol = 1e-6 if solver == "osqp" else 1e-9
-    np.testing.assert_allclose(res.residuals, ref.residuals, atol=tol)
+    # OSQP is a first-order method at its default 1e-6 accuracy (scaled by the data, ~10);
+    # the active-set solvers and BVLS/SLSQP agree to ~1e-9 (SLSQP's ftol on ½||x - t||²)
+    tol = 1e-5 if solver == "osqp" else 1e-7
+    assert res.residuals[0] <= tol
+    assert res.residuals[1] == pytest.approx(r2, abs=tol)
+    assert res.residuals[2] == pytest.approx(r3, abs=tol)
+    np.testing.assert_allclose(res.x, x3, atol=10 * tol)
 
 
 @st.composite
@@ -214,37 +245,119 @@ def _stacks(draw):
     return n, levels
 
 
+def _scale(levels):
+    """Size of the data of a stack: 1 + the largest |b|, finite |l|, |u| and row norm. The
+    HQP's residuals are exact to round-off of this size times the conditioning the rank
+    cut-off (1e-10) allows, and to the QP solver's accuracy (DAQP ~1e-9 relative)."""
+    s = 1.0
+    for lev in levels:
+        for arr in (lev.b, lev.l, lev.u):
+            if arr is not None and np.isfinite(arr).any():
+                s = max(s, float(np.abs(arr[np.isfinite(arr)]).max()))
+        for M in (lev.A, lev.C):
+            if M is not None:
+                s = max(s, float(np.linalg.norm(M, axis=1).max()))
+    return s
+
+
 @settings(max_examples=60, deadline=None)
 @given(_stacks())
 def test_lower_levels_never_raise_higher_residuals(stack):
     n, levels = stack
     solver = HQP(n, solver="daqp")
     full = solver.solve(levels)
+    tol = 1e-7 * _scale(levels)  # DAQP's accuracy relative to the data (see _scale)
     for k in range(1, len(levels)):
         part = solver.solve(levels[:k])
         for j in range(k):
             # the residual of level j is its optimum given the levels above: the same with or
             # without the levels below it
-            assert full.residuals[j] <= part.residuals[j] + 1e-7
-            assert full.residuals[j] == pytest.approx(part.residuals[j], abs=1e-6)
+            assert full.residuals[j] <= part.residuals[j] + tol
+            assert full.residuals[j] == pytest.approx(part.residuals[j], abs=10 * tol)
 
 
-@settings(max_examples=30, deadline=None)
-@given(_stacks())
+def _kept_directions(levels, x, tol):
+    """Orthonormal directions along which every row of ``levels`` that is an equality, or an
+    inequality active or violated at x, keeps its value (moving along them, small enough not
+    to activate the other inequalities, leaves those levels' residuals unchanged)."""
+    n = x.size
+    rows = [np.zeros((0, n))]
+    for lev in levels:
+        if lev.A is not None:
+            rows.append(lev.A)
+        if lev.C is not None:
+            cx = lev.C @ x
+            tight = (cx <= lev.l + tol) | (cx >= lev.u - tol)
+            rows.append(lev.C[tight])
+    M = np.vstack(rows)
+    return sla.null_space(M, rcond=1e-10) if M.shape[0] else np.eye(n)
+
+
+def _room(levels, x, d):
+    """The largest step t along d that keeps the inactive inequalities of ``levels`` inactive."""
+    t = 1e-2
+    for lev in levels:
+        if lev.C is None:
+            continue
+        cx, cd = lev.C @ x, lev.C @ d
+        with np.errstate(divide="ignore", invalid="ignore"):
+            up = np.where(cd > 1e-14, (lev.u - cx) / cd, np.inf)
+            down = np.where(cd < -1e-14, (lev.l - cx) / cd, np.inf)
+        slack = np.concatenate([up[up > 0], down[down > 0], [t]])
+        t = min(t, 0.5 * float(slack.min()))
+    return t
+
+
+@st.composite
+def _stacks_with_freedom(draw):
+    """Stacks whose higher levels leave the last one some freedom (one to three directions
+    fewer equality rows above it than variables)."""
+    n, levels = draw(_stacks())
+    free = draw(st.integers(1, 3))
+    above = levels[:-1]
+    rows = sum(lev.A.shape[0] for lev in above if lev.A is not None)
+    while rows > n - free and any(lev.A is not None for lev in above):
+        k = max(i for i, lev in enumerate(above) if lev.A is not None)
+        lev = above[k]
+        keep = lev.A.shape[0] - min(lev.A.shape[0], rows - (n - free))
+        if keep == 0 and lev.C is None:
+            above.pop(k)
+        else:
+            above[k] = Level(A=lev.A[:keep] if keep else None, b=lev.b[:keep] if keep else None,
+                             C=lev.C, l=lev.l, u=lev.u,
+                             weight=lev.weight[:keep] if keep else None, c_weight=lev.c_weight,
+                             name=lev.name)
+        rows = sum(lev.A.shape[0] for lev in above if lev.A is not None)
+    return n, above + [levels[-1]]
+
+
+@settings(max_examples=40, deadline=None)
+@given(_stacks_with_freedom())
 def test_level_is_optimal_against_perturbations(stack):
-    # no point that keeps the higher levels' residuals can lower a level's residual:
-    # sample directions in the null space of the higher equality rows and check
+    # no point that keeps the higher levels' residuals can lower a level's residual: move
+    # along every direction that keeps them (null space of their equality rows and active
+    # inequality rows, within the room the inactive ones leave) and check, in every case
     n, levels = stack
     res = solve_hqp(levels)
-    rng = np.random.default_rng(0)
     x = res.x
+    scale = _scale(levels)
+    tol = 1e-7 * scale  # DAQP's accuracy relative to the data (see _scale)
+    D = _kept_directions(levels[:-1], x, tol)
+    # active inequalities above can take every direction (about half the drawn stacks):
+    # those draws are replaced by new ones, so every counted example asserts
+    assume(D.shape[1] > 0)
+    rng = np.random.default_rng(0)
+    checked = 0
     for _ in range(20):
-        dx = 1e-3 * rng.standard_normal(n)
-        y = x + dx
-        keeps = all(lev.residual(y) <= r + 1e-12 for lev, r in
-                    zip(levels[:-1], res.residuals[:-1]))
-        if keeps:
-            assert levels[-1].residual(y) >= res.residuals[-1] - 1e-7
+        d = D @ rng.standard_normal(D.shape[1])
+        d /= np.linalg.norm(d)
+        t = _room(levels[:-1], x, d)
+        for y in (x + t * d, x - t * d):
+            for lev, r in zip(levels[:-1], res.residuals[:-1]):
+                assert lev.residual(y) <= r + tol  # the construction keeps the levels above
+            assert levels[-1].residual(y) >= res.residuals[-1] - tol
+            checked += 1
+    assert checked == 40
 
 
 def test_bad_input():
