@@ -138,7 +138,7 @@ class _Solver:
         """q + dq, kept inside the joint limits of the stack's ``JointLimitTask`` (the HQP
         keeps them to the QP solver's accuracy, about 1e-7; the clip makes it exact)."""
         x = q + dq
-        if self.q_min is None:
+        if self.q_min is None or self.q_max is None:
             return x
         return np.minimum(np.maximum(x, self.q_min), self.q_max)
 
@@ -362,7 +362,7 @@ def solve_ik(stack: TaskStack, q0: Any = None, *, tol: Any = 1e-10, max_iter: in
         if a.eff.any():
             continue
         met += 1
-        if not has_costs:
+        if not has_costs or step_tol is None:
             break
         qs, steps = run.shaping_phase(a.q, float(step_tol), int(shaping_iter))
         c = stack.evaluate(qs)[2]
