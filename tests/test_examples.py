@@ -254,9 +254,10 @@ def test_quadrotor_window_solvers_agree_and_time_bound():
 def test_fixedwing_climb_turn_two_collocations_agree():
     from ocp.demos.ocp_vehicles import CLIMB, TURN, fixedwing_climb_turn
 
-    run = fixedwing_climb_turn(N=40, transcription=Collocation(5))
+    run = fixedwing_climb_turn(N=40, transcription=Collocation(5, control="collocated"))
     _report(run)
-    other = fixedwing_climb_turn(N=30, transcription=Collocation(6, "radau"))
+    other = fixedwing_climb_turn(N=30, transcription=Collocation(6, "radau",
+                                                                 control="collocated"))
     _report(other)
     assert other.objective == pytest.approx(run.objective, rel=1e-5)
     x = run.traj.x[-1]

@@ -20,15 +20,29 @@ TRANSCRIPTIONS = [
     pytest.param(MultipleShooting(substeps=4), id="shooting4"),
     pytest.param(Trapezoidal(), id="trapezoidal"),
     pytest.param(HermiteSimpson(), id="hermite_simpson"),
+    pytest.param(HermiteSimpson(control="polynomial"), id="hermite_simpson_poly"),
     pytest.param(Collocation(3, "legendre"), id="legendre3"),
     pytest.param(Collocation(3, "radau"), id="radau3"),
+    pytest.param(Collocation(3, "legendre", control="collocated"), id="legendre3_collocated"),
+    pytest.param(Collocation(3, "radau", control="collocated"), id="radau3_collocated"),
     pytest.param(Collocation(3, "legendre", control="zoh"), id="legendre3_zoh"),
 ]
 HIGH_ORDER = (HermiteSimpson, Collocation)
 
 
 def high_order(tr: object) -> bool:
+    """Fourth order or more in the states (the default linear controls included)."""
     return isinstance(tr, HIGH_ORDER) and getattr(tr, "control", "") != "zoh"
+
+
+def polynomial_controls(tr: object) -> bool:
+    """Free controls between the nodes (bounds hold at the points only)."""
+    return getattr(tr, "control", "") in ("polynomial", "collocated")
+
+
+def linear_controls(tr: object) -> bool:
+    """First-order hold: u piecewise linear between bounded node values."""
+    return isinstance(tr, Trapezoidal) or getattr(tr, "control", "") == "linear"
 
 
 def double_integrator(a_max: float | None = None) -> Model:
@@ -65,7 +79,9 @@ def test_brachistochrone_final_time_is_the_cycloid_time(tr: object, solver: str)
     o.terminal_cost(o.T)
     o.initial_state([0.0, 0.0, 0.0])
     o.final_state({"x": xf, "y": yf})
-    o.guess(u=[np.pi / 2])
+    # not u = π/2 exactly (horizontal): with v(0) = 0 that guess gives v̇ = g cos u = 0, a
+    # singular point of the dynamics from which IPOPT stalled with Radau 3 (3000 iterations)
+    o.guess(u=[1.5])
     traj = solve(o, tr, solver)
     assert traj.converged
     rel = 1e-6 if high_order(tr) else 5e-4
@@ -86,10 +102,10 @@ def test_minimum_time_double_integrator_is_bang_bang(tr: object, solver: str) ->
     o.initial_state([0.0, 0.0])
     o.final_state([d, 0.0])
     traj = solve(o, tr, solver)
-    # a continuous (linear or quadratic) control cannot switch within an interval exactly:
-    # trapezoidal collocation spends part of one interval on the switch
-    continuous_u = isinstance(tr, (Trapezoidal, HermiteSimpson))
-    assert traj.final_time == pytest.approx(T_star, rel=5e-3 if isinstance(tr, Trapezoidal)
+    # a linear control cannot switch within an interval: it spends part of one interval on
+    # the switch, which costs O(h) in T (2.5e-3 for trapezoidal, 1.7e-3 for the fourth-order
+    # schemes at N = 20); piecewise-constant and polynomial controls switch exactly
+    assert traj.final_time == pytest.approx(T_star, rel=5e-3 if linear_controls(tr)
                                             else 1e-6)
     # bang-bang: full acceleration in the first half, full braking in the second
     t_mid = traj.t[:-1] + 0.5 * np.diff(traj.t)
@@ -98,12 +114,20 @@ def test_minimum_time_double_integrator_is_bang_bang(tr: object, solver: str) ->
     second = t_mid > 0.6 * T_star
     np.testing.assert_allclose(u[first], a, atol=1e-5)
     np.testing.assert_allclose(u[second], -a, atol=1e-5)
-    if continuous_u:
-        # the quadratic control of Hermite-Simpson overshoots the bounds between its
-        # collocation points in the switching interval (by 12 % of a here)
-        report = traj.validate(bound_tol=0.15, rtol=3e-3)
-    else:
-        report = traj.validate(bound_tol=1e-5)
+    grid = np.linspace(0.0, traj.final_time, 2001)
+    overshoot = np.max(np.abs(traj.u_at(grid))) - a
+    if polynomial_controls(tr):
+        # a quadratic / collocated control may leave |u| <= a between its points at the
+        # switch (issue 13: Hermite-Simpson by 12 % of a): validation must say so exactly
+        # when the overshoot, measured here on a 2001-point grid, exceeds bound_tol
+        report = traj.validate(bound_tol=1e-5, rtol=3e-3)
+        assert report.ok == (overshoot <= 1e-5 * a), (overshoot, report.summary())
+        return
+    # the bound holds everywhere (solver tolerance 1e-8 on the node values)
+    assert overshoot <= 1e-6
+    # trapezoidal's state is O(h^2) exact: 3e-3 of the peak
+    report = traj.validate(bound_tol=1e-5, rtol=3e-3 if isinstance(tr, Trapezoidal)
+                           else 1e-3)
     assert report.ok, report.summary()
 
 

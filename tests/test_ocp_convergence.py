@@ -39,11 +39,19 @@ def x_exact(t: np.ndarray) -> np.ndarray:
 ORDERS = [
     pytest.param(MultipleShooting(), 2, id="shooting_zoh"),
     pytest.param(Trapezoidal(), 2, id="trapezoidal"),
-    pytest.param(HermiteSimpson(), 4, id="hermite_simpson"),
+    pytest.param(HermiteSimpson(control="polynomial"), 4, id="hermite_simpson_poly"),
     pytest.param(Collocation(1, "legendre"), 2, id="legendre1"),
+    pytest.param(Collocation(2, "legendre", control="collocated"), 4, id="legendre2_poly"),
+    pytest.param(Collocation(2, "radau", control="collocated"), 3, id="radau2_poly"),
+    pytest.param(Collocation(3, "radau", control="collocated"), 5, id="radau3_poly"),
+    # the default first-order-hold controls: the control error is O(h^2) and enters the
+    # states and the cost at second order of it, so the schemes stay fourth order on this
+    # smooth problem, and Radau 3 (fifth order with polynomial controls) drops to four
+    pytest.param(HermiteSimpson(), 4, id="hermite_simpson"),
     pytest.param(Collocation(2, "legendre"), 4, id="legendre2"),
     pytest.param(Collocation(2, "radau"), 3, id="radau2"),
-    pytest.param(Collocation(3, "radau"), 5, id="radau3"),
+    pytest.param(Collocation(3, "radau"), 4, id="radau3"),
+    pytest.param(Collocation(3, "radau", control="zoh"), 2, id="radau3_zoh"),
 ]
 
 
@@ -70,8 +78,9 @@ def test_interpolation_matches_the_analytic_solution_between_nodes() -> None:
     t_fine = np.linspace(0.0, T, 401)
     # (transcription, state error bound, control error bound); Hermite-Simpson's midpoint
     # control is known to be less accurate than its states
-    for tr, tol, utol in ((HermiteSimpson(), 2e-6, 1e-3), (Collocation(3, "legendre"), 2e-8,
-                                                           5e-6), (Trapezoidal(), 2e-3, 5e-2)):
+    for tr, tol, utol in ((HermiteSimpson("polynomial"), 2e-6, 1e-3),
+                          (Collocation(3, "legendre", control="collocated"), 2e-8, 5e-6),
+                          (Trapezoidal(), 2e-3, 5e-2)):
         traj = solve(lq_problem(16), tr, tol=1e-12)
         assert traj.validate(rtol=5e-3).ok
         err = np.max(np.abs(traj.x_at(t_fine)[:, 0] - x_exact(t_fine)))
@@ -92,8 +101,10 @@ def test_transcriptions_agree_on_a_nonlinear_problem(solver: str) -> None:
                                   state_names=["q", "dq"], control_names=["tau"],
                                   u_lb=[-6.0], u_ub=[6.0])
     results = {}
-    for name, tr in [("hs", HermiteSimpson()), ("leg3", Collocation(3, "legendre")),
-                     ("rad3", Collocation(3, "radau")), ("trap", Trapezoidal()),
+    for name, tr in [("hs", HermiteSimpson("polynomial")),
+                     ("leg3", Collocation(3, "legendre", control="collocated")),
+                     ("rad3", Collocation(3, "radau", control="collocated")),
+                     ("trap", Trapezoidal()),
                      ("ms4", MultipleShooting(substeps=4))]:
         o = OCP(pend, N=40, T=2.0)
         o.running_cost(o.u**2)

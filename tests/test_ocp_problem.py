@@ -89,7 +89,7 @@ def test_time_dependent_running_cost() -> None:
     o = OCP(m, N=20, T=2.0)
     o.running_cost((o.x - ca.sin(o.t)) ** 2 + o.u**2)
     o.initial_state([0.0])
-    a = validated(solve(o, Collocation(3, "legendre")))
+    a = validated(solve(o, Collocation(3, "legendre", control="collocated")))
     b = validated(solve(o, HermiteSimpson()))
     # Euler-Lagrange: x'' = x - sin t, x(0) = 0, x'(T) = 0 (free end: costate 0)
     sol = solve_bvp(lambda t, y: np.vstack([y[1], y[0] - np.sin(t)]),

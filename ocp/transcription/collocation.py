@@ -52,23 +52,53 @@ class Trapezoidal(Transcription):
 
 
 # ====================================================================== Hermite-Simpson
+HS_CONTROLS = ("linear", "polynomial", "quadratic")
+
+
 class HermiteSimpson(Transcription):
-    """Hermite-Simpson collocation (separated form): u piecewise quadratic through u_k,
-    u_{k+1/2}, u_{k+1}; x the cubic Hermite through (x_k, f_k), (x_{k+1}, f_{k+1}).
+    """Hermite-Simpson collocation (separated form); x the cubic Hermite through (x_k, f_k),
+    (x_{k+1}, f_{k+1}).
 
     x_m = (x_k + x_{k+1})/2 + h/8 (f_k - f_{k+1}); x_{k+1} = x_k + h/6 (f_k + 4 f_m + f_{k+1}).
+
+    Args:
+        control: ``"linear"`` (the default: first-order hold, u piecewise linear through the
+            node controls, u_m = (u_k + u_{k+1})/2; the control bounds imposed at the nodes
+            hold everywhere between them and there is no free midpoint control that could
+            differ from its neighbours by 2π when u enters through cos/sin; the scheme is
+            fourth-order accurate for the control it represents, second-order in how well a
+            piecewise-linear u approximates a smooth optimal control) or ``"polynomial"``
+            (alias ``"quadratic"``: a free midpoint control u_m, u piecewise quadratic through
+            u_k, u_m, u_{k+1}; fourth order for smooth problems, but the bounds hold at the
+            three points only: on a bang-bang switch the quadratic leaves them between the
+            points, by 10-20 % of the bound, which ``validate()`` reports).
     """
 
     name = "hermite_simpson"
     control_on_nodes = True
 
+    def __init__(self, control: str = "linear") -> None:
+        if control not in HS_CONTROLS:
+            raise UnknownNameError(f"control: unknown {control!r}; expected one of "
+                                   f"{list(HS_CONTROLS)}")
+        self.requested_control = control
+        self.control = "polynomial" if control == "quadratic" else control
+
+    def __repr__(self) -> str:
+        return f"HermiteSimpson(control={self.requested_control!r})"
+
+    def _n_um(self, nu: int) -> int:
+        return nu if self.control == "polynomial" else 0
+
     def n_helpers(self, nx: int, nu: int) -> int:
-        return 2 * nu + 2 * nx  # u_m, u_e, x_m, x_e
+        return self._n_um(nu) + nu + 2 * nx  # [u_m], u_e, x_m, x_e
 
     def interval(self, f: Any, L: Any, x: Any, uc: Any, v: Any, t: Any, h: Any, p: Any,
                  P: Any, nx: int, nu: int) -> tuple[Any, Any, Any, Any, Any, list[Any]]:
-        um, ue = v[:nu], v[nu:2 * nu]
-        xm, xe = v[2 * nu:2 * nu + nx], v[2 * nu + nx:]
+        m = self._n_um(nu)
+        ue = v[m:m + nu]
+        um = v[:nu] if m else (uc + ue) / 2
+        xm, xe = v[m + nu:m + nu + nx], v[m + nu + nx:]
         fk, fm, fe = f(x, uc, p), f(xm, um, p), f(xe, ue, p)
         eq = ca.vertcat(xm - (x + xe) / 2 - h / 8 * (fk - fe),
                         xe - x - h / 6 * (fk + 4 * fm + fe))
@@ -78,21 +108,27 @@ class HermiteSimpson(Transcription):
 
     def helper_bounds(self, ocp: OCP) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         nu, nx = ocp.nu, ocp.nx
-        lb = np.concatenate([ocp.u_lb, np.full(nu, -np.inf), ocp.x_lb, np.full(nx, -np.inf)])
-        ub = np.concatenate([ocp.u_ub, np.full(nu, np.inf), ocp.x_ub, np.full(nx, np.inf)])
-        sc = np.concatenate([ocp.u_scale, ocp.u_scale, ocp.x_scale, ocp.x_scale])
-        return lb, ub, sc
+        free_u, free_x = np.full(nu, np.inf), np.full(nx, np.inf)
+        lb = [-free_u, ocp.x_lb, -free_x]
+        ub = [free_u, ocp.x_ub, free_x]
+        sc = [ocp.u_scale, ocp.x_scale, ocp.x_scale]
+        if self.control == "polynomial":
+            lb, ub, sc = [ocp.u_lb] + lb, [ocp.u_ub] + ub, [ocp.u_scale] + sc
+        return np.concatenate(lb), np.concatenate(ub), np.concatenate(sc)
 
     def helper_guess(self, fx: Any, fu: Any, t: float, h: float) -> np.ndarray:
         tt = np.array([t + h / 2, t + h])
         uu, xx = fu(tt), fx(tt)
-        return np.concatenate([uu[0], uu[1], xx[0], xx[1]])
+        um = [uu[0]] if self.control == "polynomial" else []
+        return np.concatenate(um + [uu[1], xx[0], xx[1]])
 
     def interpolants(self, ocp: OCP, t: np.ndarray, x: np.ndarray, uc: Any, v: np.ndarray,
                      p: np.ndarray) -> tuple[np.ndarray, PiecewisePolynomial, PiecewisePolynomial]:
         nu = ocp.nu
         fk = _f_rows(ocp.model.f, x, uc, p)
         xi = PiecewisePolynomial.cubic_hermite(t, x, fk)
+        if self.control != "polynomial":
+            return uc, xi, PiecewisePolynomial.linear(t, uc)
         um = v[:, :nu]
         vals = np.stack([uc[:-1], um, uc[1:]], axis=1)
         ui = PiecewisePolynomial.from_nodes(t, np.array([0.0, 0.5, 1.0]), vals)
@@ -100,6 +136,9 @@ class HermiteSimpson(Transcription):
 
 
 # ====================================================================== orthogonal collocation
+COLLOCATION_CONTROLS = ("linear", "zoh", "collocated", "polynomial", "auto")
+
+
 class Collocation(Transcription):
     """Orthogonal collocation of ``degree`` d at Legendre or Radau points; x a Lagrange
     polynomial through x_k and the d collocation states.
@@ -107,56 +146,61 @@ class Collocation(Transcription):
     Args:
         degree: number of collocation points per interval (>= 1).
         scheme: ``"legendre"`` (Gauss) or ``"radau"`` (Radau IIA).
-        control: ``"collocated"`` (the default: one control per collocation point, u the
-            Lagrange polynomial through them; the scheme keeps its order, 2d for Legendre and
-            2d-1 for Radau at the nodes, but control bounds hold at the collocation points
-            only: on bang-bang arcs the polynomial overshoots them in between, by 30-70 %,
-            which ``validate()`` reports), ``"zoh"`` (u constant on each interval, as in
-            rockit: bounds hold everywhere, first-order accurate in u) or ``"auto"``
-            (``"zoh"`` when the problem bounds a control, else ``"collocated"``; resolved
-            when the problem is transcribed).
+        control: ``"linear"`` (the default for degree >= 2: first-order hold, u piecewise
+            linear through the N+1 node controls, evaluated at the collocation points; bounds
+            imposed at the nodes hold everywhere and no free control can wrap between points;
+            the states keep the scheme's order for the control they represent and the control
+            is second-order accurate: fourth order in x and cost on smooth problems, Radau 3
+            included; with one collocation point the N+1 node controls would enter through N
+            averages only, a singular NLP, so degree 1 needs another mode), ``"zoh"`` (the
+            default for degree 1: u constant on each interval, as in rockit: bounds hold
+            everywhere, first-order accurate in u),
+            ``"collocated"`` (alias ``"polynomial"``: one free control per collocation point,
+            u the Lagrange polynomial through them; the scheme keeps its order, 2d for
+            Legendre and 2d-1 for Radau at the nodes, but control bounds hold at the
+            collocation points only: on bang-bang arcs the polynomial overshoots them in
+            between, by 30-100 %, which ``validate()`` reports) or ``"auto"`` (``"zoh"``
+            when the problem bounds a control, else ``"collocated"``; resolved when the
+            problem is transcribed).
     Path constraints are imposed at the nodes and at the collocation points.
     """
 
     name = "collocation"
 
     def __init__(self, degree: int = 3, scheme: str = "legendre",
-                 control: str = "collocated") -> None:
+                 control: str | None = None) -> None:
+        if control is None:
+            control = "linear" if isinstance(degree, (int, np.integer)) and degree >= 2 else "zoh"
         if scheme not in ("legendre", "radau"):
             raise UnknownNameError(f"scheme: unknown {scheme!r}; expected 'legendre' or 'radau'")
-        if control not in ("collocated", "zoh", "auto"):
-            raise UnknownNameError(f"control: unknown {control!r}; expected 'auto', "
-                                   "'collocated' or 'zoh'")
+        if control not in COLLOCATION_CONTROLS:
+            raise UnknownNameError(f"control: unknown {control!r}; expected one of "
+                                   f"{list(COLLOCATION_CONTROLS)}")
         if not isinstance(degree, (int, np.integer)) or degree < 1:
             raise InvalidInputError(f"degree: expected a positive integer, got {degree!r}")
+        if control == "linear" and degree < 2:
+            raise InvalidInputError("control: 'linear' needs degree >= 2 (with one collocation "
+                                    "point the node controls are not determined); use 'zoh'")
         self.degree = int(degree)
         self.scheme = scheme
         self.requested_control = control
-        self.control = "collocated" if control == "auto" else control
+        self._set_control({"auto": "collocated", "polynomial": "collocated"}.get(control,
+                                                                                 control))
         tau = np.array([0.0] + list(ca.collocation_points(self.degree, scheme)))
-        d = self.degree
         self.tau = tau
-        C = np.zeros((d + 1, d + 1))
-        D = np.zeros(d + 1)
-        B = np.zeros(d + 1)
-        for j in range(d + 1):
-            poly = np.poly1d([1.0])
-            for r in range(d + 1):
-                if r != j:
-                    poly *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
-            D[j] = poly(1.0)
-            dpoly = np.polyder(poly)
-            for r in range(d + 1):
-                C[j, r] = dpoly(tau[r])
-            B[j] = np.polyint(poly)(1.0)
-        self.C, self.D, self.B = C, D, B
+        self.C, self.D, self.B = _lagrange_matrices(tau)
         # weights extrapolating the collocated controls to the start of the interval
+        d = self.degree
         E = np.ones(d)
         for j in range(d):
             for r in range(d):
                 if r != j:
                     E[j] *= (0.0 - tau[1 + r]) / (tau[1 + j] - tau[1 + r])
         self.E = E
+
+    def _set_control(self, control: str) -> None:
+        self.control = control
+        self.control_on_nodes = control == "linear"
 
     def __repr__(self) -> str:
         return (f"Collocation(degree={self.degree}, scheme={self.scheme!r}, "
@@ -166,7 +210,7 @@ class Collocation(Transcription):
         """Transcribe ``ocp``, first resolving ``control="auto"`` from its control bounds."""
         if self.requested_control == "auto":
             bounded = bool(np.any(np.isfinite(ocp.u_lb) | np.isfinite(ocp.u_ub)))
-            self.control = "zoh" if bounded else "collocated"
+            self._set_control("zoh" if bounded else "collocated")
         return super().build(ocp, **options)
 
     def _n_u(self, nu: int) -> int:
@@ -175,16 +219,22 @@ class Collocation(Transcription):
     def n_helpers(self, nx: int, nu: int) -> int:
         return self._n_u(nu) + self.degree * nx
 
+    def _controls(self, uc: Any, v: Any, nu: int) -> tuple[list[Any], Any, Any]:
+        """(controls at the collocation points, control at the start, next node control)."""
+        d = self.degree
+        if self.control == "collocated":
+            us = [v[j * nu:(j + 1) * nu] for j in range(d)]
+            return us, sum(self.E[j] * us[j] for j in range(d)), None
+        if self.control == "zoh":
+            return [v[:nu]] * d, v[:nu], None
+        ue = v[:nu]
+        return [(1 - self.tau[j]) * uc + self.tau[j] * ue for j in range(1, d + 1)], uc, ue
+
     def interval(self, f: Any, L: Any, x: Any, uc: Any, v: Any, t: Any, h: Any, p: Any,
                  P: Any, nx: int, nu: int) -> tuple[Any, Any, Any, Any, Any, list[Any]]:
         d = self.degree
         nuv = self._n_u(nu)
-        if self.control == "collocated":
-            us = [v[j * nu:(j + 1) * nu] for j in range(d)]
-            u0 = sum(self.E[j] * us[j] for j in range(d))
-        else:
-            us = [v[:nu]] * d
-            u0 = v[:nu]
+        us, u0, ue = self._controls(uc, v, nu)
         Z = [x] + [v[nuv + j * nx:nuv + (j + 1) * nx] for j in range(d)]
         eqs = []
         cost = 0
@@ -197,19 +247,29 @@ class Collocation(Transcription):
             cost = cost + self.B[j] * h * L(Z[j], us[j - 1], p, tj, P)
             x_end = x_end + self.D[j] * Z[j]
             points.append((Z[j], us[j - 1], tj))
-        return x_end, None, ca.vertcat(*eqs), cost, u0, points
+        return x_end, ue, ca.vertcat(*eqs), cost, u0, points
 
     def helper_bounds(self, ocp: OCP) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         d = self.degree
-        m = d if self.control == "collocated" else 1
-        lb = np.concatenate([ocp.u_lb] * m + [ocp.x_lb] * d)
-        ub = np.concatenate([ocp.u_ub] * m + [ocp.x_ub] * d)
-        sc = np.concatenate([ocp.u_scale] * m + [ocp.x_scale] * d)
+        if self.control == "linear":   # u_{k+1} as seen from stage k: bounded at its node
+            u_lb, u_ub = [np.full(ocp.nu, -np.inf)], [np.full(ocp.nu, np.inf)]
+            u_sc = [ocp.u_scale]
+        else:
+            m = d if self.control == "collocated" else 1
+            u_lb, u_ub, u_sc = [ocp.u_lb] * m, [ocp.u_ub] * m, [ocp.u_scale] * m
+        lb = np.concatenate(u_lb + [ocp.x_lb] * d)
+        ub = np.concatenate(u_ub + [ocp.x_ub] * d)
+        sc = np.concatenate(u_sc + [ocp.x_scale] * d)
         return lb, ub, sc
 
     def helper_guess(self, fx: Any, fu: Any, t: float, h: float) -> np.ndarray:
         tt = t + self.tau[1:] * h
-        ug = fu(tt).reshape(-1) if self.control == "collocated" else fu(np.array([t]))[0]
+        if self.control == "collocated":
+            ug = fu(tt).reshape(-1)
+        elif self.control == "zoh":
+            ug = fu(np.array([t]))[0]
+        else:
+            ug = fu(np.array([t + h]))[0]
         return np.concatenate([ug, fx(tt).reshape(-1)])
 
     def interpolants(self, ocp: OCP, t: np.ndarray, x: np.ndarray, uc: Any, v: np.ndarray,
@@ -219,9 +279,31 @@ class Collocation(Transcription):
         Z = v[:, nuv:].reshape(N, d, nx)
         vals = np.concatenate([x[:-1, None, :], Z], axis=1)
         xi = PiecewisePolynomial.from_nodes(t, self.tau, vals)
+        if self.control == "linear":
+            return uc, xi, PiecewisePolynomial.linear(t, uc)
         if self.control == "zoh":
             u = v[:, :nu]
             return u, xi, PiecewisePolynomial.zoh(t, u)
         U = v[:, :nuv].reshape(N, d, nu)
         u = np.einsum("j,kjn->kn", self.E, U)  # the control at the start of each interval
         return u, xi, PiecewisePolynomial.from_nodes(t, self.tau[1:], U)
+
+
+def _lagrange_matrices(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(C, D, B) of the Lagrange basis through ``tau`` (d+1 points on [0, 1]): C[j, r] the
+    derivative of basis j at tau_r, D[j] its value at 1, B[j] its integral over [0, 1]."""
+    n = tau.size
+    C = np.zeros((n, n))
+    D = np.zeros(n)
+    B = np.zeros(n)
+    for j in range(n):
+        poly = np.poly1d([1.0])
+        for r in range(n):
+            if r != j:
+                poly *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
+        D[j] = poly(1.0)
+        dpoly = np.polyder(poly)
+        for r in range(n):
+            C[j, r] = dpoly(tau[r])
+        B[j] = np.polyint(poly)(1.0)
+    return C, D, B
