@@ -5,11 +5,20 @@
     s = OCPSolver(problem, MultipleShooting(), solver="fatrop", jit=True)   # build once
     traj = s.solve()                                   # solve many: new guess / parameters
     traj = s.solve(params={"x_meas": x}, warm_start=True)
+
+Every trajectory ``solve`` returns is validated (``ocp.validate``: CVODES re-simulation of the
+controls exactly as the transcription interpolates them, bounds and path constraints on a fine
+grid) unless ``validate=False``: the report is ``traj.validation`` and ``traj.ok`` says whether
+the solver converged and the trajectory validated. It costs one CVODES run per interval:
+measured on the cart-pole swing-up (4 states, IPOPT), 25 to 60 ms at N = 20 and about 0.19 s at
+N = 100, i.e. 20 to 70 % of the solve (on a shared 2-core machine; 8 to 60 ms for the double
+integrator at N = 20).
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
@@ -25,6 +34,7 @@ from ocp.errors import (
 from ocp.phases import Link, MultiPhaseOCP, MultiPhaseSolution
 from ocp.problem import OCP
 from ocp.transcription import PhaseBlock, Transcription, make_transcription
+from ocp.validate import validate as validate_trajectory
 from solvers.nlp import NLPResult, NLPSolver
 
 
@@ -210,7 +220,7 @@ class OCPSolver:
     # ------------------------------------------------------------------ solving
     def solve(self, *, guess: Any = None, params: Mapping[str, Any] | None = None,
               p: Any = None, warm_start: bool = False, best_iterate: bool = False,
-              check: bool = True) -> Any:
+              check: bool = True, validate: bool | Mapping[str, Any] = True) -> Any:
         """Solve; returns a ``Trajectory`` (a ``MultiPhaseSolution`` for several phases).
 
         Args:
@@ -222,10 +232,16 @@ class OCPSolver:
             best_iterate: on failure return the last iterate marked ``converged=False``
                 instead of raising ``SolverError``.
             check: test bounds and the initial point for NaN before solving.
+            validate: validate the result (``traj.validation``, ``traj.ok``); a mapping
+                passes options to ``ocp.validate.validate`` (``rtol``, ``bound_tol``, ...);
+                False skips it (``traj.ok`` is then False: nothing was checked).
         """
         res, P = self.solve_nlp(guess=guess, params=params, p=p, warm_start=warm_start,
                                 best_iterate=best_iterate, check=check)
-        return self.decode(res, P)
+        out = self.decode(res, P)
+        if validate is False:
+            return out
+        return attach_validation(out, {} if validate is True else validate)
 
     def solve_nlp(self, *, guess: Any = None, params: Mapping[str, Any] | None = None,
                   p: Any = None, warm_start: bool = False, best_iterate: bool = False,
@@ -282,6 +298,18 @@ class OCPSolver:
         return MultiPhaseSolution(tuple(trajs), float(res.f), stats, res.converged)
 
 
+def attach_validation(solution: Any, options: Mapping[str, Any]) -> Any:
+    """``solution`` (a ``Trajectory`` or ``MultiPhaseSolution``) with the validation report of
+    each trajectory attached (``traj.validation``)."""
+    if isinstance(solution, MultiPhaseSolution):
+        phases = tuple(attach_validation(ph, options) for ph in solution.phases)
+        return dataclasses.replace(solution, phases=phases)
+    if not isinstance(options, Mapping):
+        raise InvalidInputError(f"validate: expected True, False or a mapping of options, got "
+                                f"{type(options).__name__}")
+    return solution.with_reports(validation=validate_trajectory(solution, **options))
+
+
 def _check_boundary_values(ocp: OCP) -> None:
     """Initial / final state values outside the state bounds make the NLP infeasible."""
     for which, vals in (("initial", ocp.x_initial), ("final", ocp.x_final)):
@@ -298,10 +326,12 @@ def _check_boundary_values(ocp: OCP) -> None:
 
 def solve(problem: OCP | MultiPhaseOCP, transcription: Any = None, solver: str = "ipopt", *,
           guess: Any = None, params: Mapping[str, Any] | None = None,
-          best_iterate: bool = False, **nlp_options: Any) -> Any:
-    """Transcribe, build and solve once; returns a ``Trajectory`` (or ``MultiPhaseSolution``).
+          best_iterate: bool = False, validate: bool | Mapping[str, Any] = True,
+          **nlp_options: Any) -> Any:
+    """Transcribe, build and solve once; returns a ``Trajectory`` (or ``MultiPhaseSolution``),
+    validated unless ``validate=False`` (``traj.validation``, ``traj.ok``).
 
     See ``OCPSolver`` for the arguments; build an ``OCPSolver`` to solve repeatedly.
     """
     return OCPSolver(problem, transcription, solver, **nlp_options).solve(
-        guess=guess, params=params, best_iterate=best_iterate)
+        guess=guess, params=params, best_iterate=best_iterate, validate=validate)

@@ -8,6 +8,7 @@ resampling, save/load, validation (``ocp.validate``) and plots (``ocp.plot``).
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 from collections.abc import Mapping, Sequence
@@ -880,6 +881,30 @@ class Trajectory:
             u_interp=PiecewisePolynomial(arrays["u_breaks"], arrays["u_coeffs"]),
             constraints=constraints, converged=meta["converged"], label=meta["label"],
             **bounds)
+
+    # ------------------------------------------------------------------ attached reports
+    @property
+    def validation(self) -> Any:
+        """The ``ValidationReport`` ``ocp.solve`` attached (None when not validated)."""
+        return getattr(self, "_reports", {}).get("validation")
+
+    @property
+    def refinement(self) -> Any:
+        """The ``RefinementReport`` of ``ocp.solve(..., refine=...)`` (None without one)."""
+        return getattr(self, "_reports", {}).get("refinement")
+
+    @property
+    def ok(self) -> bool:
+        """True when the solver converged and the attached validation passed; False when
+        either failed or when the trajectory was not validated."""
+        v = self.validation
+        return bool(self._converged and v is not None and v.ok)
+
+    def with_reports(self, **reports: Any) -> Trajectory:
+        """A copy carrying ``reports`` (``validation=``, ``refinement=``); arrays shared."""
+        new = copy.copy(self)
+        new._reports = {**getattr(self, "_reports", {}), **reports}
+        return new
 
     # ------------------------------------------------------------------ delegation
     def validate(self, model: Any = None, p: Any = None, **options: Any) -> Any:

@@ -181,7 +181,13 @@ def test_cartpole_swing_up_reference_objective(solver: str, options: dict) -> No
     o.guess(x="linear", u=[0.0])
     s_ = OCPSolver(o, MultipleShooting(), solver, **options)
     traj = s_.solve(best_iterate=solver == "sqp")
-    assert traj.converged or solver == "sqp"
+    if not traj.converged:
+        # SQP (qrqp, convexified exact Hessian; also tried: regularised Hessian, tol 1e-6,
+        # OSQP, L-BFGS) stops at max_iter unconverged: the toolbox must say so, in the
+        # validation attached by solve() and in traj.ok, not pass it off as a solution
+        assert solver == "sqp"
+        assert not traj.ok
+        assert "the solver did not converge" in traj.validation.failures()
     assert traj.cost == pytest.approx(58.888336, rel=1e-6)
     again = s_.solve(best_iterate=solver == "sqp")  # the built solver is reusable
     assert again.cost == pytest.approx(traj.cost, rel=1e-10)
