@@ -58,12 +58,24 @@ class FreeTime:
 
 @dataclass(frozen=True)
 class Constraint:
-    """lb <= expr <= ub, expr an SX column of the problem's symbols."""
+    """lb <= expr <= ub, expr an SX column of the problem's symbols. ``lb``, ``ub`` are what
+    the NLP imposes: the true bounds tightened by ``margin`` (same units as expr, >= 0)."""
 
     name: str
     expr: ca.SX
     lb: np.ndarray
     ub: np.ndarray
+    margin: np.ndarray | None = None
+
+    @property
+    def true_lb(self) -> np.ndarray:
+        """The bound the solution must keep (validation checks it): lb - margin."""
+        return self.lb if self.margin is None else self.lb - self.margin
+
+    @property
+    def true_ub(self) -> np.ndarray:
+        """ub + margin."""
+        return self.ub if self.margin is None else self.ub + self.margin
 
     @property
     def n(self) -> int:
@@ -81,6 +93,18 @@ def _float_vector(value: Any, n: int, what: str) -> np.ndarray:
     if arr.shape != (n,):
         raise DimensionError(f"{what}: expected {n} values, got shape {arr.shape}")
     return arr
+
+
+def _margin(value: Any, n: int, lb: np.ndarray, ub: np.ndarray, what: str) -> np.ndarray:
+    """A margin vector (n,) >= 0, finite, that leaves lb + m <= ub - m."""
+    m = _float_vector(value, n, f"{what} margin")
+    if not np.all(np.isfinite(m) & (m >= 0)):
+        raise InvalidInputError(f"{what}: margin expected finite and >= 0, got {m}")
+    bad = np.flatnonzero(lb + m > ub - m)
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidInputError(f"{what}: margin {m[i]} leaves nothing of [{lb[i]}, {ub[i]}]")
+    return m
 
 
 class OCP:
@@ -130,6 +154,8 @@ class OCP:
         self.x_ub = np.array(model.x_ub, dtype=float)
         self.u_lb = np.array(model.u_lb, dtype=float)
         self.u_ub = np.array(model.u_ub, dtype=float)
+        self.x_margin = np.zeros(nx)   # set_bounds(..., margin=): x_lb, x_ub are tightened
+        self.u_margin = np.zeros(nu)
         self.p_value = np.array(model.p_nominal, dtype=float)
         self.p_free = np.zeros(n_p, dtype=bool)
         self.p_lb = np.full(n_p, -np.inf)
@@ -246,23 +272,31 @@ class OCP:
 
     # ------------------------------------------------------------------ constraints
     def path_constraint(self, expr: Expr, lb: Any = -np.inf, ub: Any = 0.0,
-                        name: str = "") -> OCP:
+                        name: str = "", margin: Any = 0.0) -> OCP:
         """lb <= h(x, u, p, t) <= ub at every node of the grid (and interior collocation
         points where the transcription has them). A constraint free of ocp.u is also imposed
-        at the final node."""
+        at the final node. ``margin`` (>= 0, scalar or one per component, units of h): the NLP
+        imposes lb + margin <= h <= ub - margin, validation checks the true lb, ub, so the
+        solution may use the margin between the points where the NLP looks."""
         e = self._expr(expr, "path_constraint")
         self._check_free_of(e, [self.x0, self.xf], "ocp.x0 / ocp.xf (use boundary_constraint)",
                             "path_constraint")
         lbv, ubv = self._bounds_pair(lb, ub, e.numel(), "path_constraint")
-        self.path.append(Constraint(name or f"path{len(self.path)}", e, lbv, ubv))
+        mv = _margin(margin, e.numel(), lbv, ubv, "path_constraint")
+        self.path.append(Constraint(name or f"path{len(self.path)}", e, lbv + mv, ubv - mv,
+                                    mv if np.any(mv) else None))
         return self
 
-    def bounded(self, lb: Any, expr: Expr, ub: Any, name: str = "") -> OCP:
-        """lb <= expr <= ub: a path constraint, or a boundary one if it uses ocp.x0 / ocp.xf."""
+    def bounded(self, lb: Any, expr: Expr, ub: Any, name: str = "", margin: Any = 0.0) -> OCP:
+        """lb <= expr <= ub: a path constraint, or a boundary one if it uses ocp.x0 / ocp.xf
+        (``margin``: see ``path_constraint``; path constraints only)."""
         e = self._expr(expr, "bounded")
         if ca.depends_on(e, ca.vertcat(self.x0, self.xf)):
+            if np.any(np.asarray(margin, dtype=float) != 0):
+                raise InvalidInputError("bounded: margin applies to path constraints, not to "
+                                        "boundary constraints (in ocp.x0 / ocp.xf)")
             return self.boundary_constraint(e, lb, ub, name)
-        return self.path_constraint(e, lb, ub, name)
+        return self.path_constraint(e, lb, ub, name, margin)
 
     def boundary_constraint(self, expr: Expr, lb: Any = 0.0, ub: Any = 0.0,
                             name: str = "") -> OCP:
@@ -348,30 +382,45 @@ class OCP:
         return self
 
     # ------------------------------------------------------------------ bounds, parameters
-    def set_bounds(self, name: str, lb: float = -np.inf, ub: float = np.inf) -> OCP:
-        """Bounds of the state or control called ``name`` (replacing the model's)."""
+    def set_bounds(self, name: str, lb: float = -np.inf, ub: float = np.inf,
+                   margin: float = 0.0) -> OCP:
+        """Bounds of the state or control called ``name`` (replacing the model's).
+        ``margin`` (>= 0, its units): the NLP imposes [lb + margin, ub - margin] (``x_lb`` ...
+        hold these), validation checks the true [lb, ub] (``true_bounds()``)."""
         if lb > ub:
             raise InvalidInputError(f"set_bounds({name!r}): lb = {lb} > ub = {ub}")
+        m = float(_margin(margin, 1, np.array([lb], float), np.array([ub], float),
+                          f"set_bounds({name!r})")[0])
         if name in self.model.state_names:
             i = self.model.state_index(name)
-            self.x_lb[i], self.x_ub[i] = lb, ub
+            self.x_lb[i], self.x_ub[i] = lb + m, ub - m
+            self.x_margin[i] = m
         elif name in self.model.control_names:
             i = self.model.control_index(name)
-            self.u_lb[i], self.u_ub[i] = lb, ub
+            self.u_lb[i], self.u_ub[i] = lb + m, ub - m
+            self.u_margin[i] = m
         else:
             raise UnknownNameError(f"set_bounds: unknown name {name!r}; expected a state "
                                    f"{list(self.model.state_names)} or control "
                                    f"{list(self.model.control_names)}")
         return self
 
+    def true_bounds(self) -> dict[str, np.ndarray]:
+        """{"x_lb", "x_ub", "u_lb", "u_ub"}: the bounds before any margin (what validation
+        checks); ``x_lb`` ... are these tightened by the margins."""
+        return {"x_lb": self.x_lb - self.x_margin, "x_ub": self.x_ub + self.x_margin,
+                "u_lb": self.u_lb - self.u_margin, "u_ub": self.u_ub + self.u_margin}
+
     def state_bounds(self, lb: Any, ub: Any) -> OCP:
         """Bounds of all states, (nx,) each."""
         self.x_lb, self.x_ub = self._bounds_pair(lb, ub, self.nx, "state_bounds")
+        self.x_margin = np.zeros(self.nx)
         return self
 
     def control_bounds(self, lb: Any, ub: Any) -> OCP:
         """Bounds of all controls, (nu,) each."""
         self.u_lb, self.u_ub = self._bounds_pair(lb, ub, self.nu, "control_bounds")
+        self.u_margin = np.zeros(self.nu)
         return self
 
     def fix_parameter(self, name: str, value: float) -> OCP:

@@ -466,13 +466,13 @@ class Transcription:
                 e = ca.substitute(con.expr, ca.vertcat(ocp.T, ocp.param_symbols()),
                                   ca.DM(np.concatenate([[T], Pu])))
                 fn = ca.Function(con.name, [ocp.t, ocp.x, ocp.u, ocp.p], [e])
-                constraints.append(PathConstraint(con.name, fn, con.lb, con.ub))
+                constraints.append(PathConstraint(con.name, fn, con.true_lb, con.true_ub))
             cache[key] = constraints
         constraints = cache[key]
         return Trajectory(
             t, x, u, model=ocp.model, p=p, cost=cost, stats=stats,
             x_interp=x_interp, u_interp=u_interp, constraints=constraints,
-            x_lb=ocp.x_lb, x_ub=ocp.x_ub, u_lb=ocp.u_lb, u_ub=ocp.u_ub, converged=converged,
+            **ocp.true_bounds(), converged=converged,
             label=label or f"{ocp.name} ({self!r})")
 
 
