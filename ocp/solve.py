@@ -28,11 +28,15 @@ import numpy as np
 from ocp.errors import (
     ConflictingBoundsError,
     DimensionError,
+    InfeasibleError,
     InvalidInputError,
+    SolverError,
     UnknownNameError,
 )
 from ocp.phases import Link, MultiPhaseOCP, MultiPhaseSolution
+from ocp.precheck import precheck
 from ocp.problem import OCP
+from ocp.refine import refine as refine_solution
 from ocp.transcription import PhaseBlock, Transcription, make_transcription
 from ocp.validate import validate as validate_trajectory
 from solvers.nlp import NLPResult, NLPSolver
@@ -248,16 +252,60 @@ class OCPSolver:
                   check: bool = True) -> tuple[NLPResult, np.ndarray]:
         """Like ``solve`` without building the trajectory: (``NLPResult``, NLP parameters)."""
         P = self.parameter_vector(params, p)
+        if check:
+            self._precheck(guess, params, p)
         lam_x = lam_g = None
         if warm_start and self.last is not None and guess is None:
             w0 = self.last.x
             lam_x, lam_g = self.last.lam_x, self.last.lam_g
         else:
             w0 = self._w0(guess)
-        res = self.nlp.solve(w0, lbx=self.lbw, ubx=self.ubw, p=P, lam_x0=lam_x, lam_g0=lam_g,
-                             best_iterate=best_iterate, check=check)
+        try:
+            res = self.nlp.solve(w0, lbx=self.lbw, ubx=self.ubw, p=P, lam_x0=lam_x,
+                                 lam_g0=lam_g, best_iterate=best_iterate, check=check)
+        except InfeasibleError:
+            raise
+        except SolverError as exc:
+            if self.nlp.solver != "fatrop":
+                raise
+            raise self._fatrop_failure(exc, w0, P) from exc
         self.last = res
         return res, P
+
+    def _fatrop_failure(self, exc: SolverError, w0: np.ndarray, P: np.ndarray) -> SolverError:
+        """FATROP reports a plain status code: IPOPT, from the same start, tells an infeasible
+        problem (its restoration phase fails: ``InfeasibleError``) from a local failure."""
+        status = getattr(exc, "status", "")
+        try:
+            check = NLPSolver(self._nlp, "ipopt", lbg=self.lbg, ubg=self.ubg,
+                              name="ocp_feasibility_check", max_iter=500)
+            res = check.solve(w0, lbx=self.lbw, ubx=self.ubw, p=P, best_iterate=True)
+        except SolverError:
+            return exc
+        if "Infeasible" in res.status:
+            return InfeasibleError(
+                f"fatrop did not converge (status {status}): the problem is infeasible from "
+                f"this start (IPOPT's restoration phase, run as a check, ends at {res.status})",
+                status="infeasible", stats=getattr(exc, "stats", None),
+                hint="check the boundary values against the bounds and the reachable set, or "
+                     "loosen constraints")
+        verdict = ("IPOPT solves it from the same start: a local FATROP failure, use "
+                   "solver='ipopt'" if res.success else
+                   f"IPOPT, run as a check, also fails ({res.status}) but finds no infeasibility:"
+                   " a local failure, not infeasibility")
+        return SolverError(f"fatrop did not converge (status {status}): {verdict}",
+                           status=str(status), stats=getattr(exc, "stats", None),
+                           hint="give a better initial guess or use solver='ipopt'")
+
+    def _precheck(self, guess: Any, params: Mapping[str, Any] | None, p: Any) -> None:
+        """NaN / Inf in bounds, parameters, guess or the functions at the guess, named."""
+        trajs = self._per_phase(guess)
+        for i, b in enumerate(self.blocks):
+            mine = {k: v for k, v in (params or {}).items() if k in b.ocp.params}
+            mine.update({k.split(":", 1)[1]: v for k, v in (params or {}).items()
+                         if k.startswith(f"{i}:")})
+            precheck(b.ocp, guess=trajs[i], p=p, params=mine,
+                     phase=f"phase {i}: " if self.multiphase else "")
 
     def indices(self, phase: int = 0) -> dict[str, np.ndarray]:
         """Where the node states and controls of ``phase`` sit in the NLP vector.
@@ -327,11 +375,37 @@ def _check_boundary_values(ocp: OCP) -> None:
 def solve(problem: OCP | MultiPhaseOCP, transcription: Any = None, solver: str = "ipopt", *,
           guess: Any = None, params: Mapping[str, Any] | None = None,
           best_iterate: bool = False, validate: bool | Mapping[str, Any] = True,
-          **nlp_options: Any) -> Any:
+          refine: bool | Mapping[str, Any] = True, **nlp_options: Any) -> Any:
     """Transcribe, build and solve once; returns a ``Trajectory`` (or ``MultiPhaseSolution``),
     validated unless ``validate=False`` (``traj.validation``, ``traj.ok``).
 
-    See ``OCPSolver`` for the arguments; build an ``OCPSolver`` to solve repeatedly.
+    ``refine`` (on by default; single-phase problems with validation on): when the solution
+    converged but does not validate, re-solve with N doubled, warm-started from it, until it
+    validates or the budget is spent (``ocp.refine``: 3 rounds, N <= 320); then one solve on
+    the grid twice as fine measures how much the cost still changes (``cost_rtol`` 1e-3; the
+    validated trajectory is returned). A mapping sets ``max_rounds``, ``max_N``, ``factor``,
+    ``cost_rtol`` (None: no cost check). It costs one extra solve at 2N when the first
+    validates; ``traj.refinement`` lists the rounds and says what a failing result needs.
+    See ``OCPSolver`` for the other arguments; build an ``OCPSolver`` to solve repeatedly
+    (``OCPSolver.solve`` validates but never changes N).
     """
-    return OCPSolver(problem, transcription, solver, **nlp_options).solve(
+    traj = OCPSolver(problem, transcription, solver, **nlp_options).solve(
         guess=guess, params=params, best_iterate=best_iterate, validate=validate)
+    if refine is False or validate is False or not isinstance(problem, OCP):
+        return traj
+    if refine is True:
+        budget: dict[str, Any] = {}
+    elif isinstance(refine, Mapping):
+        unknown = set(refine) - {"max_rounds", "max_N", "factor", "cost_rtol"}
+        if unknown:
+            raise UnknownNameError(f"refine: unknown option(s) {sorted(unknown)}; expected "
+                                   "max_rounds, max_N, factor, cost_rtol")
+        budget = dict(refine)
+    else:
+        raise InvalidInputError(f"refine: expected True, False or a mapping, got {refine!r}")
+
+    def solve_once(refined: OCP, previous: Any) -> Any:
+        return OCPSolver(refined, transcription, solver, **nlp_options).solve(
+            guess=previous, params=params, best_iterate=best_iterate, validate=validate)
+
+    return refine_solution(problem, solve_once, traj, **budget)

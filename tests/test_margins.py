@@ -50,14 +50,14 @@ def simulated(traj: object, model: Model, n: int = 4001) -> tuple[np.ndarray, np
 def test_van_der_pol_state_bound_margin_keeps_the_true_bound_between_nodes() -> None:
     model = van_der_pol()
     rk4 = MultipleShooting(substeps=4)     # the default's single RK4 step is too coarse here
-    plain = solve(vdp_problem(0.0), rk4)
+    plain = solve(vdp_problem(0.0), rk4, refine=False)       # the grid under test
     _, xs = simulated(plain, model)
     # without a margin the bound holds at the nodes only (issue 13: 1.7e-3 below)
     assert np.min(plain.x[:, 0]) >= -0.25 - 1e-8
     assert np.min(xs[:, 0]) < -0.25 - 1e-4
     assert not plain.ok and any("x1 >= -0.25" in s for s in plain.validation.failures())
     margin = 0.01          # a few times the between-node violation
-    safe = solve(vdp_problem(margin), rk4)
+    safe = solve(vdp_problem(margin), rk4, refine=False)
     assert safe.ok, safe.validation.summary()
     assert np.min(safe.x[:, 0]) >= -0.25 + margin - 1e-8          # tightened at the nodes
     _, xs = simulated(safe, model)
@@ -85,13 +85,13 @@ def obstacle_problem(margin: float) -> OCP:
 
 
 def test_obstacle_margin_validates_the_true_clearance() -> None:
-    plain = solve(obstacle_problem(0.0))
+    plain = solve(obstacle_problem(0.0), refine=False)
     model = plain.model
     _, xs = simulated(plain, model)
     d2 = (xs[:, 0] - 0.5) ** 2 + (xs[:, 1] - 0.45) ** 2
     assert np.min(d2) < 0.09 - 1e-6                  # cuts the corner between nodes
     assert not plain.ok
-    safe = solve(obstacle_problem(0.01))
+    safe = solve(obstacle_problem(0.01), refine=False)
     assert safe.ok, safe.validation.summary()
     _, xs = simulated(safe, model)
     d2 = (xs[:, 0] - 0.5) ** 2 + (xs[:, 1] - 0.45) ** 2

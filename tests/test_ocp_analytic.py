@@ -215,7 +215,7 @@ def test_collocated_controls_overshoot_between_points_and_validation_says_so():
         return o
 
     t_star = 2.0 * np.sqrt(1.0 / 2.0)        # rest to rest, distance 1, |u| <= 2
-    poly = solve(problem(), Col(3, "legendre", control="collocated"))
+    poly = solve(problem(), Col(3, "legendre", control="collocated"), refine=False)
     assert poly.converged and not poly.validate().ok
     for control in ("zoh", "auto"):
         held = solve(problem(), Col(3, "legendre", control=control))

@@ -60,7 +60,7 @@ def test_observed_order_of_convergence(tr: object, order: int) -> None:
     errors, cost_errors = [], []
     grids = (4, 8, 16)
     for N in grids:
-        traj = solve(lq_problem(N), tr, tol=1e-12)
+        traj = solve(lq_problem(N), tr, tol=1e-12, refine=False)   # the grid under test
         errors.append(np.max(np.abs(traj.x[:, 0] - x_exact(traj.t))))
         cost_errors.append(abs(traj.cost - 0.5 * np.tanh(T)))
     errors_a = np.array(errors)
@@ -81,7 +81,7 @@ def test_interpolation_matches_the_analytic_solution_between_nodes() -> None:
     for tr, tol, utol in ((HermiteSimpson("polynomial"), 2e-6, 1e-3),
                           (Collocation(3, "legendre", control="collocated"), 2e-8, 5e-6),
                           (Trapezoidal(), 2e-3, 5e-2)):
-        traj = solve(lq_problem(16), tr, tol=1e-12)
+        traj = solve(lq_problem(16), tr, tol=1e-12, refine=False)
         assert traj.validate(rtol=5e-3).ok
         err = np.max(np.abs(traj.x_at(t_fine)[:, 0] - x_exact(t_fine)))
         assert err < tol, (tr, err)

@@ -340,7 +340,7 @@ def test_duration_matches_a_path_coordinate_ocp_by_orthogonal_collocation():
     b = np.interp(sg, fine.grid, fine.sd ** 2)
     ocp.guess(x=np.column_stack([b, np.interp(sg, fine.grid, fine.t)]),
               u=np.gradient(b, sg)[:, None] / 2)
-    traj = solve(ocp, Collocation(3, "legendre", control="collocated"))
+    traj = solve(ocp, Collocation(3, "legendre", control="collocated"), refine=False)
     assert traj.converged
     t_ocp = traj.x[-1, 1]
     assert fine.duration == pytest.approx(t_ocp, rel=3e-3)
