@@ -204,7 +204,7 @@ def refine(problem: OCP, solve_once: Callable[[OCP, Any], Any], first: Any, *,
             check_N = N_next
             change = relative_change(traj, nxt)
             # first order or better: the error at N is at most 2x the change N -> 2N
-            if np.isfinite(change) and 2 * change <= cost_rtol:
+            if cost_rtol is not None and np.isfinite(change) and 2 * change <= cost_rtol:
                 reason = "validated"
                 break
             if not nxt.ok:

@@ -106,7 +106,8 @@ def brachistochrone(xf: float, yf: float) -> OCP:
     """min T, bead from rest at the origin to (xf, yf) under gravity (Bryson & Ho §2.6)."""
     m = model("brachistochrone", 3, 1,
               lambda x, u: [x[2] * ca.sin(u[0]), -x[2] * ca.cos(u[0]), G * ca.cos(u[0])],
-              state_names=["x", "y", "v"], control_names=["theta"], u_lb=[0.0], u_ub=[np.pi])
+              state_names=["x", "y", "v"], control_names=["theta"], u_lb=[0.0], u_ub=[np.pi],
+              x_lb=[-np.inf, -np.inf, 0.0], x_ub=[np.inf] * 3)   # v is a speed: v >= 0
     o = OCP(m, N=30, T=FreeTime(1.0, 0.1, 5.0))
     o.terminal_cost(o.T)
     o.initial_state([0.0, 0.0, 0.0])
