@@ -58,8 +58,7 @@ class FreeTime:
 
 @dataclass(frozen=True)
 class Constraint:
-    """lb <= expr <= ub, expr an SX column of the problem's symbols. ``lb``, ``ub`` are what
-    the NLP imposes: the true bounds tightened by ``margin`` (same units as expr, >= 0)."""
+    """lb <= expr <= ub (SX column); lb, ub as the NLP imposes them: tightened by margin."""
 
     name: str
     expr: ca.SX
@@ -69,7 +68,7 @@ class Constraint:
 
     @property
     def true_lb(self) -> np.ndarray:
-        """The bound the solution must keep (validation checks it): lb - margin."""
+        """lb - margin: the bound validation checks."""
         return self.lb if self.margin is None else self.lb - self.margin
 
     @property
@@ -98,12 +97,11 @@ def _float_vector(value: Any, n: int, what: str) -> np.ndarray:
 def _margin(value: Any, n: int, lb: np.ndarray, ub: np.ndarray, what: str) -> np.ndarray:
     """A margin vector (n,) >= 0, finite, that leaves lb + m <= ub - m."""
     m = _float_vector(value, n, f"{what} margin")
-    if not np.all(np.isfinite(m) & (m >= 0)):
-        raise InvalidInputError(f"{what}: margin expected finite and >= 0, got {m}")
-    bad = np.flatnonzero(lb + m > ub - m)
+    bad = np.flatnonzero(~np.isfinite(m) | (m < 0) | (lb + m > ub - m))
     if bad.size:
         i = int(bad[0])
-        raise InvalidInputError(f"{what}: margin {m[i]} leaves nothing of [{lb[i]}, {ub[i]}]")
+        raise InvalidInputError(f"{what}: margin expected finite, >= 0 and leaving part of "
+                                f"[{lb[i]}, {ub[i]}], got {m[i]}")
     return m
 
 
@@ -154,8 +152,7 @@ class OCP:
         self.x_ub = np.array(model.x_ub, dtype=float)
         self.u_lb = np.array(model.u_lb, dtype=float)
         self.u_ub = np.array(model.u_ub, dtype=float)
-        self.x_margin = np.zeros(nx)   # set_bounds(..., margin=): x_lb, x_ub are tightened
-        self.u_margin = np.zeros(nu)
+        self.x_margin, self.u_margin = np.zeros(nx), np.zeros(nu)  # set_bounds(margin=)
         self.p_value = np.array(model.p_nominal, dtype=float)
         self.p_free = np.zeros(n_p, dtype=bool)
         self.p_lb = np.full(n_p, -np.inf)
@@ -275,9 +272,8 @@ class OCP:
                         name: str = "", margin: Any = 0.0) -> OCP:
         """lb <= h(x, u, p, t) <= ub at every node of the grid (and interior collocation
         points where the transcription has them). A constraint free of ocp.u is also imposed
-        at the final node. ``margin`` (>= 0, scalar or one per component, units of h): the NLP
-        imposes lb + margin <= h <= ub - margin, validation checks the true lb, ub, so the
-        solution may use the margin between the points where the NLP looks."""
+        at the final node. ``margin`` (>= 0, one or per component, units of h): the NLP
+        imposes [lb + margin, ub - margin], validation checks the true [lb, ub]."""
         e = self._expr(expr, "path_constraint")
         self._check_free_of(e, [self.x0, self.xf], "ocp.x0 / ocp.xf (use boundary_constraint)",
                             "path_constraint")
@@ -293,8 +289,7 @@ class OCP:
         e = self._expr(expr, "bounded")
         if ca.depends_on(e, ca.vertcat(self.x0, self.xf)):
             if np.any(np.asarray(margin, dtype=float) != 0):
-                raise InvalidInputError("bounded: margin applies to path constraints, not to "
-                                        "boundary constraints (in ocp.x0 / ocp.xf)")
+                raise InvalidInputError("bounded: margin is for path constraints only")
             return self.boundary_constraint(e, lb, ub, name)
         return self.path_constraint(e, lb, ub, name, margin)
 
@@ -384,13 +379,12 @@ class OCP:
     # ------------------------------------------------------------------ bounds, parameters
     def set_bounds(self, name: str, lb: float = -np.inf, ub: float = np.inf,
                    margin: float = 0.0) -> OCP:
-        """Bounds of the state or control called ``name`` (replacing the model's).
-        ``margin`` (>= 0, its units): the NLP imposes [lb + margin, ub - margin] (``x_lb`` ...
-        hold these), validation checks the true [lb, ub] (``true_bounds()``)."""
+        """Bounds of the state or control called ``name`` (replacing the model's); with
+        ``margin`` (>= 0) the NLP imposes (and ``x_lb`` ... hold) [lb + margin, ub - margin],
+        validation checks the true [lb, ub] (x_lb - x_margin, ...)."""
         if lb > ub:
             raise InvalidInputError(f"set_bounds({name!r}): lb = {lb} > ub = {ub}")
-        m = float(_margin(margin, 1, np.array([lb], float), np.array([ub], float),
-                          f"set_bounds({name!r})")[0])
+        m = float(_margin(margin, 1, np.array([lb]), np.array([ub]), f"set_bounds({name!r})")[0])
         if name in self.model.state_names:
             i = self.model.state_index(name)
             self.x_lb[i], self.x_ub[i] = lb + m, ub - m
@@ -404,12 +398,6 @@ class OCP:
                                    f"{list(self.model.state_names)} or control "
                                    f"{list(self.model.control_names)}")
         return self
-
-    def true_bounds(self) -> dict[str, np.ndarray]:
-        """{"x_lb", "x_ub", "u_lb", "u_ub"}: the bounds before any margin (what validation
-        checks); ``x_lb`` ... are these tightened by the margins."""
-        return {"x_lb": self.x_lb - self.x_margin, "x_ub": self.x_ub + self.x_margin,
-                "u_lb": self.u_lb - self.u_margin, "u_ub": self.u_ub + self.u_margin}
 
     def state_bounds(self, lb: Any, ub: Any) -> OCP:
         """Bounds of all states, (nx,) each."""

@@ -430,6 +430,8 @@ class Trajectory:
         converged: whether the solver reported success. label: a short description.
     """
 
+    _reports: Mapping[str, Any] = MappingProxyType({})   # attached by with_reports
+
     def __init__(
         self,
         t: Any,
@@ -886,12 +888,12 @@ class Trajectory:
     @property
     def validation(self) -> Any:
         """The ``ValidationReport`` ``ocp.solve`` attached (None when not validated)."""
-        return getattr(self, "_reports", {}).get("validation")
+        return self._reports.get("validation")
 
     @property
     def refinement(self) -> Any:
         """The ``RefinementReport`` of ``ocp.solve(..., refine=...)`` (None without one)."""
-        return getattr(self, "_reports", {}).get("refinement")
+        return self._reports.get("refinement")
 
     @property
     def ok(self) -> bool:
@@ -903,7 +905,7 @@ class Trajectory:
     def with_reports(self, **reports: Any) -> Trajectory:
         """A copy carrying ``reports`` (``validation=``, ``refinement=``); arrays shared."""
         new = copy.copy(self)
-        new._reports = {**getattr(self, "_reports", {}), **reports}
+        new._reports = MappingProxyType({**self._reports, **reports})
         return new
 
     # ------------------------------------------------------------------ delegation

@@ -111,6 +111,6 @@ def test_margin_input_checks() -> None:
     with pytest.raises(InvalidInputError):
         o.bounded(0.0, o.xf[0], 1.0, margin=0.1)        # a boundary constraint
     o.set_bounds("u", -1.0, 1.0, margin=0.1)
-    assert o.u_lb[0] == pytest.approx(-0.9) and o.true_bounds()["u_lb"][0] == -1.0
+    assert o.u_lb[0] == pytest.approx(-0.9) and o.u_margin[0] == pytest.approx(0.1)
     o.control_bounds([-2.0], [2.0])                     # replacing the bounds drops it
-    assert o.true_bounds()["u_lb"][0] == -2.0
+    assert o.u_lb[0] == -2.0 and o.u_margin[0] == 0.0

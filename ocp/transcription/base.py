@@ -472,7 +472,8 @@ class Transcription:
         return Trajectory(
             t, x, u, model=ocp.model, p=p, cost=cost, stats=stats,
             x_interp=x_interp, u_interp=u_interp, constraints=constraints,
-            **ocp.true_bounds(), converged=converged,
+            x_lb=ocp.x_lb - ocp.x_margin, x_ub=ocp.x_ub + ocp.x_margin,  # true, margin undone
+            u_lb=ocp.u_lb - ocp.u_margin, u_ub=ocp.u_ub + ocp.u_margin, converged=converged,
             label=label or f"{ocp.name} ({self!r})")
 
 
