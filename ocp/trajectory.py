@@ -13,6 +13,7 @@ import matplotlib: ``ocp.plot`` imports it only inside its functions).
 
 from __future__ import annotations
 
+import copy
 import inspect
 import os
 from collections.abc import Callable, Mapping, Sequence
@@ -167,6 +168,8 @@ class Trajectory:
         x_lb, x_ub, u_lb, u_ub: bounds of the problem solved (default: the model's).
         converged: whether the solver reported success. label: a short description.
     """
+
+    _reports: Mapping[str, Any] = MappingProxyType({})   # attached by with_reports
 
     def __init__(
         self,
@@ -521,6 +524,30 @@ class Trajectory:
                 raise
             raise InvalidInputError(f"load: {str(path)!r} holds an inconsistent trajectory: "
                                     f"{exc}") from exc
+
+    # ------------------------------------------------------------------ attached reports
+    @property
+    def validation(self) -> Any:
+        """The ``ValidationReport`` ``ocp.solve`` attached (None when not validated)."""
+        return self._reports.get("validation")
+
+    @property
+    def refinement(self) -> Any:
+        """The ``RefinementReport`` of ``ocp.solve(..., refine=...)`` (None without one)."""
+        return self._reports.get("refinement")
+
+    @property
+    def ok(self) -> bool:
+        """True when the solver converged and the attached validation passed; False when
+        either failed or when the trajectory was not validated."""
+        v = self.validation
+        return bool(self._converged and v is not None and v.ok)
+
+    def with_reports(self, **reports: Any) -> Trajectory:
+        """A copy carrying ``reports`` (``validation=``, ``refinement=``); arrays shared."""
+        new = copy.copy(self)
+        new._reports = MappingProxyType({**self._reports, **reports})
+        return new
 
     # ------------------------------------------------------------------ delegation
     def validate(self, model: Any = None, p: Any = None, **options: Any) -> Any:
