@@ -1,7 +1,6 @@
 """Optimal control problems built from ``models`` and solved with ``solvers``."""
 
 from ocp.batch import BatchResult, closed_loop_many, grid, monte_carlo, solve_many
-from ocp.closed_loop import ClosedLoopLog, closed_loop
 from ocp.errors import (
     DimensionError,
     InfeasibleError,
@@ -12,7 +11,7 @@ from ocp.errors import (
     UnknownNameError,
     ValidationError,
 )
-from ocp.mpc import MPC, StepInfo
+from ocp.mpc import MPC, ClosedLoopLog, StepInfo, closed_loop
 from ocp.paths import FunctionPath, SplinePath
 from ocp.phases import Link, MultiPhaseOCP, MultiPhaseSolution
 from ocp.problem import OCP, FreeTime

@@ -403,7 +403,7 @@ optional "success": callable(log) -> bool}."""
 def closed_loop_chunk(factory: ScenarioFactory, settings: Mapping[str, Any],
                       chunk: Sequence[Mapping[str, float]]) -> list[dict[str, Any]]:
     """Run the closed loops of one chunk; one row per run, failures as rows."""
-    from ocp.closed_loop import closed_loop
+    from ocp.mpc import closed_loop
 
     rows = []
     for params in chunk:

@@ -37,11 +37,39 @@ from solvers.errors import (
     UnknownNameError,
 )
 
-CASADI_CONIC = ("daqp", "qpoases", "qrqp", "proxqp", "piqp", "highs", "hpipm", "casadi_osqp")
-"""Solvers reached through ``casadi.conic`` (``casadi_osqp`` is CasADi's own OSQP interface)."""
+QP_BACKENDS: dict[str, str] = {
+    "osqp": "the osqp package (ADMM, sparse), called directly",
+    "daqp": "casadi.conic plugin 'daqp' (dual active set, dense)",
+    "qpoases": "casadi.conic plugin 'qpoases' (online active set, dense)",
+    "qrqp": "casadi.conic plugin 'qrqp' (CasADi's own active set, sparse QR)",
+    "proxqp": "casadi.conic plugin 'proxqp' (proximal augmented Lagrangian)",
+    "piqp": "casadi.conic plugin 'piqp' (proximal interior point)",
+    "highs": "casadi.conic plugin 'highs' (HiGHS QP, active set)",
+    "casadi_osqp": "casadi.conic plugin 'osqp' (CasADi's own OSQP interface)",
+}
+"""The one QP solver name table of the toolbox: every name has one meaning, in
+:class:`QPSolver`, :class:`ConicQP` and the MPC. ``"osqp"`` is always the osqp package;
+CasADi's OSQP plugin is ``"casadi_osqp"``.
 
-QP_SOLVERS = ("osqp",) + CASADI_CONIC
-"""Every solver name :class:`QPSolver` accepts; ``osqp`` is the ``osqp`` package called directly."""
+HPIPM is not offered: CasADi's HPIPM interface rejects general QPs (it needs the stage
+structure N, nx, nu, ng as options), and tried on the MPC's stage-structured QPs it stalled
+with infinite bounds and then returned points violating the dynamics rows; an offered solver
+must be exercised by a test, and none passes with it."""
+
+QP_SOLVERS = tuple(QP_BACKENDS)
+"""Every solver name :class:`QPSolver` accepts (the keys of :data:`QP_BACKENDS`)."""
+
+CASADI_CONIC = tuple(name for name in QP_SOLVERS if name != "osqp")
+"""The names reached through ``casadi.conic`` (what :class:`ConicQP` accepts)."""
+
+
+def casadi_plugin(solver: str) -> str:
+    """The ``casadi.conic`` plugin name of a :data:`CASADI_CONIC` solver name."""
+    if solver not in CASADI_CONIC:
+        raise UnknownNameError(f"solver: expected one of {list(CASADI_CONIC)} (casadi.conic), "
+                               f"got {solver!r}")
+    return "osqp" if solver == "casadi_osqp" else solver
+
 
 _OSQP_INF = 1e30
 
@@ -53,7 +81,6 @@ _CONIC_DEFAULTS: dict[str, dict[str, Any]] = {
     "proxqp": {"proxqp": {"eps_abs": 1e-9}},
     "piqp": {},
     "highs": {"highs": {"output_flag": False}},
-    "hpipm": {},
     "casadi_osqp": {"osqp": {"verbose": False, "eps_abs": 1e-9, "eps_rel": 1e-9,
                              "polishing": True, "max_iter": 10000}},
 }
@@ -162,11 +189,10 @@ class QPSolver:
     Args:
         n: number of variables.
         m: number of general constraints (rows of A).
-        solver: one of :data:`QP_SOLVERS`. ``hpipm`` takes only OCP-structured QPs: pass its
-            stage structure in ``options`` (``N``, ``nx``, ``nu``, ``ng``); CasADi's HPIPM
-            interface rejects a general dense QP. ``qrqp`` is CasADi's own small active-set
-            solver and stalls on some problems; ``proxqp``/``piqp`` are interior/proximal
-            methods accurate to about 1e-6 with their default settings.
+        solver: one of :data:`QP_SOLVERS` (meanings in :data:`QP_BACKENDS`). ``qrqp`` is
+            CasADi's own small active-set solver and stalls on some problems;
+            ``proxqp``/``piqp`` are interior/proximal methods accurate to about 1e-6 with
+            their default settings.
         h_sparsity, a_sparsity: sparsity patterns of H (n, n) and A (m, n) (scipy sparse,
             boolean arrays or ``casadi.Sparsity``); dense when omitted. Entries of H or A
             outside the pattern are rejected.
@@ -209,7 +235,7 @@ class QPSolver:
 
     # ------------------------------------------------------------------ CasADi conic
     def _build_conic(self) -> None:
-        plugin = "osqp" if self.solver == "casadi_osqp" else self.solver
+        plugin = casadi_plugin(self.solver)
         opts = dict(self._options)
         opts.setdefault("error_on_fail", False)
         hs = _casadi_sparsity(self._h_pat)
@@ -220,9 +246,7 @@ class QPSolver:
                 self._buf, self._eval = fun.buffer()
             except RuntimeError as exc:
                 raise SolverError(f"casadi.conic could not set up {plugin!r}: {exc}",
-                                  status="setup failed",
-                                  hint="hpipm needs OCP structure options (N, nx, nu, ng)"
-                                  if plugin == "hpipm" else "") from exc
+                                  status="setup failed") from exc
         self._fun = fun
         self._in = {name: np.zeros(fun.nnz_in(i)) for i, name in enumerate(fun.name_in())}
         self._out = {name: np.zeros(fun.nnz_out(i)) for i, name in enumerate(fun.name_out())}
@@ -468,3 +492,93 @@ def solve_qp(H: Any, g: Any, A: Any = None, l: Any = None, u: Any = None, lbx: A
     qp = QPSolver(n, m, solver, h_sparsity=hs, a_sparsity=as_, options=options,
                   warm_start=False)
     return qp.solve(Hm, g, Am, l, u, lbx, ubx)
+
+
+class ConicQP:
+    """A ``casadi.conic`` QP bound to numpy buffers, for callers that write the QP data
+    themselves (e.g. a compiled Function writing straight into ``args``) and solve many times.
+
+    ``args`` maps CasADi's input names (``h``, ``g``, ``a``, ``lba``, ``uba``, ``lbx``, ``ubx``,
+    ``x0``, ``lam_x0``, ``lam_a0``) to the nonzeros of each input (column-major, in the
+    patterns ``h_sp`` (n, n) and ``a_sp`` (m, n)); ``res`` maps the output names (``x``,
+    ``lam_a``, ``lam_x``, ``cost``) to their arrays. A solve converts no argument.
+
+    Success is judged from the solution itself, by its KKT residuals: primal feasibility of
+    bounds and rows to ``primal_tol`` relative to 1 + max(|z|, |Az|), stationarity
+    H z + g + Aᵀλ_a + λ_x = 0 (CasADi's signs) to ``tol`` relative to 1 + max|g|, and no
+    negative curvature zᵀHz < -tol (1 + |gᵀz|) along the step. This catches infeasible
+    problems and stalled solvers alike, for a few µs, where reading the solver's statistics
+    costs ~30 µs; they are read only to name the status of a failed solve.
+
+    Args:
+        h_sp, a_sp: ``casadi.Sparsity`` of H and A.
+        solver: one of :data:`CASADI_CONIC`.
+        options: ``casadi.conic`` options, merged over the quiet defaults of :class:`QPSolver`.
+        tol, primal_tol: the KKT tolerances above.
+    """
+
+    def __init__(self, h_sp: ca.Sparsity, a_sp: ca.Sparsity, solver: str,
+                 options: dict[str, Any] | None = None, tol: float = 1e-6,
+                 primal_tol: float = 1e-5) -> None:
+        plugin = casadi_plugin(solver)
+        opts = merge_options(_CONIC_DEFAULTS[solver], options)
+        opts.setdefault("error_on_fail", False)
+        self.solver = solver
+        self.tol = float(tol)
+        self.primal_tol = float(primal_tol)
+        with _quiet_stdout() if plugin == "qpoases" else contextlib.nullcontext():
+            try:
+                self.fn = ca.conic("conic_qp", plugin, {"h": h_sp, "a": a_sp}, opts)
+            except RuntimeError as exc:
+                raise SolverError(f"casadi.conic could not set up {plugin!r}: {exc}",
+                                  status="setup failed") from exc
+        self._buf, self._eval = self.fn.buffer()
+        names = self.fn.name_in()
+        self.args = {n: np.zeros(self.fn.nnz_in(i)) for i, n in enumerate(names)}
+        for i, n in enumerate(names):
+            self._buf.set_arg(i, memoryview(self.args[n]))
+        onames = self.fn.name_out()
+        self.res = {n: np.zeros(self.fn.nnz_out(i)) for i, n in enumerate(onames)}
+        for i, n in enumerate(onames):
+            self._buf.set_res(i, memoryview(self.res[n]))
+        self.H = matrix_view(self.args["h"], h_sp)
+        self.A = matrix_view(self.args["a"], a_sp)
+
+    def solve(self) -> tuple[bool, str, int]:
+        """Solve the QP in ``args``; (success, status, iterations or -1) and ``res`` filled."""
+        self._eval()
+        a, r = self.args, self.res
+        z, la, lx = r["x"], r["lam_a"], r["lam_x"]
+        if np.all(np.isfinite(z)):
+            Az = self.A @ z
+            primal = max(np.max(a["lbx"] - z, initial=0.0), np.max(z - a["ubx"], initial=0.0),
+                         np.max(a["lba"] - Az, initial=0.0), np.max(Az - a["uba"], initial=0.0))
+            Hz = self.H @ z
+            dual = np.max(np.abs(Hz + a["g"] + self.A.T @ la + lx), initial=0.0)
+            scale = 1.0 + np.max(np.abs(a["g"]), initial=0.0)
+            size = 1.0 + max(np.max(np.abs(z), initial=0.0), np.max(np.abs(Az), initial=0.0))
+            if float(z @ Hz) < -self.tol * (1.0 + abs(float(a["g"] @ z))):
+                return False, ("negative curvature along the step: the QP is not convex "
+                               "(H is indefinite along z)"), -1
+            if primal <= self.primal_tol * size and dual <= self.tol * scale:
+                return True, "ok", -1
+        st = self._buf.stats()
+        return False, str(st.get("return_status", st.get("unified_return_status"))), \
+            int(st.get("iter_count", -1))
+
+    def reset(self) -> None:
+        """Forget the warm start (initial primal point and multipliers)."""
+        for key in ("x0", "lam_x0", "lam_a0"):
+            self.args[key][:] = 0.0
+
+
+def matrix_view(data: np.ndarray, pattern: ca.Sparsity) -> Any:
+    """A matrix reading the nonzeros ``data`` (column-major, in CasADi's ``pattern``) without
+    copying: a numpy view for dense patterns, a scipy CSC matrix sharing ``data`` otherwise."""
+    if pattern.is_dense():
+        return data.reshape((pattern.size1(), pattern.size2()), order="F")
+    mat = sp.csc_matrix((data, np.array(pattern.row()), np.array(pattern.colind())),
+                        shape=(pattern.size1(), pattern.size2()), copy=False)
+    if mat.data is not data and not np.shares_memory(mat.data, data):
+        raise InvalidInputError("matrix_view: the matrix does not share its buffer")
+    return mat

@@ -8,9 +8,8 @@ import scipy.linalg
 
 from models import Model
 from models.cartpole import cartpole
-from ocp.closed_loop import closed_loop
 from ocp.errors import InvalidInputError, SolverError, UnknownNameError
-from ocp.mpc import MPC
+from ocp.mpc import MPC, closed_loop
 from ocp.problem import OCP, FreeTime
 
 # ---------------------------------------------------------------- linear-quadratic: LQR
@@ -46,8 +45,8 @@ def lq_problem():
 
 
 @pytest.mark.parametrize("scheme,solver,tol,condensing", [
-    ("rti", "daqp", 1e-8, True), ("rti", "qpoases", 1e-8, True), ("rti", "osqp", 1e-6, True),
-    ("rti", "qrqp", 1e-8, False), ("rti", "osqp", 1e-6, False), ("sqp", "daqp", 1e-8, True),
+    ("rti", "daqp", 1e-8, True), ("rti", "qpoases", 1e-8, True), ("rti", "casadi_osqp", 1e-6, True),
+    ("rti", "qrqp", 1e-8, False), ("rti", "casadi_osqp", 1e-6, False), ("sqp", "daqp", 1e-8, True),
     ("nlp", "ipopt", 1e-7, None), ("nlp", "fatrop", 1e-7, None)])
 def test_unconstrained_linear_mpc_equals_lqr(lq_problem, scheme, solver, tol, condensing):
     ocp, k_lqr = lq_problem
@@ -101,7 +100,7 @@ def _p2_cost(log):
 
 
 @pytest.mark.parametrize("scheme,solver,condensing", [
-    ("rti", "daqp", True), ("rti", "osqp", True), ("rti", "qpoases", True),
+    ("rti", "daqp", True), ("rti", "casadi_osqp", True), ("rti", "qpoases", True),
     ("rti", "qrqp", False), ("sqp", "daqp", True), ("sqp", "qrqp", False),
     ("nlp", "ipopt", None), ("nlp", "fatrop", None)])
 def test_cartpole_schemes_reach_the_published_closed_loop_cost(p2_ocp, scheme, solver,

@@ -3,10 +3,11 @@ scipy, and each other."""
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from scipy.optimize import lsq_linear
+from scipy.optimize import lsq_linear, minimize
 
 from solvers.errors import (
     DimensionError,
@@ -15,10 +16,9 @@ from solvers.errors import (
     SolverError,
     UnknownNameError,
 )
-from solvers.qp import QP_SOLVERS, QPSolver, solve_qp
+from solvers.qp import CASADI_CONIC, QP_BACKENDS, QP_SOLVERS, ConicQP, QPSolver, solve_qp
 
-# hpipm needs OCP structure; highs is slow but exact; all others are general QP solvers
-GENERAL = [s for s in QP_SOLVERS if s != "hpipm"]
+GENERAL = list(QP_SOLVERS)       # every offered name is a general QP solver
 ACCURATE = ["osqp", "daqp", "qpoases", "casadi_osqp", "highs"]
 
 
@@ -79,10 +79,44 @@ def test_inequality_qp_satisfies_kkt(solver):
     assert np.all(lam_x[np.abs(x - lbx) > 1e-5] >= -1e-5)
 
 
+def _scipy_qp(H, g, A, l, u, lbx, ubx):
+    """The QP solved by scipy's SLSQP (an independent SQP: exact on a QP in a few
+    iterations), with ftol 1e-14; its answer is checked by the KKT test below."""
+    eq = l == u
+    cons = [{"type": "eq", "fun": lambda x: A[eq] @ x - l[eq], "jac": lambda x: A[eq]},
+            {"type": "ineq", "fun": lambda x: np.concatenate([A[~eq] @ x - l[~eq],
+                                                              u[~eq] - A[~eq] @ x]),
+             "jac": lambda x: np.vstack([A[~eq], -A[~eq]])}]
+    res = minimize(lambda x: 0.5 * x @ H @ x + g @ x, np.zeros(H.shape[0]),
+                   jac=lambda x: H @ x + g, bounds=list(zip(lbx, ubx)), constraints=cons,
+                   method="SLSQP", options={"ftol": 1e-14, "maxiter": 500})
+    assert res.success, res.message
+    return res.x
+
+
+def test_scipy_reference_is_the_kkt_point():
+    # the reference of the comparisons below, certified independently of every QP solver:
+    # for strictly convex H the KKT point is unique, and x is one if the multipliers that
+    # the active set implies are dual feasible
+    H, g, A, l, u, lbx, ubx = _random_qp(2)
+    x = _scipy_qp(H, g, A, l, u, lbx, ubx)
+    tol = 1e-7                                    # SLSQP at ftol 1e-14 on unit-size data
+    ax = A @ x
+    act_a = (np.abs(ax - l) < tol) | (np.abs(ax - u) < tol)
+    act_x = (np.abs(x - lbx) < tol) | (np.abs(x - ubx) < tol)
+    J = np.vstack([A[act_a], np.eye(x.size)[act_x]])
+    mult, *_ = np.linalg.lstsq(J.T, -(H @ x + g), rcond=None)
+    np.testing.assert_allclose(J.T @ mult, -(H @ x + g), atol=1e-6)
+    sign = np.concatenate([np.where(np.abs(ax - u) < tol, 1.0, -1.0)[act_a],
+                           np.where(np.abs(x - ubx) < tol, 1.0, -1.0)[act_x]])
+    assert np.all(sign * mult >= -1e-6)           # upper bounds push down, lower ones up
+    assert np.all(ax >= l - tol) and np.all(ax <= u + tol)
+
+
 def test_all_solvers_agree():
     # qrqp (CasADi's own simple active-set solver) stalls on this problem: not compared
     H, g, A, l, u, lbx, ubx = _random_qp(2)
-    ref = solve_qp(H, g, A, l, u, lbx, ubx, solver="qpoases").x
+    ref = _scipy_qp(H, g, A, l, u, lbx, ubx)
     for solver in [s for s in GENERAL if s != "qrqp"]:
         res = solve_qp(H, g, A, l, u, lbx, ubx, solver=solver)
         assert res.success, solver
@@ -108,8 +142,8 @@ def test_reused_solver_tracks_new_numbers(solver):
     for seed in range(4):
         H, g, A, l, u, lbx, ubx = _random_qp(10 + seed)
         res = qp.solve(H, g, A, l, u, lbx, ubx)
-        ref = solve_qp(H, g, A, l, u, lbx, ubx, solver="qpoases")
-        np.testing.assert_allclose(res.x, ref.x, atol=1e-5)
+        ref = _scipy_qp(H, g, A, l, u, lbx, ubx)
+        np.testing.assert_allclose(res.x, ref, atol=1e-5)
         assert res.solve_time > 0
 
 
@@ -172,3 +206,51 @@ def test_non_symmetric_hessian_is_refused():
 
     with pytest.raises(InvalidInputError, match="symmetric"):
         solve_qp(np.array([[2.0, 1.0], [0.0, 2.0]]), np.ones(2))
+
+
+def test_one_name_table_with_one_meaning():
+    assert set(QP_SOLVERS) == set(QP_BACKENDS) and "hpipm" not in QP_SOLVERS
+    assert "osqp" not in CASADI_CONIC and "casadi_osqp" in CASADI_CONIC
+    assert "osqp package" in QP_BACKENDS["osqp"]
+    with pytest.raises(UnknownNameError, match="casadi.conic"):
+        ConicQP(ca.Sparsity.dense(2, 2), ca.Sparsity.dense(1, 2), "osqp")
+
+
+@pytest.mark.parametrize("solver", ["daqp", "qpoases", "casadi_osqp", "qrqp"])
+def test_conic_qp_buffers_solve_and_the_kkt_check(solver):
+    H, g, A, l, u, lbx, ubx = _random_qp(3)
+    qp = ConicQP(ca.Sparsity.dense(8, 8), ca.Sparsity.dense(10, 8), solver)
+    a = qp.args
+    a["h"][:] = H.ravel(order="F")
+    a["g"][:] = g
+    a["a"][:] = A.ravel(order="F")
+    a["lba"][:], a["uba"][:], a["lbx"][:], a["ubx"][:] = l, u, lbx, ubx
+    ok, status, _ = qp.solve()
+    assert ok and status == "ok"
+    np.testing.assert_allclose(qp.res["x"], _scipy_qp(H, g, A, l, u, lbx, ubx), atol=1e-5)
+    a["lba"][1], a["uba"][1] = 50.0, 60.0         # row 1 out of reach of the box: infeasible
+    ok, status, _ = qp.solve()
+    assert not ok and status != "ok"
+
+
+def test_conic_qp_refuses_a_step_along_negative_curvature():
+    # H = diag(1, -1) is indefinite; qrqp returns the stationary point z = (0, 0.1) of the
+    # saddle (zᵀHz = -0.01 < 0), which is a KKT point but not a minimum: it must be refused
+    qp = ConicQP(ca.Sparsity.dense(2, 2), ca.Sparsity.dense(0, 2), "qrqp")
+    qp.args["h"][:] = [1.0, 0.0, 0.0, -1.0]
+    qp.args["g"][:] = [0.0, 0.1]
+    qp.args["lbx"][:], qp.args["ubx"][:] = -1.0, 1.0
+    ok, status, _ = qp.solve()
+    z = qp.res["x"]
+    assert z @ np.diag([1.0, -1.0]) @ z < 0          # the solver's point is a saddle
+    assert not ok and "curvature" in status
+
+
+def test_conic_qp_sparse_view_shares_the_buffer():
+    from solvers.qp import matrix_view
+
+    pat = ca.Sparsity.diag(3)
+    data = np.array([1.0, 2.0, 3.0])
+    mat = matrix_view(data, pat)
+    data[1] = 5.0
+    np.testing.assert_allclose(mat.toarray(), np.diag([1.0, 5.0, 3.0]))

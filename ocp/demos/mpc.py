@@ -39,9 +39,8 @@ from models.cartpole import D_MAX, U_MAX, cartpole
 from models.fixedwing import aerosonde, trim
 from models.model import Model
 from models.wheeled import differential_drive
-from ocp.closed_loop import ClosedLoopLog, closed_loop
 from ocp.demos import DemoResult
-from ocp.mpc import MPC
+from ocp.mpc import MPC, ClosedLoopLog, closed_loop
 from ocp.problem import OCP
 
 TITLE = "Model predictive control: cart-pole stabilisation, obstacle avoidance, arm tracking"

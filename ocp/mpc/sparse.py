@@ -1,5 +1,5 @@
 """The uncondensed (sparse, stage-structured) Gauss-Newton QP of a multiple-shooting MPC
-problem (private to ``ocp.mpc``).
+problem (part of ``ocp.mpc``).
 
 Variables in stage order w = (Δx_0, Δu_0, s_0, Δx_1, Δu_1, s_1, ..., Δx_N, s_N), constraints in
 stage order (gap_0, rows_0, gap_1, rows_1, ..., rows_N) with the gap-closing rows
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ocp._mpc_stages import Stages
+from ocp.mpc.stages import Stages
 
 
 @dataclass

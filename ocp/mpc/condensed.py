@@ -1,4 +1,4 @@
-"""The condensed Gauss-Newton QP of a multiple-shooting MPC problem (private to ``ocp.mpc``).
+"""The condensed Gauss-Newton QP of a multiple-shooting MPC problem (part of ``ocp.mpc``).
 
 Around a plan (X̄, Ū) the dynamics are linearised stage by stage,
 
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ocp._mpc_stages import StageRows, Stages
+from ocp.mpc.stages import StageRows, Stages
 
 
 @dataclass

@@ -16,8 +16,8 @@ Schemes (``scheme``):
   * ``"rti"``: real-time iteration, one Gauss-Newton SQP step per period on the
     multiple-shooting QP, condensed to the controls (``ocp._condensed``; small problems) or
     stage-structured and sparse (``ocp._sparse_qp``; larger states), see ``condensing``,
-    solved by ``qp_solver`` (``"daqp"``, ``"qpoases"``, ``"osqp"``, ``"qrqp"``, ... through
-    CasADi's conic interface). ``prepare()`` builds the QP at the predicted state before the
+    solved by ``qp_solver`` (``"daqp"``, ``"qpoases"``, ``"casadi_osqp"``, ``"qrqp"``, ... through
+    ``solvers.qp.ConicQP``). ``prepare()`` builds the QP at the predicted state before the
     measurement and ``feedback(x)`` corrects it to the measurement (exact for the sparse QP,
     and for linear-quadratic problems when condensed) and solves it, which is what a
     real-time loop runs; ``step`` does both at the measured state.
@@ -45,22 +45,29 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ocp._condensed import CondensedQP, build_condensed
-from ocp._mpc_stages import Stages, build_stages
-from ocp._sparse_qp import SparseQP, build_sparse
 from ocp.errors import DimensionError, InvalidInputError, SolverError, UnknownNameError
+from ocp.mpc.condensed import CondensedQP, build_condensed
+from ocp.mpc.sparse import SparseQP, build_sparse
+from ocp.mpc.stages import Stages, build_stages
 from ocp.problem import OCP
 from ocp.trajectory import Trajectory
 from solvers.buffers import FastFunction
-from solvers.checks import numeric_vector
+from solvers.checks import merge_options, numeric_vector
 from solvers.jit import compile_function
 from solvers.nlp import NLPSolver
+from solvers.qp import CASADI_CONIC, ConicQP
 
 SCHEMES = ("rti", "sqp", "nlp")
-CONIC_SOLVERS = ("daqp", "qpoases", "osqp", "qrqp", "proxqp", "piqp", "highs")
-"""QP solvers of the Gauss-Newton schemes. HPIPM is not among them: CasADi's HPIPM interface
-needs its own stage layout and, tried on ours, stalled with infinite bounds and then returned
-points violating the dynamics rows; it remains a lever for larger problems."""
+CONIC_SOLVERS = CASADI_CONIC
+"""QP solvers of the Gauss-Newton schemes: the ``casadi.conic`` names of the toolbox's one
+table (``solvers.qp.QP_BACKENDS``; CasADi's OSQP is ``"casadi_osqp"``; HPIPM is not
+offered, see there)."""
+
+_MPC_QP_OPTIONS: dict[str, dict[str, Any]] = {
+    "casadi_osqp": {"osqp": {"verbose": False, "eps_abs": 1e-9, "eps_rel": 1e-9,
+                             "max_iter": 10000, "polish": False}},
+}
+"""Per-solver option overrides of the MPC's QPs (speed over polish for OSQP)."""
 
 
 @dataclass(frozen=True)
@@ -86,87 +93,6 @@ class StepInfo:
 
 
 
-class _ConicQP:
-    """A CasADi conic QP bound to numpy buffers (no per-call argument conversion).
-
-    Success is judged from the solution itself, by its KKT residuals (primal feasibility of
-    bounds and rows to ``primal_tol`` relative to the size of z and Az, stationarity
-    H z + g + Aᵀλ_a + λ_x = 0 to ``tol`` relative to the gradient; CasADi's signs): this
-    catches infeasible problems and stalled solvers alike, and costs a few µs, where asking
-    the buffer for the solver's statistics costs ~30 µs a step. The statistics are read only
-    to name the status of a failed solve.
-    """
-
-    def __init__(self, h_sp: ca.Sparsity, a_sp: ca.Sparsity, solver: str,
-                 options: Mapping[str, Any], tol: float = 1e-6,
-                 primal_tol: float = 1e-5) -> None:
-        opts: dict[str, Any] = {"error_on_fail": False}
-        if solver == "osqp":
-            opts["osqp"] = {"verbose": False, "eps_abs": 1e-9, "eps_rel": 1e-9,
-                            "max_iter": 10000, "polish": False}
-        elif solver == "qpoases":
-            opts.update({"printLevel": "none", "sparse": False})
-        elif solver == "qrqp":
-            opts.update({"print_iter": False, "print_header": False, "print_info": False})
-        opts.update(options)
-        self.solver = solver
-        self.tol = tol
-        self.primal_tol = primal_tol
-        self.fn = ca.conic("mpc_qp", solver, {"h": h_sp, "a": a_sp}, opts)
-        self._buf, self._eval = self.fn.buffer()
-        names = self.fn.name_in()
-        self.args = {n: np.zeros(self.fn.nnz_in(i)) for i, n in enumerate(names)}
-        for i, n in enumerate(names):
-            self._buf.set_arg(i, memoryview(self.args[n]))
-        onames = self.fn.name_out()
-        self.res = {n: np.zeros(self.fn.nnz_out(i)) for i, n in enumerate(onames)}
-        for i, n in enumerate(onames):
-            self._buf.set_res(i, memoryview(self.res[n]))
-        self.H = _matrix_view(self.args["h"], h_sp)
-        self.A = _matrix_view(self.args["a"], a_sp)
-
-    def solve(self) -> tuple[bool, str, int]:
-        """Solve the QP in the input buffers; (success, status, iterations or -1)."""
-        self._eval()
-        a, r = self.args, self.res
-        z, la, lx = r["x"], r["lam_a"], r["lam_x"]
-        if np.all(np.isfinite(z)):
-            Az = self.A @ z
-            primal = max(np.max(a["lbx"] - z, initial=0.0), np.max(z - a["ubx"], initial=0.0),
-                         np.max(a["lba"] - Az, initial=0.0), np.max(Az - a["uba"], initial=0.0))
-            Hz = self.H @ z
-            dual = np.max(np.abs(Hz + a["g"] + self.A.T @ la + lx), initial=0.0)
-            scale = 1.0 + np.max(np.abs(a["g"]), initial=0.0)
-            size = 1.0 + max(np.max(np.abs(z), initial=0.0), np.max(np.abs(Az), initial=0.0))
-            if float(z @ Hz) < -self.tol * (1.0 + abs(float(a["g"] @ z))):
-                return False, ("negative curvature along the step: the cost is not convex in "
-                               "(x, u); use scheme='nlp'"), -1
-            if primal <= self.primal_tol * size and dual <= self.tol * scale:
-                return True, "ok", -1
-        st = self._buf.stats()
-        return False, str(st.get("return_status", st.get("unified_return_status"))), \
-            int(st.get("iter_count", -1))
-
-    def reset(self) -> None:
-        """Forget the warm start (initial primal point and multipliers)."""
-        for key in ("x0", "lam_x0", "lam_a0"):
-            self.args[key][:] = 0.0
-
-
-def _matrix_view(data: np.ndarray, sp: ca.Sparsity) -> Any:
-    """A matrix that reads the nonzeros ``data`` (column-major, CasADi's pattern ``sp``)
-    without copying: a numpy view for dense patterns, a scipy CSC matrix otherwise."""
-    if sp.is_dense():
-        return data.reshape((sp.size1(), sp.size2()), order="F")
-    import scipy.sparse
-
-    mat = scipy.sparse.csc_matrix((data, np.array(sp.row()), np.array(sp.colind())),
-                                  shape=(sp.size1(), sp.size2()), copy=False)
-    if mat.data is not data and not np.shares_memory(mat.data, data):
-        raise InvalidInputError("internal: the QP matrix view does not share its buffer")
-    return mat
-
-
 class _GNEngine:
     """A QP-building Function bound to numpy buffers that it shares with the QP solver.
 
@@ -175,7 +101,7 @@ class _GNEngine:
     copies nothing but the measured state.
     """
 
-    def __init__(self, qp: CondensedQP | SparseQP, conic: _ConicQP, prep: ca.Function,
+    def __init__(self, qp: CondensedQP | SparseQP, conic: ConicQP, prep: ca.Function,
                  nxa: int, nu: int, N: int, nP: int) -> None:
         self.buf, self.eval = prep.buffer()
         self.Xf = np.zeros(nxa * (N + 1))
@@ -227,7 +153,7 @@ class MPC:
         problem: the ``OCP`` with a fixed horizon T and N stages (dt = T / N is the period).
         scheme: ``"rti"`` (default), ``"sqp"`` or ``"nlp"``.
         solver: NLP solver of the ``"nlp"`` scheme: ``"ipopt"`` or ``"fatrop"``.
-        qp_solver: QP solver of ``"rti"`` / ``"sqp"`` (CasADi conic plugin name); default
+        qp_solver: QP solver of ``"rti"`` / ``"sqp"`` (one of ``CONIC_SOLVERS``); default
             ``"daqp"`` for the condensed QP and ``"qrqp"`` for the sparse one (the fastest
             measured on the cart-pole and on a 10-state quadrotor).
         reference: name of a problem parameter (``ocp.parameter``) that varies along the
@@ -243,7 +169,7 @@ class MPC:
         raise_on_failure: raise ``SolverError`` instead of falling back to the previous plan.
         condensing: ``"rti"``/``"sqp"``: eliminate the states and solve a dense QP in the
             controls (O(N²) to build; best for small states and short horizons), or solve the
-            stage-structured sparse QP (O(N) to build; sparse ``"osqp"`` or ``"qrqp"``).
+            stage-structured sparse QP (O(N) to build; sparse ``"casadi_osqp"`` or ``"qrqp"``).
             ``None``: condense when nx <= 6 and N·nu <= 60.
         first_step_iterations: Gauss-Newton iterations (at most) of the first RTI step, whose
             plan is a cold guess; later RTI steps take one.
@@ -275,6 +201,9 @@ class MPC:
         if scheme != "nlp" and qp_solver is not None and qp_solver not in CONIC_SOLVERS:
             raise UnknownNameError(f"qp_solver: unknown {qp_solver!r}; expected one of "
                                    f"{list(CONIC_SOLVERS)}")
+        if scheme != "nlp" and qp_fallback is not None and qp_fallback not in CONIC_SOLVERS:
+            raise UnknownNameError(f"qp_fallback: unknown {qp_fallback!r}; expected one of "
+                                   f"{list(CONIC_SOLVERS)} or None")
         if not soft_weight > 0:
             raise InvalidInputError(f"soft_weight: expected > 0, got {soft_weight}")
         rate = None if input_rate is None else np.atleast_1d(np.asarray(input_rate, float))
@@ -317,10 +246,10 @@ class MPC:
             else:
                 self.qp = build_sparse(st, soft_weight, regularization)
                 h_sp, a_sp = self.qp.h_sp, self.qp.a_sp
-            self._conic = _ConicQP(h_sp, a_sp, qp_solver, qopts)
+            self._conic = _conic(h_sp, a_sp, qp_solver, qopts)
             # a second, robust QP solver for the rare QP the first one does not solve
             fallback = qp_fallback if qp_fallback != qp_solver else None
-            self._conic_fb = _ConicQP(h_sp, a_sp, fallback, {}) if fallback else None
+            self._conic_fb = _conic(h_sp, a_sp, fallback, {}) if fallback else None
             self._gn = _GNEngine(self.qp, self._conic, _compiled(self.qp.prep, jit), st.nxa,
                                  st.nu, st.N, st.nP)
         self._prep_sens: FastFunction | None = None
@@ -599,6 +528,8 @@ class MPC:
         z = qp.res["x"]
         if not ok:
             self._last_step_norm = np.inf
+            if "curvature" in status:
+                status += "; the cost is not convex in (x, u): use scheme='nlp'"
             return False, f"qp {self.solver_name}: {status}", iters
         self._lam_qp = (qp.res["lam_x"].copy(), qp.res["lam_a"].copy())
         self._last_step_norm = self._gn.apply(z)
@@ -829,6 +760,13 @@ def _stage_shift(stage: np.ndarray, N: int) -> np.ndarray:
         if dst.size == nxt.size and dst.size:
             src[dst] = nxt
     return src
+
+
+def _conic(h_sp: ca.Sparsity, a_sp: ca.Sparsity, solver: str,
+           options: Mapping[str, Any]) -> ConicQP:
+    """The buffered, KKT-checked QP of ``solvers.qp`` with the MPC's option overrides."""
+    opts = merge_options(_MPC_QP_OPTIONS.get(solver, {}), options)
+    return ConicQP(h_sp, a_sp, solver, opts)
 
 
 def _vector(value: Any, n: int, name: str) -> np.ndarray:

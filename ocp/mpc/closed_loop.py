@@ -21,7 +21,7 @@ import numpy as np
 
 from models.simulate import SimulationError
 from ocp.errors import DimensionError, InvalidInputError
-from ocp.mpc import MPC
+from ocp.mpc.controller import MPC
 from ocp.trajectory import Trajectory
 from solvers.buffers import FastFunction
 

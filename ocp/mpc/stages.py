@@ -1,4 +1,4 @@
-"""The stage-wise pieces of an MPC problem, read off an ``OCP`` (private to ``ocp.mpc``).
+"""The stage-wise pieces of an MPC problem, read off an ``OCP`` (part of ``ocp.mpc``).
 
 An MPC problem is a multiple-shooting problem over N stages of length dt = T / N:
 
