@@ -180,8 +180,7 @@ def _p2_ocp() -> Any:
     ocp = OCP(model, N=cp.P2_N, T=cp.P2_N * cp.P2_DT)
     q = ca.DM(cp.P2_Q)
     e = ocp.x - ca.DM(cp.P2_XREF)
-    # the MPC sums dt * L over the stages: L = stage cost / dt is P2's plain sum
-    ocp.running_cost((ca.dot(e, q @ e) + cp.P2_R * ocp.u[0] ** 2) / cp.P2_DT)
+    ocp.stage_cost(ca.dot(e, q @ e) + cp.P2_R * ocp.u[0] ** 2)   # P2's plain sum over the nodes
     ef = ocp.xf - ca.DM(cp.P2_XREF)
     ocp.terminal_cost(ca.dot(ef, ca.DM(cp.P2_QF) @ ef))
     return ocp

@@ -1,6 +1,6 @@
 """``OCP``: the statement of an optimal control problem. It describes; it does not solve.
 
-    min   ∫_{t0}^{t0+T} L(x, u, p, t) dt + M(x(t0), x(t0+T), p, T)
+    min   ∫_{t0}^{t0+T} L(x, u, p, t) dt + Σ_k S(x_k, u_k, p, t_k) + M(x(t0), x(t0+T), p, T)
     s.t.  ẋ = f(x, u, p)                       (the model)
           lb <= h(x, u, p, t) <= ub           (path constraints, at the grid nodes)
           lb <= b(x(t0), x(t0+T), p, T) <= ub (boundary constraints)
@@ -140,6 +140,8 @@ class OCP:
         self.p_scale = np.ones(n_p)
         self.lagrange: list[ca.SX] = []
         self.mayer: list[ca.SX] = []
+        self.stage_terms: list[ca.SX] = []
+        self.stage_terms_last: list[ca.SX] = []
         self.path: list[Constraint] = []
         self.boundary: list[Constraint] = []
         self.params: dict[str, tuple[ca.SX, np.ndarray]] = {}
@@ -233,6 +235,30 @@ class OCP:
         self._check_free_of(e, [self.x0, self.xf], "ocp.x0 / ocp.xf", "running_cost")
         self.lagrange.append(e)
         return self
+
+    def stage_cost(self, expr: Expr, include_last: bool = False) -> OCP:
+        """Add Σ_k L(x_k, u_k, p, t_k), summed at the grid nodes k = 0..N-1 (not integrated,
+        not multiplied by dt): rockit's ``ocp.sum``, do-mpc's ``lterm``. acados and Crocoddyl
+        sum dt · L: write ``stage_cost(ocp.dt * L)`` for their meaning. ``include_last`` adds
+        L(x_N, t_N) at the last node (then L must not depend on ocp.u: x_N has no control).
+        Every transcription and the MPC sum the same terms."""
+        e = self._expr(expr, "stage_cost")
+        if e.numel() != 1:
+            raise DimensionError(f"stage_cost: expected a scalar, got {e.shape}")
+        self._check_free_of(e, [self.x0, self.xf], "ocp.x0 / ocp.xf", "stage_cost")
+        if include_last:
+            self._check_free_of(e, [self.u], "ocp.u (include_last=True: the last node has no "
+                                "control)", "stage_cost")
+            self.stage_terms_last.append(e)
+        self.stage_terms.append(e)
+        return self
+
+    @property
+    def dt(self) -> Any:
+        """The grid step T / N in s: a float, or an SX expression of ocp.T when T is free."""
+        if self.free_time is not None:
+            return self.T / self.N
+        return self.T_value / self.N
 
     def terminal_cost(self, expr: Expr) -> OCP:
         """Add M: ``expr`` of ocp.xf (ocp.x also means x(t0+T) here), ocp.x0, ocp.p, ocp.T and

@@ -35,11 +35,12 @@ def lq_problem():
     u = ca.SX.sym("u", 2)
     model = Model.from_expressions("lin3", x, u, ca.DM(A_C) @ x + ca.DM(B_C) @ u)
     ad, bd = _rk4_matrices(A_C, B_C, DT)
-    qd, rd = DT * Q_C, DT * R_C          # the MPC sums dt * L
+    qd, rd = DT * Q_C, DT * R_C          # the stage cost below sums dt * L at the nodes
     p_inf = scipy.linalg.solve_discrete_are(ad, bd, qd, rd)
     k_lqr = np.linalg.solve(rd + bd.T @ p_inf @ bd, bd.T @ p_inf @ ad)
     ocp = OCP(model, N=N_LQ, T=N_LQ * DT)
-    ocp.running_cost(ca.bilin(ca.DM(Q_C), ocp.x, ocp.x) + ca.bilin(ca.DM(R_C), ocp.u, ocp.u))
+    ocp.stage_cost(ocp.dt * (ca.bilin(ca.DM(Q_C), ocp.x, ocp.x)
+                              + ca.bilin(ca.DM(R_C), ocp.u, ocp.u)))
     ocp.terminal_cost(ca.bilin(ca.DM(p_inf), ocp.xf, ocp.xf))
     return ocp, k_lqr
 
@@ -84,7 +85,7 @@ def _p2_ocp(model=None):
     ocp = OCP(model, N=20, T=1.0)
     xr = ocp.parameter("x_ref", 4, [0.0, np.pi, 0.0, 0.0])
     e = ocp.x - xr
-    ocp.running_cost((ca.bilin(ca.DM(Q2), e, e) + R2 * ocp.u**2) / DT2)
+    ocp.stage_cost(ca.bilin(ca.DM(Q2), e, e) + R2 * ocp.u**2)     # P2: a plain sum
     ocp.terminal_cost(QF2 * ca.bilin(ca.DM(Q2), ocp.xf - xr, ocp.xf - xr))
     return ocp
 
@@ -200,7 +201,9 @@ def test_time_varying_reference_is_tracked():
     model = Model.from_expressions("dint", x, u, ca.vertcat(x[1], u), u_lb=[-5], u_ub=[5])
     ocp = OCP(model, N=20, T=1.0)
     r = ocp.parameter("r", 1)
-    ocp.running_cost(100 * (ocp.x[0] - r) ** 2 + 0.01 * ocp.u**2)
+    # the reference is sampled at the nodes: the cost sums at the nodes too (an integrated
+    # cost would hold r_k over [t_k, t_k + dt] and lag the moving target by dt / 2)
+    ocp.stage_cost(ocp.dt * (100 * (ocp.x[0] - r) ** 2 + 0.01 * ocp.u**2))
     mpc = MPC(ocp, scheme="rti", reference="r")
     log = closed_loop(model, mpc, [0.0, 0.0], 6.0, reference=lambda t: [np.sin(t)])
     late = log.t[:-1] > 2.0

@@ -456,3 +456,82 @@ def test_phase_times_chain_from_a_nonzero_start():
         sol = OCPSolver(MultiPhaseOCP([a, b], [Link()])).solve()
         assert np.allclose(sol.phases[0].t[[0, -1]], [2.0, 3.0])
         assert np.allclose(sol.phases[1].t[[0, -1]], [3.0, 4.0])
+
+
+# ---------------------------------------------------------------------- stage costs (sums)
+@pytest.mark.parametrize("tr", [MultipleShooting(), MultipleShooting("heun", 3), Trapezoidal(),
+                                HermiteSimpson(), Collocation(3, "radau")])
+def test_stage_cost_is_the_sum_at_the_nodes(tr) -> None:
+    # Σ_k S(x_k, u_k, t_k) at k = 0..N-1 (+ S(x_N, t_N) with include_last), recomputed from
+    # the solution's nodes in numpy, beside an integrated running cost ∫a²
+    N, T = 10, 2.0
+    o = OCP(double_integrator(None), N=N, T=T)
+    o.running_cost(o.control("a") ** 2)
+    o.stage_cost((o.state("s") - 0.5) ** 2 + 0.1 * o.control("a") ** 2 + 0.01 * o.t)
+    o.stage_cost(3.0 * o.state("v") ** 2, include_last=True)
+    o.initial_state([0.0, 0.0])
+    o.final_state([1.0, 0.3])
+    s = OCPSolver(o, tr)
+    traj = s.solve()
+    w = s.last.x
+    x, u = traj.x, traj.u[:N]          # node states; the control at the start of each interval
+    t = T * np.arange(N + 1) / N
+    sums = (np.sum((x[:N, 0] - 0.5) ** 2 + 0.1 * u[:, 0] ** 2 + 0.01 * t[:N])
+            + 3.0 * np.sum(x[:, 1] ** 2))
+    # the rest of the cost is the integrated part, by the transcription's own quadrature:
+    # the same NLP without the sums, evaluated at the same point
+    running = _running_part(s, o, tr, w)
+    assert traj.cost == pytest.approx(running + sums, rel=1e-10, abs=1e-12)
+
+
+def _with_running_cost_only(N: int, T: float) -> OCP:
+    o = OCP(double_integrator(None), N=N, T=T)
+    o.running_cost(o.control("a") ** 2)
+    o.initial_state([0.0, 0.0])
+    o.final_state([1.0, 0.3])
+    return o
+
+
+def _running_part(s: OCPSolver, o: OCP, tr, w: np.ndarray) -> float:
+    """The integrated part of the cost at w: the same NLP built without the stage sums."""
+    r = _with_running_cost_only(o.N, o.T_value)
+    sr = OCPSolver(r, tr)
+    f = ca.Function("J", [sr._nlp["x"], sr._nlp["p"]], [sr._nlp["f"]])
+    return float(f(w, sr.parameter_vector()))
+
+
+def test_stage_cost_times_dt_equals_the_integral_of_a_held_control() -> None:
+    # for u held on each interval, Σ dt u_k² = ∫u² dt exactly: two ways to state one cost,
+    # also with a free T (ocp.dt = T / N is then symbolic)
+    def problem(summed: bool, free: bool) -> OCP:
+        o = OCP(double_integrator(1.0), N=20, T=FreeTime(2.0, 0.5, 5.0) if free else 2.0)
+        cost = o.control("a") ** 2
+        if summed:
+            o.stage_cost(o.dt * cost)
+        else:
+            o.running_cost(cost)
+        if free:
+            o.terminal_cost(o.T)
+        o.initial_state([0.0, 0.0])
+        o.final_state([1.0, 0.0])
+        return o
+
+    for free in (False, True):
+        a = solve(problem(True, free), MultipleShooting())
+        b = solve(problem(False, free), MultipleShooting())
+        assert a.cost == pytest.approx(b.cost, rel=1e-8)       # IPOPT tol 1e-8
+        np.testing.assert_allclose(a.u, b.u, atol=1e-6)
+    o = OCP(double_integrator(), N=8, T=2.0)
+    assert o.dt == pytest.approx(0.25)
+    f = OCP(double_integrator(), N=8, T=FreeTime(2.0, 1.0, 3.0))
+    assert float(ca.substitute(f.dt, f.T, ca.SX(4.0))) == pytest.approx(0.5)
+
+
+def test_stage_cost_bad_input() -> None:
+    o = OCP(double_integrator(), N=4, T=1.0)
+    with pytest.raises(InvalidInputError, match="last node has no control"):
+        o.stage_cost(o.control("a") ** 2, include_last=True)
+    with pytest.raises(DimensionError, match="scalar"):
+        o.stage_cost(o.x)
+    with pytest.raises(InvalidInputError, match="x0"):
+        o.stage_cost(o.x0[0])

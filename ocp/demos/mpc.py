@@ -116,8 +116,7 @@ def cartpole_stabilisation(scheme: str = "rti", **options: Any) -> MPCRun:
     ocp = OCP(model, N=n, T=n * dt)
     xr = ocp.parameter("x_ref", 4, x_ref)
     e = ocp.x - xr
-    # MPC sums dt * L over the stages: L = stage cost / dt gives P2's plain sum
-    ocp.running_cost((ca.dot(e, q @ e) + r * ocp.u[0] ** 2) / dt)
+    ocp.stage_cost(ca.dot(e, q @ e) + r * ocp.u[0] ** 2)      # P2's plain sum over the nodes
     ocp.terminal_cost(ca.dot(ocp.xf - xr, 10 * q @ (ocp.xf - xr)))
     mpc, build = _build(ocp, scheme=scheme, reference="x_ref", **options)
     log = closed_loop(model, mpc, [0.0, np.pi - 0.2, 0.0, 0.0], 100 * dt,

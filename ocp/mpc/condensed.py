@@ -5,8 +5,10 @@ Around a plan (X̄, Ū) the dynamics are linearised stage by stage,
     Δx_0 = x_meas - x̄_0,    Δx_{k+1} = A_k Δx_k + B_k Δu_k + (F(x̄_k, ū_k) - x̄_{k+1}),
 
 so that ΔX = G ΔU + c is affine in the control steps alone (condensing). The cost is
-expanded to second order in ΔU through this affine map: exact for quadratic costs and, for
-least-squares costs, the Gauss-Newton Hessian; constraint curvature is neglected. Constraints
+expanded to second order in ΔU through this affine map, with the running cost evaluated at
+the integrator's quadrature points linearised too (``Stages.L_gn``): the generalised
+Gauss-Newton Hessian, exact for quadratic costs on linear dynamics and positive semi-definite
+for convex costs; constraint curvature is neglected. Constraints
 are linearised. Soft rows get slacks s >= 0 with an exact L1 penalty. The result is one dense
 QP in z = (ΔU, s):
 
@@ -78,7 +80,7 @@ def build_condensed(st: Stages, soft_weight: float, regularization: float,
 
     cost = st.M(X[N], Pm[:, N])
     for k in range(N):
-        cost += st.L(X[k], U[k], Pm[:, k])
+        cost += st.L_gn(Xb[:, k], Ub[:, k], X[k], U[k], Pm[:, k])
 
     hard_e, hard_lb, hard_ub, soft_e, soft_lb, soft_ub = [], [], [], [], [], []
     hard_stage, soft_stage = [], []

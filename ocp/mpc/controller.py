@@ -6,11 +6,14 @@
     mpc = MPC(ocp, reference="x_ref", scheme="rti", qp_solver="daqp")
     u = mpc.step(x_measured, t, reference=x_ref_over_horizon)
 
-The OCP's initial-state condition is replaced by the measured state; its running cost is
-summed with the rectangle rule (dt · L(x_k, u_k) for k = 0..N-1), its terminal cost and
-final-state / boundary conditions act on x_N, path constraints on every stage (u-free ones also
-on x_N), state bounds on x_1..x_N, control bounds on u_0..u_{N-1}. The prediction model is the
-OCP model discretised by an explicit RK (``integrator``, ``substeps``) with the control held.
+The OCP's initial-state condition is replaced by the measured state. Costs mean what they
+mean in ``OCPSolver`` with the same transcription: ``running_cost(L)`` is ∫L dt, integrated
+by the prediction's own RK quadrature (a reference is held over each period), and
+``stage_cost(S)`` is Σ_k S(x_k, u_k, t_k) at the nodes (``stage_cost(ocp.dt * S)`` for the
+dt-weighted sums of acados); the terminal cost and final-state / boundary conditions act on
+x_N, path constraints on every stage (u-free ones also on x_N), state bounds on x_1..x_N,
+control bounds on u_0..u_{N-1}. The prediction is the transcription's (default
+``MultipleShooting(integrator, substeps)``: explicit RK with the control held).
 
 Schemes (``scheme``):
   * ``"rti"``: real-time iteration, one Gauss-Newton SQP step per period on the
@@ -26,8 +29,8 @@ Schemes (``scheme``):
     guess it may not, and the step is then reported as not converged (fallback).
   * ``"nlp"``: the full multiple-shooting NLP in stage order, solved by ``solver`` (``"ipopt"``
     or ``"fatrop"``) through ``solvers.nlp``.
-The Gauss-Newton schemes ("rti", "sqp") take the exact Hessian of the cost (constraint
-curvature neglected): the cost must be convex in (x, u), as tracking costs are; a step along
+The Gauss-Newton schemes ("rti", "sqp") take the generalised Gauss-Newton Hessian of the
+cost (L's curvature at the linearised quadrature points; constraint curvature neglected): the cost must be convex in (x, u), as tracking costs are; a step along
 negative curvature is refused (fallback) and the "nlp" scheme is the one for other costs.
 Every scheme warm-starts from the previous plan shifted by one period (primal and, for the
 NLP, dual). When a solve fails or runs out of time the step returns the first control of the
@@ -48,9 +51,10 @@ import numpy as np
 from ocp.errors import DimensionError, InvalidInputError, SolverError, UnknownNameError
 from ocp.mpc.condensed import CondensedQP, build_condensed
 from ocp.mpc.sparse import SparseQP, build_sparse
-from ocp.mpc.stages import Stages, build_stages
+from ocp.mpc.stages import Stages, build_stages, param_offsets
 from ocp.problem import OCP
 from ocp.trajectory import Trajectory
+from ocp.transcription import MultipleShooting, make_transcription
 from solvers.buffers import FastFunction
 from solvers.checks import merge_options, numeric_vector
 from solvers.jit import compile_function
@@ -158,7 +162,11 @@ class MPC:
             measured on the cart-pole and on a 10-state quadrotor).
         reference: name of a problem parameter (``ocp.parameter``) that varies along the
             horizon: ``step(reference=...)`` takes its value per stage.
-        integrator, substeps: explicit RK of the prediction model (``Model.discretize``).
+        transcription: the transcription of the prediction (default
+            ``MultipleShooting(integrator, substeps)``): ``"rti"`` / ``"sqp"`` take a
+            ``MultipleShooting`` with an explicit RK, ``"nlp"`` any transcription.
+        integrator, substeps: explicit RK of the default ``MultipleShooting`` (ignored when
+            ``transcription`` is given).
         input_rate: limits on |du/dt| per control (units/s), or None.
         soft_states: state names whose bounds become soft (exact L1 penalty).
         soft_constraints: names of path / boundary constraints that become soft.
@@ -184,7 +192,7 @@ class MPC:
 
     def __init__(self, problem: OCP, *, scheme: str = "rti", solver: str = "ipopt",
                  qp_solver: str | None = None, reference: str | None = None,
-                 integrator: str = "rk4", substeps: int = 1,
+                 transcription: Any = None, integrator: str = "rk4", substeps: int = 1,
                  input_rate: Sequence[float] | float | None = None,
                  soft_states: Sequence[str] = (), soft_constraints: Sequence[str] = (),
                  soft_weight: float = 1e4, max_iter: int | None = None, tol: float = 1e-8,
@@ -216,15 +224,17 @@ class MPC:
         self.first_step_iterations = max(1, int(first_step_iterations))
         self.tol = float(tol)
         self.max_iter = int(max_iter if max_iter is not None else (20 if scheme == "sqp" else 1))
-        self.st: Stages = build_stages(problem, reference=reference, integrator=integrator,
-                                       substeps=substeps, input_rate=rate,
+        self.transcription = _prediction(transcription, integrator, substeps)
+        self.st: Stages = build_stages(problem, reference=reference,
+                                       transcription=self.transcription, input_rate=rate,
                                        soft_states=soft_states,
                                        soft_constraints=soft_constraints)
         st = self.st
         self.N, self.dt = st.N, st.dt
         self.nx, self.nu = st.nx, st.nu
         self._p = np.array(problem.p_value, dtype=float)
-        self._theta = st.theta_default.copy()
+        self._theta = st.user_default.copy()
+        self._offsets = param_offsets(problem)
         self._F = FastFunction(st.F)
         self._build_time = time.perf_counter()
         if scheme == "nlp":
@@ -330,27 +340,25 @@ class MPC:
             if not isinstance(parameters, Mapping):
                 raise InvalidInputError("parameters: expected a mapping {name: value} of model "
                                         "or problem parameters")
+            names = [n for n in self._offsets if n != st.reference]
             for name, value in parameters.items():
-                if name in st.theta_names:
-                    off = sum(self.problem.params[n][0].numel()
-                              for n in st.theta_names[:st.theta_names.index(name)])
-                    n = self.problem.params[name][0].numel()
-                    theta[off:off + n] = _vector(value, n, f"parameter {name!r}")
+                if name in names:
+                    sl = self._offsets[name]
+                    theta[sl] = _vector(value, sl.stop - sl.start, f"parameter {name!r}")
                 elif name in self.model.param_names:
                     p[self.model.param_index(name)] = _vector(value, 1, f"parameter {name!r}")[0]
                 else:
                     raise UnknownNameError(
                         f"parameters: unknown {name!r}; expected problem parameters "
-                        f"{st.theta_names} or model parameters {list(self.model.param_names)}")
+                        f"{names} or model parameters {list(self.model.param_names)}")
         R = self._reference(reference, t)
         K = st.N + 1
         Pm = np.empty((st.nP, K))
         Pm[:st.n_p] = p[:, None]
         o = st.n_p
-        Pm[o:o + st.n_theta] = theta[:, None]
-        o += st.n_theta
-        Pm[o:o + st.n_r] = R.T
-        o += st.n_r
+        Pm[o:o + st.n_user] = theta[:, None]
+        Pm[o + st.ref_rows.start:o + st.ref_rows.stop] = R.T
+        o += st.n_user
         Pm[o] = t + self.dt * np.arange(K)
         Pm[o + 1:] = xa[:, None]
         return Pm
@@ -760,6 +768,13 @@ def _stage_shift(stage: np.ndarray, N: int) -> np.ndarray:
         if dst.size == nxt.size and dst.size:
             src[dst] = nxt
     return src
+
+
+def _prediction(transcription: Any, integrator: str, substeps: int) -> Any:
+    """The transcription of the prediction: the given one, or multiple shooting."""
+    if transcription is None:
+        return MultipleShooting(integrator, substeps)
+    return make_transcription(transcription)
 
 
 def _conic(h_sp: ca.Sparsity, a_sp: ca.Sparsity, solver: str,

@@ -6,8 +6,8 @@ stage order (gap_0, rows_0, gap_1, rows_1, ..., rows_N) with the gap-closing row
 
     Δx_{k+1} - A_k Δx_k - B_k Δu_k = F(x̄_k, ū_k) - x̄_{k+1},
 
-and Δx_0 fixed to x_meas - x̄_0 through its simple bounds. The Hessian is the exact cost
-Hessian (block diagonal per stage), the constraint matrix block banded: the QP data cost O(N)
+and Δx_0 fixed to x_meas - x̄_0 through its simple bounds. The Hessian is the generalised
+Gauss-Newton Hessian of the cost (``Stages.L_gn``; block diagonal per stage), the constraint matrix block banded: the QP data cost O(N)
 to build, and a sparse solver exploits the structure (OSQP or qrqp here; CasADi's HPIPM
 interface, tried on this layout, returned points violating the gap rows, so it is not
 offered). This is the form to use when the state is large (condensing costs O(N²) in
@@ -93,7 +93,7 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
         # cost of stage k, second order in (dx, du)
         xk = Xb[:, k] + dX[k]
         if k < N:
-            cost += st.L(xk, Ub[:, k] + dU[k], Pm[:, k])
+            cost += st.L_gn(Xb[:, k], Ub[:, k], xk, Ub[:, k] + dU[k], Pm[:, k])
         else:
             cost += st.M(xk, Pm[:, k])
         cost += soft_weight * ca.sum1(sk) + 0.5 * soft_quadratic * ca.sumsqr(sk)

@@ -23,16 +23,17 @@ Function and mapped over the N intervals, which keeps expansion and JIT compilat
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ocp.errors import InvalidInputError
+from ocp.errors import InvalidInputError, UnknownNameError
 from ocp.problem import OCP
 from ocp.trajectory import PathConstraint, PiecewisePolynomial, Trajectory
+from ocp.transcription.stages import ProblemFunctions, interval, problem_functions, terminal_cost
 
 
 # ====================================================================== phase data
@@ -151,221 +152,85 @@ class Transcription:
         return f"{type(self).__name__}()"
 
     # -- building ---------------------------------------------------------------------------
-    def build(self, ocp: OCP, *, carry_t0: bool = False,
-              prefix: str = "") -> PhaseBlock:
-        """Transcribe ``ocp`` into a ``PhaseBlock`` (stage-ordered MX pieces)."""
+    def build(self, ocp: OCP, *, carry_t0: bool = False, prefix: str = "",
+              stage_parameters: Sequence[str] = ()) -> PhaseBlock:
+        """Transcribe ``ocp`` into a ``PhaseBlock`` (stage-ordered MX pieces).
+
+        ``stage_parameters``: names of problem parameters that take one value per node
+        (k = 0..N) instead of one for the horizon (an MPC reference): the block's parameter
+        vector P is then [p; problem parameters; vec(R)] with R (n_r, N+1) column-major,
+        and stage k (and its interval) reads R[:, k] in place of those parameters.
+        """
         if not isinstance(ocp, OCP):
             raise InvalidInputError(f"expected an ocp.OCP, got {type(ocp).__name__}")
-        nx, nu, n_p, N = ocp.nx, ocp.nu, ocp.n_p, ocp.N
-        S = self.symbolic
-        model = ocp.model
-        onn = self.control_on_nodes
-        nuc = nu if onn else 0
-        # ---- which boundary terms need a copy of x0 carried to the last stage
-        need_x0 = any(ca.depends_on(b.expr, ocp.x0) and ca.depends_on(b.expr, ocp.xf)
-                      for b in ocp.boundary)
-        need_x0 = need_x0 or any(ca.depends_on(m, ocp.x0) for m in ocp.mayer)
-        carry: dict[str, slice] = {}
-        off = nx + nuc
-        c_lb: list[float] = []
-        c_ub: list[float] = []
-        c_scale: list[float] = []
-        c_guess: list[float] = []
-        if ocp.free_time is not None:
-            carry["T"] = slice(off, off + 1)
-            off += 1
-            c_lb.append(ocp.free_time.lb / ocp.T_scale)
-            c_ub.append(ocp.free_time.ub / ocp.T_scale)
-            c_scale.append(ocp.T_scale)
-            c_guess.append(ocp.T_value)
-        pf = np.flatnonzero(ocp.p_free)
-        if pf.size:
-            carry["p"] = slice(off, off + pf.size)
-            off += pf.size
-            c_lb += list(ocp.p_lb[pf] / ocp.p_scale[pf])
-            c_ub += list(ocp.p_ub[pf] / ocp.p_scale[pf])
-            c_scale += list(ocp.p_scale[pf])
-            c_guess += list(ocp.p_value[pf])
-        if carry_t0:
-            carry["t0"] = slice(off, off + 1)
-            off += 1
-            c_lb.append(-np.inf)
-            c_ub.append(np.inf)
-            c_scale.append(1.0)
-            c_guess.append(ocp.t0)
-        if need_x0:
-            carry["x0"] = slice(off, off + nx)
-            off += nx
-            c_lb += [-np.inf] * nx
-            c_ub += [np.inf] * nx
-            c_scale += list(ocp.x_scale)
-            c_guess += [0.0] * nx  # filled below
-        ns = off
-        nc = ns - nx - nuc
-        nv = self.n_helpers(nx, nu)
-        v_lb, v_ub, v_sc = self.helper_bounds(ocp)
-        s_scale = np.concatenate([ocp.x_scale, ocp.u_scale if onn else [], c_scale])
-        s_lb = np.concatenate([ocp.x_lb, ocp.u_lb if onn else [], np.array(c_lb) * 1.0])
-        s_ub = np.concatenate([ocp.x_ub, ocp.u_ub if onn else [], np.array(c_ub) * 1.0])
-        s_lb[:nx + nuc] = s_lb[:nx + nuc] / s_scale[:nx + nuc]
-        s_ub[:nx + nuc] = s_ub[:nx + nuc] / s_scale[:nx + nuc]
-
-        # ---- NLP parameters of the phase: model parameters (fixed ones used) and problem ones
-        Psym_user = ocp.param_symbols()
-        n_user = int(Psym_user.numel())
-        P = ca.MX.sym(f"{prefix}P", n_p + n_user)
-        P_value = np.concatenate([ocp.p_value, ocp.param_values()])
-
-        # ---- symbolic helpers in the transcription's symbol type
-        s = S.sym("s", ns)
-        v = S.sym("v", nv)
-        k = S.sym("k")
-        Ps = S.sym("P", n_p + n_user)
-        Tsym = s[carry["T"]][0] * ocp.T_scale if "T" in carry else S(ocp.T_value)
-        pfull = _take(Ps, 0, n_p)
-        if pf.size:
-            sel = np.zeros((n_p, pf.size))
-            sel[pf, np.arange(pf.size)] = 1.0
-            keep = np.diag((~ocp.p_free).astype(float))
-            pfull = ca.mtimes(ca.DM(keep), _take(Ps, 0, n_p)) + ca.mtimes(
-                ca.DM(sel), s[carry["p"]] * ca.DM(ocp.p_scale[pf]))
-        tstart = s[carry["t0"]][0] if "t0" in carry else S(ocp.t0)
-        Puser = _take(Ps, n_p, n_p + n_user)
-        xs = s[:nx] * ca.DM(ocp.x_scale)
-        ucs = _take(s, nx, nx + nuc) * ca.DM(ocp.u_scale) if onn else None
-        vs = v * ca.DM(v_sc)
-        h = Tsym / N
-        tk = tstart + k * h
-
-        # ---- problem expressions as Functions of (x, u, p, t, T, Puser)
-        args_sym = [ocp.x, ocp.u, ocp.p, ocp.t, ocp.T, Psym_user]
-        L_expr = sum(ocp.lagrange) if ocp.lagrange else ca.SX(0)
-        Lf = ca.Function("L", args_sym, [L_expr])
-
-        def L(xx: Any, uu: Any, pp: Any, tt: Any, PP: Any, TT: Any = None) -> Any:
-            return Lf(xx, uu, pp, tt, Tsym if TT is None else TT, PP)
-
-        self._N = N
-
-        path_all = [c for c in ocp.path]
-        path_expr = ca.vertcat(*[c.expr for c in path_all]) if path_all else ca.SX(0, 1)
-        path_lb = np.concatenate([c.lb for c in path_all]) if path_all else np.zeros(0)
-        path_ub = np.concatenate([c.ub for c in path_all]) if path_all else np.zeros(0)
-        hf = ca.Function("h", args_sym, [path_expr])
-        if onn:
-            final_path = path_all
-        else:
-            final_path = [c for c in path_all if not ca.depends_on(c.expr, ocp.u)]
-        fpath_expr = ca.vertcat(*[c.expr for c in final_path]) if final_path else ca.SX(0, 1)
-        hNf = ca.Function("hN", args_sym, [fpath_expr])
-
-        # ---- the interval Function and its map over the N intervals
-        x_next, uc_next, eqs, cost_k, u_node, points = self.interval(
-            model.f, L, xs, ucs, vs, tk, h, pfull, Puser, nx, nu)
-        c_part = _take(s, nx + nuc, ns)
-        parts = [x_next / ca.DM(ocp.x_scale)]
-        if onn:
-            parts.append(uc_next / ca.DM(ocp.u_scale))
-        parts.append(c_part)
-        s_next = ca.vertcat(*parts)
-        n_pts = 1 + len(points) if path_all else 1
-        path_k = ca.vertcat(hf(xs, u_node, pfull, tk, Tsym, Puser),
-                            *[hf(xp, up, pfull, tp, Tsym, Puser) for xp, up, tp in points
-                              if path_all])
-        path_lb = np.tile(path_lb, n_pts)
-        path_ub = np.tile(path_ub, n_pts)
-        stage = ca.Function(f"{prefix}stage", [s, v, k, Ps],
-                            [s_next, eqs, path_k, cost_k])
-        n_eq = int(eqs.numel())
-
+        lay = _layout(self, ocp, carry_t0)
+        fns = problem_functions(ocp, self.control_on_nodes)
+        P, P_value, P_stage = _stage_parameter_matrix(ocp, prefix, stage_parameters)
+        stage, n_eq, path_lb, path_ub = self._stage_function(ocp, lay, fns, prefix)
+        N, ns, nv = ocp.N, lay.ns, lay.nv
         w_int = ca.MX.sym(f"{prefix}w", (ns + nv) * N)
         w_last = ca.MX.sym(f"{prefix}wN", ns)
         Wm = ca.reshape(w_int, ns + nv, N)
         Sm = Wm[:ns, :]
-        Vm = Wm[ns:, :]
         Snext_var = ca.horzcat(Sm[:, 1:], w_last) if N > 1 else w_last
         K = ca.DM(np.arange(N, dtype=float)).T
-        out = stage.map(N)(Sm, Vm, K, P)
+        varying = P_stage.size2() > 1
+        out = stage.map(N)(Sm, Wm[ns:, :], K, P_stage[:, :N] if varying else P_stage)
         G = ca.vertcat(Snext_var - out[0], out[1], out[2])
-        cost = ca.sum2(out[3])
-
-        # ---- the last stage: final path constraints, boundary terms, Mayer cost
-        sN = ca.MX.sym("sN", ns)
-        PN = ca.MX.sym("PN", n_p + n_user)
-        last_vals = self._phys(sN, ocp, carry, pf, PN, nx, nuc)
-        xN, ucN, TN, pN, tN0, PuN = last_vals
-        uN = ucN if onn else ca.MX.zeros(nu)
-        tN = tN0 + TN
-        hN = hNf(xN, uN, pN, tN, TN, PuN)
-        x0N = (sN[carry["x0"]] * ca.DM(ocp.x_scale)) if "x0" in carry else ca.MX.zeros(nx)
-        b_args = [ocp.x0, ocp.xf, ocp.p, ocp.T, Psym_user]
-        fin = [b for b in ocp.boundary if not ca.depends_on(b.expr, ocp.x0)]
-        mixed = [b for b in ocp.boundary if ca.depends_on(b.expr, ocp.x0)
-                 and ca.depends_on(b.expr, ocp.xf)]
-        first = [b for b in ocp.boundary if ca.depends_on(b.expr, ocp.x0)
-                 and not ca.depends_on(b.expr, ocp.xf)]
-        fin_expr = ca.vertcat(*[b.expr for b in fin + mixed]) if fin + mixed else ca.SX(0, 1)
-        finF = ca.Function("bN", b_args, [fin_expr])
-        gN = ca.vertcat(hN, finF(x0N, xN, pN, TN, PuN))
-        mayer = sum(ocp.mayer) if ocp.mayer else ca.SX(0)
-        mayer_val = ca.Function("M", b_args, [mayer])(x0N, xN, pN, TN, PuN)
-        lastF = ca.Function(f"{prefix}last", [sN, PN], [gN, mayer_val])
-        g_last, m_last = lastF(w_last, P)
-        cost = cost + m_last
-        fpath_lb = np.concatenate([c.lb for c in final_path]) if final_path else np.zeros(0)
-        fpath_ub = np.concatenate([c.ub for c in final_path]) if final_path else np.zeros(0)
-        lbg_last = np.concatenate([fpath_lb] + [b.lb for b in fin + mixed])
-        ubg_last = np.concatenate([fpath_ub] + [b.ub for b in fin + mixed])
-
-        # ---- the first stage: boundary terms in x0 alone (and the x0 copy)
-        s0 = ca.MX.sym("s0", ns)
-        x00, _, T0, p0, _, Pu0 = self._phys(s0, ocp, carry, pf, PN, nx, nuc)
-        first_expr = ca.vertcat(*[b.expr for b in first]) if first else ca.SX(0, 1)
-        firstF = ca.Function("b0", b_args, [first_expr])
-        g0_extra = firstF(x00, ca.MX.zeros(nx), p0, T0, Pu0)
-        lb0 = [b.lb for b in first]
-        ub0 = [b.ub for b in first]
-        if "x0" in carry:
-            g0_extra = ca.vertcat(g0_extra, s0[carry["x0"]] - s0[:nx])
-            lb0.append(np.zeros(nx))
-            ub0.append(np.zeros(nx))
-        firstFn = ca.Function(f"{prefix}first", [s0, PN], [g0_extra])
-        g0x = firstFn(w_int[:ns], P)
-        lbg_first0 = np.concatenate(lb0) if lb0 else np.zeros(0)
-        ubg_first0 = np.concatenate(ub0) if ub0 else np.zeros(0)
-
+        lastF, lbg_last, ubg_last = _last_stage(ocp, lay, fns, prefix)
+        g_last, m_last = lastF(w_last, P_stage[:, N] if varying else P_stage)
+        firstFn, lbg_first0, ubg_first0 = _first_stage(ocp, lay, fns, prefix)
+        g0x = firstFn(w_int[:ns], P_stage[:, 0] if varying else P_stage)
         lb_k = np.concatenate([np.zeros(ns + n_eq), path_lb])
         ub_k = np.concatenate([np.zeros(ns + n_eq), path_ub])
-        g_first = ca.vertcat(G[:, 0], g0x)
-        g_mid = ca.vec(G[:, 1:]) if N > 1 else ca.MX(0, 1)
-
-        # ---- bounds and scale of the variables
-        lbw, ubw, wsc = [], [], []
-        for kk in range(N + 1):
-            lbw.append(s_lb)
-            ubw.append(s_ub)
-            wsc.append(s_scale)
-            if kk < N:
-                lbw.append(v_lb / v_sc)
-                ubw.append(v_ub / v_sc)
-                wsc.append(v_sc)
-        lbwv = np.concatenate(lbw)
-        ubwv = np.concatenate(ubw)
-        w0v = np.zeros(lbwv.size)
-
+        lbwv, ubwv, wsc = _variable_bounds(lay, N)
         block = PhaseBlock(
-            ocp=ocp, transcription=self, ns=ns, nv=nv, nc=nc, w_int=w_int, w_last=w_last,
-            P=P, P_value=P_value, cost=cost, g_first=g_first, g_mid=g_mid, g_last=g_last,
-            lbg_first=np.concatenate([lb_k, lbg_first0]),
+            ocp=ocp, transcription=self, ns=ns, nv=nv, nc=lay.nc, w_int=w_int, w_last=w_last,
+            P=P, P_value=P_value, cost=ca.sum2(out[3]) + m_last,
+            g_first=ca.vertcat(G[:, 0], g0x), g_mid=ca.vec(G[:, 1:]) if N > 1 else ca.MX(0, 1),
+            g_last=g_last, lbg_first=np.concatenate([lb_k, lbg_first0]),
             ubg_first=np.concatenate([ub_k, ubg_first0]),
             lbg_mid=np.tile(lb_k, N - 1), ubg_mid=np.tile(ub_k, N - 1),
-            lbg_last=lbg_last, ubg_last=ubg_last, lbw=lbwv, ubw=ubwv, w0=w0v,
-            w_scale=np.concatenate(wsc), carry=carry)
-        block.s_lb, block.s_ub, block.v_sc = s_lb, s_ub, v_sc
-        block.c_guess = np.array(c_guess, dtype=float)
-        block.c_scale = np.array(c_scale, dtype=float)
+            lbg_last=lbg_last, ubg_last=ubg_last, lbw=lbwv, ubw=ubwv, w0=np.zeros(lbwv.size),
+            w_scale=wsc, carry=lay.carry)
+        block.s_lb, block.s_ub, block.v_sc = lay.s_lb, lay.s_ub, lay.v_sc
+        block.c_guess = np.array(lay.c_guess, dtype=float)
+        block.c_scale = np.array(lay.c_scale, dtype=float)
         block.w0 = self.guess(block)
         return block
+
+    def _stage_function(self, ocp: OCP, lay: _Layout, fns: ProblemFunctions,
+                        prefix: str) -> tuple[ca.Function, int, np.ndarray, np.ndarray]:
+        """stage(s, v, k, P) -> (s_next, eqs, path rows, cost) of one interval (scaled s, v),
+        with the number of equations and the bounds of the path rows."""
+        nx, n_p, N = ocp.nx, ocp.n_p, ocp.N
+        S = self.symbolic
+        n_user = int(ocp.param_symbols().numel())
+        s, v, k = S.sym("s", lay.ns), S.sym("v", lay.nv), S.sym("k")
+        Ps = S.sym("P", n_p + n_user)
+        carry, nuc = lay.carry, lay.nuc
+        Tsym = s[carry["T"]][0] * ocp.T_scale if "T" in carry else S(ocp.T_value)
+        pfull = _free_parameters(ocp, s, carry, _take(Ps, 0, n_p))
+        tstart = s[carry["t0"]][0] if "t0" in carry else S(ocp.t0)
+        Puser = _take(Ps, n_p, n_p + n_user)
+        xs = s[:nx] * ca.DM(ocp.x_scale)
+        ucs = _take(s, nx, nx + nuc) * ca.DM(ocp.u_scale) if self.control_on_nodes else None
+        h = Tsym / N
+        tk = tstart + k * h
+        x_next, uc_next, eqs, cost_k, u_node, points = interval(
+            self, ocp, fns, xs, ucs, v * ca.DM(lay.v_sc), tk, h, pfull, Puser, Tsym)
+        parts = [x_next / ca.DM(ocp.x_scale)]
+        if self.control_on_nodes:
+            parts.append(uc_next / ca.DM(ocp.u_scale))
+        parts.append(_take(s, nx + nuc, lay.ns))
+        n_pts = 1 + len(points) if ocp.path else 1
+        path_k = ca.vertcat(fns.path(xs, u_node, pfull, tk, Tsym, Puser),
+                            *[fns.path(xp, up, pfull, tp, Tsym, Puser) for xp, up, tp in points
+                              if ocp.path])
+        stage = ca.Function(f"{prefix}stage", [s, v, k, Ps],
+                            [ca.vertcat(*parts), eqs, path_k, cost_k])
+        return (stage, int(eqs.numel()), np.tile(fns.path_lb, n_pts),
+                np.tile(fns.path_ub, n_pts))
 
     def guess(self, block: PhaseBlock, T: float | None = None, p: Any = None,
               traj: Any = None) -> np.ndarray:
@@ -414,23 +279,6 @@ class Transcription:
                 w0.append(self.helper_guess(fx, fu, t_nodes[kk], T_g / N) / block.v_sc)
         return np.clip(np.concatenate(w0), block.lbw, block.ubw)
 
-    @staticmethod
-    def _phys(s: ca.MX, ocp: OCP, carry: dict[str, slice], pf: np.ndarray, P: ca.MX, nx: int,
-              nuc: int) -> tuple[Any, Any, Any, Any, Any, Any]:
-        n_p = ocp.n_p
-        x = s[:nx] * ca.DM(ocp.x_scale)
-        uc = s[nx:nx + nuc] * ca.DM(ocp.u_scale) if nuc else None
-        T = s[carry["T"]][0] * ocp.T_scale if "T" in carry else ca.MX(ocp.T_value)
-        p = _take(P, 0, n_p)
-        if pf.size:
-            sel = np.zeros((n_p, pf.size))
-            sel[pf, np.arange(pf.size)] = 1.0
-            keep = np.diag((~ocp.p_free).astype(float))
-            p = ca.mtimes(ca.DM(keep), _take(P, 0, n_p)) + ca.mtimes(
-                ca.DM(sel), s[carry["p"]] * ca.DM(ocp.p_scale[pf]))
-        t0 = s[carry["t0"]][0] if "t0" in carry else ca.MX(ocp.t0)
-        return x, uc, T, p, t0, _take(P, n_p, int(P.numel()))
-
     # -- decoding ---------------------------------------------------------------------------
     def decode(self, block: PhaseBlock, w: np.ndarray, P_value: np.ndarray, *, cost: float,
                stats: dict[str, Any], converged: bool, label: str = "") -> Trajectory:
@@ -474,6 +322,172 @@ class Transcription:
             x_interp=x_interp, u_interp=u_interp, constraints=constraints,
             x_lb=ocp.x_lb, x_ub=ocp.x_ub, u_lb=ocp.u_lb, u_ub=ocp.u_ub, converged=converged,
             label=label or f"{ocp.name} ({self!r})")
+
+
+@dataclass
+class _Layout:
+    """The stage state s = [x; u (continuous u); c] of a phase: what ``c`` carries (free T,
+    free parameters, t0, a copy of x0), with bounds, scales and guesses."""
+
+    carry: dict[str, slice]
+    ns: int
+    nc: int
+    nv: int
+    nuc: int
+    s_lb: np.ndarray
+    s_ub: np.ndarray
+    s_scale: np.ndarray
+    v_lb: np.ndarray
+    v_ub: np.ndarray
+    v_sc: np.ndarray
+    c_guess: list[float]
+    c_scale: list[float]
+
+
+def _layout(tr: Transcription, ocp: OCP, carry_t0: bool) -> _Layout:
+    """What the stage state of ``ocp`` carries under the transcription ``tr``."""
+    nx, nu = ocp.nx, ocp.nu
+    onn = tr.control_on_nodes
+    nuc = nu if onn else 0
+    need_x0 = any(ca.depends_on(b.expr, ocp.x0) and ca.depends_on(b.expr, ocp.xf)
+                  for b in ocp.boundary)
+    need_x0 = need_x0 or any(ca.depends_on(m, ocp.x0) for m in ocp.mayer)
+    carry: dict[str, slice] = {}
+    off = nx + nuc
+    c_lb: list[float] = []
+    c_ub: list[float] = []
+    c_scale: list[float] = []
+    c_guess: list[float] = []
+
+    def add(key: str, n: int, lb: Any, ub: Any, scale: Any, guess: Any) -> None:
+        nonlocal off
+        carry[key] = slice(off, off + n)
+        off += n
+        c_lb.extend(np.broadcast_to(lb, (n,)).tolist())
+        c_ub.extend(np.broadcast_to(ub, (n,)).tolist())
+        c_scale.extend(np.broadcast_to(scale, (n,)).tolist())
+        c_guess.extend(np.broadcast_to(guess, (n,)).tolist())
+
+    if ocp.free_time is not None:
+        add("T", 1, ocp.free_time.lb / ocp.T_scale, ocp.free_time.ub / ocp.T_scale,
+            ocp.T_scale, ocp.T_value)
+    pf = np.flatnonzero(ocp.p_free)
+    if pf.size:
+        add("p", pf.size, ocp.p_lb[pf] / ocp.p_scale[pf], ocp.p_ub[pf] / ocp.p_scale[pf],
+            ocp.p_scale[pf], ocp.p_value[pf])
+    if carry_t0:
+        add("t0", 1, -np.inf, np.inf, 1.0, ocp.t0)
+    if need_x0:
+        add("x0", nx, -np.inf, np.inf, ocp.x_scale, 0.0)   # guess filled by ``guess``
+    v_lb, v_ub, v_sc = tr.helper_bounds(ocp)
+    s_scale = np.concatenate([ocp.x_scale, ocp.u_scale if onn else [], c_scale])
+    s_lb = np.concatenate([ocp.x_lb, ocp.u_lb if onn else [], np.array(c_lb) * 1.0])
+    s_ub = np.concatenate([ocp.x_ub, ocp.u_ub if onn else [], np.array(c_ub) * 1.0])
+    s_lb[:nx + nuc] = s_lb[:nx + nuc] / s_scale[:nx + nuc]
+    s_ub[:nx + nuc] = s_ub[:nx + nuc] / s_scale[:nx + nuc]
+    return _Layout(carry, off, off - nx - nuc, tr.n_helpers(nx, nu), nuc, s_lb, s_ub, s_scale,
+                   v_lb, v_ub, v_sc, c_guess, c_scale)
+
+
+def _free_parameters(ocp: OCP, s: Any, carry: dict[str, slice], p: Any) -> Any:
+    """The model parameters: the fixed ones from ``p``, the free ones from the stage state."""
+    pf = np.flatnonzero(ocp.p_free)
+    if not pf.size:
+        return p
+    sel = np.zeros((ocp.n_p, pf.size))
+    sel[pf, np.arange(pf.size)] = 1.0
+    keep = np.diag((~ocp.p_free).astype(float))
+    return ca.mtimes(ca.DM(keep), p) + ca.mtimes(ca.DM(sel),
+                                                 s[carry["p"]] * ca.DM(ocp.p_scale[pf]))
+
+
+def _stage_parameter_matrix(ocp: OCP, prefix: str, names: Sequence[str]
+                            ) -> tuple[ca.MX, np.ndarray, ca.MX]:
+    """The phase's NLP parameters P, their values, and the (n_P, N+1) matrix of the
+    parameters each stage reads: P's global part, with the ``names`` rows per node."""
+    n_p, N = ocp.n_p, ocp.N
+    n_user = int(ocp.param_symbols().numel())
+    rows: list[int] = []
+    for name in names:
+        if name not in ocp.params:
+            raise UnknownNameError(f"stage_parameters: unknown {name!r}; expected one of "
+                                   f"{list(ocp.params)}")
+        start = n_p + sum(int(ocp.params[n][0].numel()) for n in list(ocp.params)[
+            :list(ocp.params).index(name)])
+        rows += list(range(start, start + int(ocp.params[name][0].numel())))
+    n_r = len(rows)
+    P = ca.MX.sym(f"{prefix}P", n_p + n_user + n_r * (N + 1))
+    values = np.concatenate([ocp.p_value, ocp.param_values()])
+    P_value = np.concatenate([values, np.tile(values[rows], N + 1)])
+    base = P[:n_p + n_user]
+    if not n_r:
+        return P, P_value, base               # one column, broadcast to every stage
+    keep = np.ones(n_p + n_user)
+    keep[rows] = 0.0
+    sel = np.zeros((n_p + n_user, n_r))
+    sel[rows, np.arange(n_r)] = 1.0
+    R = ca.reshape(P[n_p + n_user:], n_r, N + 1)
+    return P, P_value, ca.DM(keep) * ca.repmat(base, 1, N + 1) + ca.mtimes(ca.DM(sel), R)
+
+
+def _phys(s: ca.MX, ocp: OCP, lay: _Layout, P: ca.MX) -> tuple[Any, Any, Any, Any, Any, Any]:
+    """(x, u on the node or None, T, p, t0, problem parameters) of a stage state s."""
+    nx, nuc, carry = ocp.nx, lay.nuc, lay.carry
+    x = s[:nx] * ca.DM(ocp.x_scale)
+    uc = s[nx:nx + nuc] * ca.DM(ocp.u_scale) if nuc else None
+    T = s[carry["T"]][0] * ocp.T_scale if "T" in carry else ca.MX(ocp.T_value)
+    p = _free_parameters(ocp, s, carry, _take(P, 0, ocp.n_p))
+    t0 = s[carry["t0"]][0] if "t0" in carry else ca.MX(ocp.t0)
+    return x, uc, T, p, t0, _take(P, ocp.n_p, int(P.numel()))
+
+
+def _last_stage(ocp: OCP, lay: _Layout, fns: ProblemFunctions,
+                prefix: str) -> tuple[ca.Function, np.ndarray, np.ndarray]:
+    """last(s_N, P) -> (final path rows and boundary rows, terminal cost), with bounds."""
+    sN = ca.MX.sym("sN", lay.ns)
+    PN = ca.MX.sym("PN", ocp.n_p + int(ocp.param_symbols().numel()))
+    xN, ucN, TN, pN, tN0, PuN = _phys(sN, ocp, lay, PN)
+    uN = ucN if lay.nuc else ca.MX.zeros(ocp.nu)
+    tN = tN0 + TN
+    hN = fns.path_last(xN, uN, pN, tN, TN, PuN)
+    x0N = (sN[lay.carry["x0"]] * ca.DM(ocp.x_scale)) if "x0" in lay.carry else \
+        ca.MX.zeros(ocp.nx)
+    gN = ca.vertcat(hN, fns.boundary_last(x0N, xN, pN, TN, PuN))
+    cost = terminal_cost(ocp, fns, x0N, xN, pN, tN, TN, PuN)
+    lastF = ca.Function(f"{prefix}last", [sN, PN], [gN, cost])
+    return (lastF, np.concatenate([fns.path_last_lb, fns.last_lb]),
+            np.concatenate([fns.path_last_ub, fns.last_ub]))
+
+
+def _first_stage(ocp: OCP, lay: _Layout, fns: ProblemFunctions,
+                 prefix: str) -> tuple[ca.Function, np.ndarray, np.ndarray]:
+    """first(s_0, P) -> the boundary rows in x0 alone (and the x0 copy), with bounds."""
+    nx = ocp.nx
+    s0 = ca.MX.sym("s0", lay.ns)
+    P0 = ca.MX.sym("P0", ocp.n_p + int(ocp.param_symbols().numel()))
+    x00, _, T0, p0, _, Pu0 = _phys(s0, ocp, lay, P0)
+    g0 = fns.boundary_first(x00, ca.MX.zeros(nx), p0, T0, Pu0)
+    lb0, ub0 = [fns.first_lb], [fns.first_ub]
+    if "x0" in lay.carry:
+        g0 = ca.vertcat(g0, s0[lay.carry["x0"]] - s0[:nx])
+        lb0.append(np.zeros(nx))
+        ub0.append(np.zeros(nx))
+    return ca.Function(f"{prefix}first", [s0, P0], [g0]), np.concatenate(lb0), \
+        np.concatenate(ub0)
+
+
+def _variable_bounds(lay: _Layout, N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Scaled bounds and the scale of the phase's variables [s_0, v_0, ..., s_N]."""
+    lbw, ubw, wsc = [], [], []
+    for kk in range(N + 1):
+        lbw.append(lay.s_lb)
+        ubw.append(lay.s_ub)
+        wsc.append(lay.s_scale)
+        if kk < N:
+            lbw.append(lay.v_lb / lay.v_sc)
+            ubw.append(lay.v_ub / lay.v_sc)
+            wsc.append(lay.v_sc)
+    return np.concatenate(lbw), np.concatenate(ubw), np.concatenate(wsc)
 
 
 def _take(v: Any, start: int, stop: int) -> Any:
