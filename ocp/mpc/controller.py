@@ -30,8 +30,8 @@ Schemes (``scheme``):
   * ``"nlp"``: the full multiple-shooting NLP in stage order, solved by ``solver`` (``"ipopt"``
     or ``"fatrop"``) through ``solvers.nlp``.
 The Gauss-Newton schemes ("rti", "sqp") take the generalised Gauss-Newton Hessian of the
-cost (L's curvature at the linearised quadrature points; constraint curvature neglected): the cost must be convex in (x, u), as tracking costs are; a step along
-negative curvature is refused (fallback) and the "nlp" scheme is the one for other costs.
+cost (L's curvature at the linearised quadrature points; constraint curvature neglected):
+the cost must be convex in (x, u), as tracking costs are; a step along negative curvature is refused (fallback) and the "nlp" scheme is the one for other costs.
 Every scheme warm-starts from the previous plan shifted by one period (primal and, for the
 NLP, dual). When a solve fails or runs out of time the step returns the first control of the
 shifted previous plan and flags it (``mpc.last.fallback``); it raises only if

@@ -7,11 +7,11 @@ stage order (gap_0, rows_0, gap_1, rows_1, ..., rows_N) with the gap-closing row
     Δx_{k+1} - A_k Δx_k - B_k Δu_k = F(x̄_k, ū_k) - x̄_{k+1},
 
 and Δx_0 fixed to x_meas - x̄_0 through its simple bounds. The Hessian is the generalised
-Gauss-Newton Hessian of the cost (``Stages.L_gn``; block diagonal per stage), the constraint matrix block banded: the QP data cost O(N)
-to build, and a sparse solver exploits the structure (OSQP or qrqp here; CasADi's HPIPM
-interface, tried on this layout, returned points violating the gap rows, so it is not
-offered). This is the form to use when the state is large (condensing costs O(N²) in
-building and a dense QP of N·nu variables).
+Gauss-Newton Hessian of the cost (``Stages.L_gn``; block diagonal per stage), the constraint
+matrix block banded: the QP data cost O(N) to build, and a sparse solver exploits the
+structure (CasADi's OSQP or qrqp here; HPIPM is not offered, see ``solvers.qp.QP_BACKENDS``).
+This is the form to use when the state is large (condensing costs O(N²) in building and a
+dense QP of N·nu variables).
 """
 
 from __future__ import annotations
