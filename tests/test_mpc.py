@@ -11,6 +11,8 @@ from models.cartpole import cartpole
 from ocp.errors import InvalidInputError, SolverError, UnknownNameError
 from ocp.mpc import MPC, closed_loop
 from ocp.problem import OCP, FreeTime
+from ocp.solve import OCPSolver
+from ocp.transcription import Collocation, MultipleShooting
 
 # ---------------------------------------------------------------- linear-quadratic: LQR
 A_C = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-0.5, -1.0, -0.3]])
@@ -227,16 +229,109 @@ def test_bad_input_errors(p2_ocp):
         mpc.step([0, 3, 0, 0], parameters={"mass": 2.0})
 
 
-def test_qp_fallback_solver_takes_over_when_the_first_fails():
-    # qrqp stalls at its iteration limit on two QPs of the Aerosonde manoeuvre (reported by
-    # the examples); the fallback (daqp) solves them, so no step falls back to the old plan
-    import ocp.demos.mpc as demo
+def _inject_failures(mpc, every):
+    """Make the primary QP solver report a failure on every ``every``-th QP (after solving
+    it, so its buffers hold a point): the property under test is what the MPC does then."""
+    qp = mpc.engine.conic
+    solve = qp.solve
+    calls = []
 
-    run = demo.fixedwing_manoeuvre(qp_solver="qrqp")
-    rescued = [s for s in run.log.statuses if "solved by daqp" in s]
-    assert rescued and run.log.failures == 0 and run.ok
-    bare = demo.fixedwing_manoeuvre(qp_solver="qrqp", qp_fallback=None)
-    assert bare.log.failures >= 1                    # without it the loop falls back
+    def failing():
+        calls.append(1)
+        ok, status, iters = solve()
+        return (False, "injected failure", -1) if len(calls) % every == 0 else \
+            (ok, status, iters)
+
+    qp.solve = failing
+    return calls
+
+
+def test_qp_fallback_solver_takes_over_when_the_first_fails(p2_ocp):
+    # forced failures of the primary QP solver (qrqp) on every 4th QP: the fallback (daqp)
+    # solves the same QP, so the loop is the one without failures, step for step; without a
+    # fallback the same steps fall back to the previous plan
+    x0 = [0.0, np.pi - 0.2, 0.0, 0.0]
+    opts = {"reference": "x_ref", "qp_solver": "qrqp", "first_step_iterations": 1}  # 1 QP/step
+    clean = closed_loop(cartpole(), MPC(p2_ocp, **opts), x0, 1.0, integrator="rk4")
+    mpc = MPC(p2_ocp, **opts)
+    calls = _inject_failures(mpc, 4)
+    log = closed_loop(cartpole(), mpc, x0, 1.0, integrator="rk4")
+    rescued = [s for s in log.statuses if "injected failure" in s and "solved by daqp" in s]
+    assert len(calls) == 20 and len(rescued) == 5 and log.failures == 0
+    np.testing.assert_allclose(log.u, clean.u, atol=1e-6)   # QP solvers' accuracy ~1e-8
+    bare = MPC(p2_ocp, **{**opts, "qp_fallback": None})
+    _inject_failures(bare, 4)
+    bare_log = closed_loop(cartpole(), bare, x0, 1.0, integrator="rk4")
+    assert bare_log.failures == len(rescued)                 # each one falls back
+    assert all("fallback: qp qrqp: injected failure" in s for s in bare_log.statuses
+               if "fallback" in s)
+
+
+def test_step_info_carries_what_a_loop_needs(p2_ocp):
+    mpc = MPC(p2_ocp, reference="x_ref")
+    x = np.array([0.1, np.pi - 0.1, 0.0, 0.2])
+    ref = np.array([0.2, np.pi, 0.0, 0.0])
+    u = mpc.step(x, 0.5, reference=ref)
+    info = mpc.last
+    # P2's stage cost of (x, u), computed here from its definition
+    e = x - ref
+    assert info.stage_cost == pytest.approx(e @ Q2 @ e + R2 * u[0] ** 2, rel=1e-12)
+    assert info.t == 0.5 and np.array_equal(info.reference, ref)
+    f = cartpole().discretize(DT2, "rk4")                 # the prediction's RK4 step
+    np.testing.assert_allclose(info.x_next, np.array(f(x, u, cartpole().p_nominal)).ravel(),
+                               atol=1e-12)
+    np.testing.assert_allclose(info.x_next, mpc.plan[0][1], atol=1e-8)   # = the plan
+    assert np.isnan(info.objective)                        # a QP has no NLP objective
+
+
+@pytest.mark.parametrize("transcription", [MultipleShooting("rk4", 2),
+                                           Collocation(3, "radau")])
+@pytest.mark.parametrize("kind", ["running", "stage"])
+def test_nlp_scheme_solves_the_ocps_own_nlp(transcription, kind):
+    # the same OCP from the same x0: OCPSolver and MPC(scheme="nlp") give the same plan and
+    # cost, with the OCP's scaling, for integrated and summed costs; both solve to IPOPT tol
+    # 1e-11 from different first guesses, so the plans agree to ~1e-9
+    ocp = OCP(cartpole(), N=20, T=1.0)
+    xr = ocp.parameter("x_ref", 4, [0.0, np.pi, 0.0, 0.0])
+    e = ocp.x - xr
+    L = ca.bilin(ca.DM(Q2), e, e) + R2 * ocp.u**2
+    ocp.running_cost(L) if kind == "running" else ocp.stage_cost(L)
+    ocp.terminal_cost(QF2 * ca.bilin(ca.DM(Q2), ocp.xf - xr, ocp.xf - xr))
+    ocp.scale(x=[1.0, 3.0, 2.0, 5.0], u=[10.0])
+    x0 = [0.0, np.pi - 0.2, 0.0, 0.0]
+    ocp.initial_state(x0)
+    ref = OCPSolver(ocp, transcription, tol=1e-11).solve()
+    mpc = MPC(ocp, scheme="nlp", transcription=transcription, reference="x_ref",
+              nlp_options={"ipopt": {"tol": 1e-11}})
+    mpc.step(x0)
+    X, U = mpc.plan
+    assert mpc.last.success
+    np.testing.assert_allclose(X, ref.x, atol=1e-8)
+    np.testing.assert_allclose(U, ref.u[:20], atol=1e-7)
+    assert mpc.last.objective == pytest.approx(ref.cost, rel=1e-10)
+
+
+def test_sqp_prediction_is_the_shooting_nlp_of_the_ocp():
+    # the Gauss-Newton stages come from the same extractor as MultipleShooting: converged
+    # SQP on the QPs reaches the multiple-shooting optimum of the OCP, integrated cost
+    # (RK4 with 2 substeps) included
+    ocp = OCP(cartpole(), N=20, T=1.0)
+    e = ocp.x - ca.DM([0.0, np.pi, 0.0, 0.0])
+    ocp.running_cost(ca.bilin(ca.DM(Q2), e, e) + R2 * ocp.u**2)
+    ef = ocp.xf - ca.DM([0.0, np.pi, 0.0, 0.0])
+    ocp.terminal_cost(QF2 * ca.bilin(ca.DM(Q2), ef, ef))
+    x0 = [0.0, np.pi - 0.2, 0.0, 0.0]
+    ocp.initial_state(x0)
+    tr = MultipleShooting("rk4", 2)
+    ref = OCPSolver(ocp, tr).solve()
+    mpc = MPC(ocp, scheme="sqp", transcription=tr, max_iter=50, tol=1e-10)
+    mpc.step(x0)
+    assert mpc.last.success
+    X, U = mpc.plan
+    np.testing.assert_allclose(X, ref.x, atol=1e-6)        # IPOPT tol 1e-8
+    np.testing.assert_allclose(U, ref.u[:20], atol=1e-5)
+    with pytest.raises(InvalidInputError, match="explicit multiple-shooting"):
+        MPC(ocp, scheme="rti", transcription=Collocation(3))
 
 
 def test_state_only_path_constraints_do_not_act_on_the_measured_state():

@@ -42,7 +42,7 @@ class ClosedLoopLog(Trajectory):
 
     ``predictions`` maps a step index to the controller's predicted ``Trajectory`` at that step;
     ``statuses`` holds the solver status strings; ``cost`` is the controller's stage cost summed
-    along the run (MPC only): sum_k dt L(x_k, u_k).
+    along the run at the plant's states (MPC only): Σ_k l(x_k, u_k) (``MPC.stage_cost``).
     """
 
     predictions: dict[int, Trajectory]
@@ -114,6 +114,57 @@ def closed_loop(
         keep_predictions: keep the MPC prediction every this many steps, or at these steps.
         progress: show a progress bar (default: for runs of more than 200 steps on a tty).
     """
+    dt, steps = _period(controller, dt, duration, plant)
+    nx, nu = plant.nx, plant.nu
+    xk = np.asarray(x0, dtype=float).reshape(-1)
+    if xk.shape != (nx,) or not np.all(np.isfinite(xk)):
+        raise DimensionError(f"x0: expected {nx} finite numbers, got {x0!r}")
+    pn = _std(process_noise, nx, "process_noise")
+    mn = _std(measurement_noise, nx, "measurement_noise")
+    rng = np.random.default_rng(seed)
+    step_fn = FastFunction(plant.discretize(dt, integrator, 1 if integrator == "cvodes"
+                                            else substeps))
+    p_plant = np.array(plant.params(plant_p).full()).reshape(-1)
+    keep = set(range(0, steps, max(1, keep_predictions))) if isinstance(keep_predictions, int) \
+        else {int(k) for k in keep_predictions}
+    rec = _Record(steps, nx, nu)
+    rec.X[0] = xk
+    show = progress if progress is not None else (steps > 200 and sys.stderr.isatty())
+    bar = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=steps, desc="closed loop", unit="step")
+    for k in range(steps):
+        t = k * dt
+        xm = xk if mn is None else xk + rng.normal(0.0, mn)
+        rec.XM[k] = xm
+        u = _control(controller, rec, k, t, xm, xk, _reference_at(reference, k, t, dt),
+                     parameters, k in keep, mn is not None)
+        if u.shape != (nu,) or not np.all(np.isfinite(u)):
+            raise InvalidInputError(f"controller returned {u!r} at t = {t:.4g} s; expected {nu} "
+                                    "finite numbers")
+        rec.U[k] = u
+        u_plant = u if input_disturbance is None else u + np.asarray(
+            input_disturbance(t), dtype=float).reshape(nu)
+        xk = np.array(step_fn(xk, u_plant, p_plant), copy=True)
+        if pn is not None:
+            xk = xk + rng.normal(0.0, pn)
+        if not np.all(np.isfinite(xk)):
+            raise SimulationError(f"the plant state became non-finite at t = {t + dt:.4g} s")
+        rec.X[k + 1] = xk
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    if isinstance(controller, MPC) and rec.refs:
+        rec.refs.append(controller.reference_at(
+            _reference_at(reference, steps, steps * dt, dt), steps * dt))
+    return rec.log(plant, p_plant, dt, isinstance(controller, MPC))
+
+
+def _period(controller: Any, dt: float | None, duration: float, plant: Any) -> tuple[float, int]:
+    """The control period (s) and the number of steps, checked against the controller."""
     is_mpc = isinstance(controller, MPC)
     if dt is None:
         if not is_mpc:
@@ -125,109 +176,84 @@ def closed_loop(
     if not dt > 0 or not duration > 0:
         raise InvalidInputError(f"dt and duration: expected positive times in s, got dt={dt}, "
                                 f"duration={duration}")
-    if not callable(controller):
-        if not is_mpc:
-            raise InvalidInputError(f"controller: expected an MPC or a callable policy(t, x), "
-                                    f"got {type(controller).__name__}")
-    nx, nu = plant.nx, plant.nu
-    if is_mpc and (controller.nx, controller.nu) != (nx, nu):
-        raise DimensionError(f"plant has (nx, nu) = ({nx}, {nu}) but the controller's model has "
-                             f"({controller.nx}, {controller.nu})")
-    xk = np.asarray(x0, dtype=float).reshape(-1)
-    if xk.shape != (nx,) or not np.all(np.isfinite(xk)):
-        raise DimensionError(f"x0: expected {nx} finite numbers, got {x0!r}")
+    if not is_mpc and not callable(controller):
+        raise InvalidInputError(f"controller: expected an MPC or a callable policy(t, x), "
+                                f"got {type(controller).__name__}")
+    if is_mpc and (controller.nx, controller.nu) != (plant.nx, plant.nu):
+        raise DimensionError(f"plant has (nx, nu) = ({plant.nx}, {plant.nu}) but the "
+                             f"controller's model has ({controller.nx}, {controller.nu})")
     steps = int(round(duration / dt))
     if steps < 1:
         raise InvalidInputError(f"duration {duration} s is shorter than one period {dt} s")
-    pn = _std(process_noise, nx, "process_noise")
-    mn = _std(measurement_noise, nx, "measurement_noise")
-    rng = np.random.default_rng(seed)
-    step_fn = FastFunction(plant.discretize(dt, integrator, 1 if integrator == "cvodes"
-                                            else substeps))
-    p_plant = np.array(plant.params(plant_p).full()).reshape(-1)
-    if isinstance(keep_predictions, int):
-        keep = set(range(0, steps, max(1, keep_predictions)))
-    else:
-        keep = {int(k) for k in keep_predictions}
+    return float(dt), steps
 
-    X = np.empty((steps + 1, nx))
-    U = np.empty((steps, nu))
-    XM = np.empty((steps, nx))
-    solve_t = np.zeros(steps)
-    fb_t = np.zeros(steps)
-    iters = np.zeros(steps)
-    status = np.zeros(steps)
-    statuses: list[str] = []
-    predictions: dict[int, Trajectory] = {}
-    refs: list[np.ndarray] = []
-    X[0] = xk
-    show = progress if progress is not None else (steps > 200 and sys.stderr.isatty())
-    bar = None
-    if show:
-        from tqdm import tqdm
 
-        bar = tqdm(total=steps, desc="closed loop", unit="step")
-    cost = 0.0
-    for k in range(steps):
-        t = k * dt
-        xm = xk if mn is None else xk + rng.normal(0.0, mn)
-        XM[k] = xm
+class _Record:
+    """The arrays of a run, filled step by step."""
+
+    def __init__(self, steps: int, nx: int, nu: int) -> None:
+        self.X = np.empty((steps + 1, nx))
+        self.U = np.empty((steps, nu))
+        self.XM = np.empty((steps, nx))
+        self.solve_t = np.zeros(steps)
+        self.fb_t = np.zeros(steps)
+        self.iters = np.zeros(steps)
+        self.status = np.zeros(steps)
+        self.statuses: list[str] = []
+        self.predictions: dict[int, Trajectory] = {}
+        self.refs: list[np.ndarray] = []
+        self.cost = 0.0
+
+    def log(self, plant: Any, p_plant: np.ndarray, dt: float, is_mpc: bool) -> ClosedLoopLog:
+        steps = self.U.shape[0]
+        extras: dict[str, np.ndarray] = {"solve_time": self.solve_t,
+                                         "feedback_time": self.fb_t, "iterations": self.iters,
+                                         "status": self.status, "x_measured": self.XM}
+        if self.refs:
+            extras["reference"] = np.vstack(self.refs)
+        log = ClosedLoopLog(dt * np.arange(steps + 1), self.X, self.U, model=plant, p=p_plant,
+                            extras=extras, cost=self.cost if is_mpc else None,
+                            stats={"steps": steps, "dt": dt,
+                                   "failures": int(np.count_nonzero(
+                                       self.status == STATUS_FALLBACK)),
+                                   "median_solve_time": float(np.median(self.solve_t)),
+                                   "max_solve_time": float(np.max(self.solve_t))},
+                            converged=bool(np.all(self.status == STATUS_OK)),
+                            label=f"closed loop, {steps} steps of {dt:g} s")
+        log.predictions = self.predictions
+        log.statuses = self.statuses
+        return log
+
+
+def _control(controller: Any, rec: _Record, k: int, t: float, xm: np.ndarray, xk: np.ndarray,
+             ref_k: Any, parameters: Any, keep: bool, noisy: bool) -> np.ndarray:
+    """Step the controller at sample k on the measurement ``xm`` and record what it did."""
+    if not isinstance(controller, MPC):
         start = time.perf_counter()
-        if is_mpc:
-            ref_k = _reference_at(reference, k, t, dt)
-            u = controller.step(xm, t, reference=ref_k, parameters=parameters)
-            info = controller.last
-            solve_t[k] = info.solve_time
-            fb_t[k] = info.feedback_time
-            iters[k] = info.iterations
-            status[k] = (STATUS_FALLBACK if info.fallback else
-                         STATUS_OK if info.success else STATUS_NOT_CONVERGED)
-            statuses.append(info.status)
-            if k in keep:
-                pred = controller.prediction()
-                if pred is not None:
-                    predictions[k] = pred
-            if controller.st.n_r:
-                refs.append(controller._reference(ref_k, t)[0])
-            cost += controller.stage_cost(xk, u, t, ref_k, parameters)
-        else:
-            u = np.asarray(controller(t, xm.copy()), dtype=float).reshape(-1)
-            solve_t[k] = fb_t[k] = time.perf_counter() - start
-            statuses.append("ok")
-        if u.shape != (nu,) or not np.all(np.isfinite(u)):
-            raise InvalidInputError(f"controller returned {u!r} at t = {t:.4g} s; expected {nu} "
-                                    "finite numbers")
-        U[k] = u
-        u_plant = u if input_disturbance is None else u + np.asarray(
-            input_disturbance(t), dtype=float).reshape(nu)
-        xk = np.array(step_fn(xk, u_plant, p_plant), copy=True)
-        if pn is not None:
-            xk = xk + rng.normal(0.0, pn)
-        if not np.all(np.isfinite(xk)):
-            raise SimulationError(f"the plant state became non-finite at t = {t + dt:.4g} s")
-        X[k + 1] = xk
-        if bar is not None:
-            bar.update(1)
-    if bar is not None:
-        bar.close()
-    t_grid = dt * np.arange(steps + 1)
-    extras: dict[str, np.ndarray] = {"solve_time": solve_t, "feedback_time": fb_t,
-                                     "iterations": iters, "status": status, "x_measured": XM}
-    if refs:
-        last_ref = controller._reference(_reference_at(reference, steps, steps * dt, dt),
-                                         steps * dt)[0]
-        extras["reference"] = np.vstack([np.array(refs), last_ref])
-    log = ClosedLoopLog(t_grid, X, U, model=plant, p=p_plant, extras=extras,
-                        cost=cost if is_mpc else None,
-                        stats={"steps": steps, "dt": dt,
-                               "failures": int(np.count_nonzero(status == STATUS_FALLBACK)),
-                               "median_solve_time": float(np.median(solve_t)),
-                               "max_solve_time": float(np.max(solve_t))},
-                        converged=bool(np.all(status == STATUS_OK)),
-                        label=f"closed loop, {steps} steps of {dt:g} s")
-    log.predictions = predictions
-    log.statuses = statuses
-    return log
+        u = np.asarray(controller(t, xm.copy()), dtype=float).reshape(-1)
+        rec.solve_t[k] = rec.fb_t[k] = time.perf_counter() - start
+        rec.statuses.append("ok")
+        return u
+    u = controller.step(xm, t, reference=ref_k, parameters=parameters)
+    info = controller.last
+    assert info is not None
+    rec.solve_t[k] = info.solve_time
+    rec.fb_t[k] = info.feedback_time
+    rec.iters[k] = info.iterations
+    rec.status[k] = (STATUS_FALLBACK if info.fallback else
+                     STATUS_OK if info.success else STATUS_NOT_CONVERGED)
+    rec.statuses.append(info.status)
+    if keep:
+        pred = controller.prediction()
+        if pred is not None:
+            rec.predictions[k] = pred
+    if info.reference is not None:
+        rec.refs.append(info.reference)
+    # the step's own stage cost is at the measured state; with measurement noise the log
+    # counts the cost of the true state
+    rec.cost += (controller.stage_cost(xk, u, t, ref_k, parameters) if noisy
+                 else info.stage_cost)
+    return u
 
 
 def _reference_at(reference: Any, k: int, t: float, dt: float) -> Any:

@@ -76,6 +76,7 @@ class PhaseBlock:
     c_guess: Any = None
     c_scale: Any = None
     constraint_cache: dict[Any, Any] = field(default_factory=dict)
+    n_eq: int = 0      # equations per interval: stage rows are [gap (ns); eqs; path rows]
 
     @property
     def n_w(self) -> int:
@@ -192,7 +193,7 @@ class Transcription:
             ubg_first=np.concatenate([ub_k, ubg_first0]),
             lbg_mid=np.tile(lb_k, N - 1), ubg_mid=np.tile(ub_k, N - 1),
             lbg_last=lbg_last, ubg_last=ubg_last, lbw=lbwv, ubw=ubwv, w0=np.zeros(lbwv.size),
-            w_scale=wsc, carry=lay.carry)
+            w_scale=wsc, carry=lay.carry, n_eq=n_eq)
         block.s_lb, block.s_ub, block.v_sc = lay.s_lb, lay.s_ub, lay.v_sc
         block.c_guess = np.array(lay.c_guess, dtype=float)
         block.c_scale = np.array(lay.c_scale, dtype=float)

@@ -1,0 +1,47 @@
+"""The sparse Gauss-Newton engine: the stage-structured QP in (Δx, Δu, s)
+(``ocp.mpc.sparse``), for larger states."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ocp.mpc.engine_gn import GaussNewtonEngine
+from ocp.mpc.sparse import build_sparse
+from ocp.mpc.stages import Stages
+
+
+class SparseEngine(GaussNewtonEngine):
+    """RTI / SQP on the sparse QP. The measurement only fixes Δx_0 = x - x̄_0 through its
+    bounds, so the QP prepared before the measurement is exact. Arguments as
+    ``GaussNewtonEngine`` plus the slack weight and regularisation."""
+
+    def __init__(self, st: Stages, *, soft_weight: float, regularization: float,
+                 **options: Any) -> None:
+        self.qp = build_sparse(st, soft_weight, regularization)
+        super().__init__(st, self.qp.prep, self.qp.h_sp, self.qp.a_sp, **options)
+        a = self.conic.args
+        self.x0_lb, self.x0_ub = a["lbx"][:st.nxa], a["ubx"][:st.nxa]   # views: Δx_0 bounds
+
+    def apply(self, z: np.ndarray) -> float:
+        du = z[self.qp.u_idx]
+        self.Xf += z[self.qp.x_idx]
+        self.Uf += du
+        return float(np.max(np.abs(du))) if du.size else 0.0
+
+    def stage_tags(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.qp.var_stage, self.qp.row_stage
+
+    def prepare(self, Pm: np.ndarray, xa_pred: np.ndarray) -> list[np.ndarray]:
+        """Build the QP at the predicted state, straight into the QP solver's buffers."""
+        self.P[:] = Pm
+        self.x0[:] = xa_pred
+        self.eval()
+        return []
+
+    def feedback(self, data: list[np.ndarray], dx0: np.ndarray) -> tuple[bool, str, int]:
+        """Fix Δx_0 to the measurement and solve."""
+        self.x0_lb[:] = dx0
+        self.x0_ub[:] = dx0
+        return self.solve_qp()
