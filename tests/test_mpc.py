@@ -114,7 +114,9 @@ def test_cartpole_schemes_reach_the_published_closed_loop_cost(p2_ocp, scheme, s
     log = closed_loop(cartpole(), mpc, [0.0, np.pi - 0.2, 0.0, 0.0], 5.0, integrator="rk4",
                       substeps=10)
     cost = _p2_cost(log)
-    assert abs(cost - P2_COST) / P2_COST < 0.01
+    # RTI takes one Gauss-Newton QP per step and lags the converged plan: every QP backend
+    # lands at +6.0e-6 relative (the same QP, solved to 1e-8 or better), so 1e-5
+    assert abs(cost - P2_COST) / P2_COST < 1e-5
     assert abs(log.cost - cost) < 1e-9 * cost      # the log's own cost is the same sum
     assert log.failures == 0
     assert np.linalg.norm(log.x[-1] - [0, np.pi, 0, 0]) < 0.01

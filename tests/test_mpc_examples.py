@@ -49,7 +49,7 @@ def _rk4_plant(x: np.ndarray, u: float, dt: float = 0.05, sub: int = 10) -> np.n
 
 
 @pytest.mark.parametrize("scheme, options, rel_tol", [
-    ("rti", {}, 0.01),                       # one Gauss-Newton QP per step: within 1 %
+    ("rti", {}, 1e-5),                       # one Gauss-Newton QP per step: +6.0e-6
     ("sqp", {}, 1e-6),                       # converged: P2's value
     ("nlp", {"solver": "ipopt"}, 1e-6),
     ("nlp", {"solver": "fatrop"}, 1e-6),
@@ -66,7 +66,8 @@ def test_cartpole_p2(scheme: str, options: dict, rel_tol: float) -> None:
     cost = sum((log.x[k] - X_REF) @ Q @ (log.x[k] - X_REF) + R * log.u[k, 0] ** 2
                for k in range(100))
     assert abs(cost - P2_COST) <= rel_tol * P2_COST
-    assert abs(float(np.linalg.norm(log.x[-1] - X_REF)) - P2_FINAL_ERROR) <= 0.05 * P2_FINAL_ERROR
+    # P2's final error is published to 3 digits: within half a unit of the last one
+    assert abs(float(np.linalg.norm(log.x[-1] - X_REF)) - P2_FINAL_ERROR) <= 5e-6
     assert np.all(np.abs(log.u) <= 20.0 + 1e-9)
     assert np.all(np.abs(log.x[:, 0]) <= 2.0)
     assert run.ok

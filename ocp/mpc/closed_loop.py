@@ -158,8 +158,10 @@ def closed_loop(
     if bar is not None:
         bar.close()
     if isinstance(controller, MPC) and rec.refs:
-        rec.refs.append(controller.reference_at(
-            _reference_at(reference, steps, steps * dt, dt), steps * dt))
+        last = controller.reference_at(_reference_at(reference, steps, steps * dt, dt),
+                                       steps * dt)
+        if last is not None:
+            rec.refs.append(last)
     return rec.log(plant, p_plant, dt, isinstance(controller, MPC))
 
 

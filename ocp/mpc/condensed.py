@@ -21,6 +21,7 @@ building the QP costs one compiled call and no Python loop over the horizon.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -66,41 +67,12 @@ def build_condensed(st: Stages, soft_weight: float, regularization: float,
     x0 = ca.SX.sym("x0", nxa)
     dU = ca.SX.sym("dU", nu, N)
 
-    xs, us = ca.SX.sym("x", nxa), ca.SX.sym("u", nu)
-    ps = ca.SX.sym("P", nP)
-    fx = st.F(xs, us, ps)
-    lin = ca.Function("mpc_lin", [xs, us, ps], [fx, ca.jacobian(fx, xs), ca.jacobian(fx, us)])
-
-    dX = [x0 - Xb[:, 0]]
-    for k in range(N):
-        fk, ak, bk = lin(Xb[:, k], Ub[:, k], Pm[:, k])
-        dX.append(ak @ dX[k] + bk @ dU[:, k] + fk - Xb[:, k + 1])
-    X = [Xb[:, k] + dX[k] for k in range(N + 1)]
-    U = [Ub[:, k] + dU[:, k] for k in range(N)]
-
+    X, U, dX = _condensed_states(st, Xb, Ub, Pm, x0, dU)
     cost = st.M(X[N], Pm[:, N])
     for k in range(N):
         cost += st.L_gn(Xb[:, k], Ub[:, k], X[k], U[k], Pm[:, k])
-
-    hard_e, hard_lb, hard_ub, soft_e, soft_lb, soft_ub = [], [], [], [], [], []
-    hard_stage, soft_stage = [], []
-    for k in range(N + 1):
-        rows = st.first if k == 0 else (st.mid if k < N else st.last)
-        if not rows.n:
-            continue
-        args = [X[k], U[k], Pm[:, k]] if k < N else [X[k], Pm[:, k]]
-        e = _stage_rows(rows, args)
-        for i in range(rows.n):
-            if rows.soft[i]:
-                soft_e.append(e[i])
-                soft_lb.append(rows.lb[i])
-                soft_ub.append(rows.ub[i])
-                soft_stage.append(k)
-            else:
-                hard_e.append(e[i])
-                hard_lb.append(rows.lb[i])
-                hard_ub.append(rows.ub[i])
-                hard_stage.append(k)
+    hard_e, hard_lb, hard_ub, hard_stage, soft_e, soft_lb, soft_ub, soft_stage = \
+        _split_rows(st, X, U, Pm)
 
     du = ca.vec(dU)
     n_du = nu * N
@@ -163,6 +135,48 @@ def build_condensed(st: Stages, soft_weight: float, regularization: float,
     row_stage = np.array(hard_stage + soft_stage + soft_stage, dtype=int)
     var_stage = np.array([k for k in range(N) for _ in range(nu)] + soft_stage, dtype=int)
     return CondensedQP(prep, sens, n_du + ns, n_du, ns, m, row_stage, var_stage)
+
+
+def _condensed_states(st: Stages, Xb: ca.SX, Ub: ca.SX, Pm: ca.SX, x0: ca.SX,
+                      dU: ca.SX) -> tuple[list[ca.SX], list[ca.SX], list[ca.SX]]:
+    """X_k = X̄_k + ΔX_k and U_k = Ū_k + ΔU_k with ΔX affine in ΔU (linearised dynamics)."""
+    N, nxa, nu, nP = st.N, st.nxa, st.nu, st.nP
+    xs, us = ca.SX.sym("x", nxa), ca.SX.sym("u", nu)
+    ps = ca.SX.sym("P", nP)
+    fx = st.F(xs, us, ps)
+    lin = ca.Function("mpc_lin", [xs, us, ps], [fx, ca.jacobian(fx, xs), ca.jacobian(fx, us)])
+    dX = [x0 - Xb[:, 0]]
+    for k in range(N):
+        fk, ak, bk = lin(Xb[:, k], Ub[:, k], Pm[:, k])
+        dX.append(ak @ dX[k] + bk @ dU[:, k] + fk - Xb[:, k + 1])
+    return ([Xb[:, k] + dX[k] for k in range(N + 1)], [Ub[:, k] + dU[:, k] for k in range(N)],
+            dX)
+
+
+def _split_rows(st: Stages, X: list[ca.SX], U: list[ca.SX], Pm: ca.SX) -> tuple[Any, ...]:
+    """The constraint rows of all stages, split into hard and soft ones (with their bounds
+    and stages): (hard_e, hard_lb, hard_ub, hard_stage, soft_e, soft_lb, soft_ub,
+    soft_stage)."""
+    hard_e, hard_lb, hard_ub, soft_e, soft_lb, soft_ub = [], [], [], [], [], []
+    hard_stage, soft_stage = [], []
+    for k in range(st.N + 1):
+        rows = st.first if k == 0 else (st.mid if k < st.N else st.last)
+        if not rows.n:
+            continue
+        args = [X[k], U[k], Pm[:, k]] if k < st.N else [X[k], Pm[:, k]]
+        e = _stage_rows(rows, args)
+        for i in range(rows.n):
+            if rows.soft[i]:
+                soft_e.append(e[i])
+                soft_lb.append(rows.lb[i])
+                soft_ub.append(rows.ub[i])
+                soft_stage.append(k)
+            else:
+                hard_e.append(e[i])
+                hard_lb.append(rows.lb[i])
+                hard_ub.append(rows.ub[i])
+                hard_stage.append(k)
+    return hard_e, hard_lb, hard_ub, hard_stage, soft_e, soft_lb, soft_ub, soft_stage
 
 
 def _finite_part(e: ca.SX) -> ca.SX:

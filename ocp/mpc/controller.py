@@ -41,6 +41,7 @@ the step returns the first control of the shifted previous plan and flags it
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -406,6 +407,8 @@ def _prediction(transcription: Any, integrator: str, substeps: int) -> Any:
 
 def _time(t: Any) -> float:
     """A finite time in s."""
+    if isinstance(t, (float, int)) and not isinstance(t, bool) and math.isfinite(t):
+        return float(t)                  # the common case, without the full check
     return float(numeric_vector(t, 1, "t (s)")[0])
 
 

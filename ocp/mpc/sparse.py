@@ -17,11 +17,12 @@ dense QP of N·nu variables).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ocp.mpc.stages import Stages
+from ocp.mpc.stages import StageRows, Stages
 
 
 @dataclass
@@ -67,7 +68,6 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
     for k in range(N + 1):
         rows = st.first if k == 0 else (st.mid if k < N else st.last)
         soft = np.flatnonzero(rows.soft)
-        hard = np.flatnonzero(~rows.soft)
         sk = ca.SX.sym(f"s{k}", soft.size)
         # variables of stage k
         w.append(dX[k])
@@ -106,27 +106,9 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
             row_stage += [k] * nxa
         if rows.n:
             args = [xk, Ub[:, k] + dU[k], Pm[:, k]] if k < N else [xk, Pm[:, k]]
-            e = rows.fn(*args)
             v = ca.vertcat(dX[k], dU[k]) if k < N else dX[k]
-            zero = ca.SX.zeros(v.numel())
-            e0 = ca.substitute([e], [v], [zero])[0]
-            jac = ca.substitute([ca.jacobian(e, v)], [v], [zero])[0]
-            lin_e = jac @ v                      # rows: lb - e0 <= J v <= ub - e0
-            if hard.size:
-                hl = hard.tolist()
-                g.append(lin_e[hl])
-                lba.append(ca.DM(rows.lb[hard]) - e0[hl])
-                uba.append(ca.DM(rows.ub[hard]) - e0[hl])
-            if soft.size:
-                sl = soft.tolist()
-                es = lin_e[sl]
-                g.append(es + sk)
-                lba.append(ca.DM(rows.lb[soft]) - e0[sl])
-                uba.append(ca.DM(np.full(soft.size, np.inf)))
-                g.append(es - sk)
-                lba.append(ca.DM(np.full(soft.size, -np.inf)))
-                uba.append(ca.DM(rows.ub[soft]) - e0[sl])
-            row_stage += [k] * (hard.size + 2 * soft.size)
+            n_rows = _linear_rows(rows, rows.fn(*args), v, sk, g, lba, uba)
+            row_stage += [k] * n_rows
 
     wv = ca.vertcat(*w)
     gv = ca.vertcat(*g)
@@ -148,3 +130,30 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
                     np.concatenate(x_idx), np.concatenate(u_idx) if u_idx else
                     np.zeros(0, dtype=int), np.array(var_stage, dtype=int),
                     np.array(row_stage, dtype=int))
+
+
+def _linear_rows(rows: StageRows, e: ca.SX, v: ca.SX, sk: ca.SX, g: list[Any],
+                 lba: list[Any], uba: list[Any]) -> int:
+    """Append the rows ``e`` of one stage, linearised in the stage's steps ``v``
+    (lb - e0 <= J v <= ub - e0; soft rows with their slacks ``sk``); returns their count."""
+    soft = np.flatnonzero(rows.soft)
+    hard = np.flatnonzero(~rows.soft)
+    zero = ca.SX.zeros(v.numel())
+    e0 = ca.substitute([e], [v], [zero])[0]
+    jac = ca.substitute([ca.jacobian(e, v)], [v], [zero])[0]
+    lin_e = jac @ v
+    if hard.size:
+        hl = hard.tolist()
+        g.append(lin_e[hl])
+        lba.append(ca.DM(rows.lb[hard]) - e0[hl])
+        uba.append(ca.DM(rows.ub[hard]) - e0[hl])
+    if soft.size:
+        sl = soft.tolist()
+        es = lin_e[sl]
+        g.append(es + sk)
+        lba.append(ca.DM(rows.lb[soft]) - e0[sl])
+        uba.append(ca.DM(np.full(soft.size, np.inf)))
+        g.append(es - sk)
+        lba.append(ca.DM(np.full(soft.size, -np.inf)))
+        uba.append(ca.DM(rows.ub[soft]) - e0[sl])
+    return int(hard.size + 2 * soft.size)

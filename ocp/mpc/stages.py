@@ -127,7 +127,7 @@ def check_predictable(problem: OCP, transcription: Any) -> None:
                                 "scheme='nlp' (any transcription)")
 
 
-def _input_rate(input_rate: Sequence[float] | None, nu: int) -> np.ndarray | None:
+def _input_rate(input_rate: Sequence[float] | np.ndarray | None, nu: int) -> np.ndarray | None:
     if input_rate is None:
         return None
     rate = np.asarray(input_rate, dtype=float).reshape(-1)
@@ -140,7 +140,7 @@ def _input_rate(input_rate: Sequence[float] | None, nu: int) -> np.ndarray | Non
 
 
 def build_stages(problem: OCP, *, reference: str | None, transcription: MultipleShooting,
-                 input_rate: Sequence[float] | None, soft_states: Sequence[str],
+                 input_rate: Sequence[float] | np.ndarray | None, soft_states: Sequence[str],
                  soft_constraints: Sequence[str]) -> Stages:
     """Read the MPC stages off ``problem`` (fixed horizon T, N intervals) predicted by
     ``transcription`` (``MultipleShooting`` with an explicit RK)."""

@@ -118,6 +118,7 @@ class Transcription:
     name = "transcription"
     control_on_nodes = False  # u_k defined at the N+1 nodes (continuous u) or per interval
     symbolic: Any = ca.SX
+    _N = 0                    # intervals of the problem being built (set by stages.interval)
 
     # -- to be defined by subclasses --------------------------------------------------------
     def n_helpers(self, nx: int, nu: int) -> int:
