@@ -8,7 +8,7 @@ import scipy.linalg
 
 from models import Model
 from models.cartpole import cartpole
-from ocp.errors import InvalidInputError, SolverError, UnknownNameError
+from ocp.errors import InvalidInputError, NonFiniteError, SolverError, UnknownNameError
 from ocp.mpc import MPC, closed_loop
 from ocp.problem import OCP, FreeTime
 from ocp.solve import OCPSolver
@@ -229,6 +229,14 @@ def test_bad_input_errors(p2_ocp):
         mpc.step([0.0, 1.0])
     with pytest.raises(InvalidInputError, match="parameters"):
         mpc.step([0, 3, 0, 0], parameters={"mass": 2.0})
+    with pytest.raises(NonFiniteError, match="t"):
+        mpc.step([0, 3, 0, 0], t=float("nan"))
+    with pytest.raises(NonFiniteError, match="reference"):
+        mpc.step([0, 3, 0, 0], reference=np.full((21, 4), np.nan))
+    with pytest.raises(InvalidInputError, match="input-rate"):
+        MPC(p2_ocp, scheme="nlp", reference="x_ref", input_rate=10.0)
+    with pytest.raises(UnknownNameError, match="qp_solver"):
+        MPC(p2_ocp, reference="x_ref", qp_solver="osqp")     # the package: not a conic name
 
 
 def _inject_failures(mpc, every):

@@ -18,6 +18,10 @@ Function and mapped over the N intervals, which keeps expansion and JIT compilat
     Trapezoidal()                                     u piecewise linear, x piecewise quadratic
     HermiteSimpson()                                  u piecewise quadratic, x cubic Hermite
     Collocation(degree=3, scheme="legendre"|"radau")  u piecewise constant, x Lagrange polynomial
+
+``stages`` is the one stage extractor every transcription and the MPC's QP builders use: the
+OCP's pieces as Functions and one interval (dynamics, ∫L by the interval's quadrature, the
+node stage cost).
 """
 
 from ocp.transcription.base import PhaseBlock, Transcription
