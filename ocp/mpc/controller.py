@@ -125,7 +125,8 @@ class MPC:
             ``"sqp"``).
         soft_constraints: names of path / boundary constraints that become soft (same).
         soft_weight: L1 penalty weight of the slacks (must exceed the multipliers).
-        max_iter, tol: SQP iterations and step tolerance (``"sqp"``) or NLP limits.
+        max_iter, tol: SQP iterations and step tolerance on max |Δu| / u_scale (``"sqp"``,
+            ``OCP.scale(u=...)``) or NLP iteration limit.
         time_limit: NLP wall-time limit per step in s (IPOPT ``max_wall_time``).
         regularization: added to the QP Hessian diagonal.
         raise_on_failure: raise ``SolverError`` instead of falling back to the previous plan.

@@ -39,7 +39,7 @@ class CondensedEngine(GaussNewtonEngine):
         self.Xf += self.Gm @ du
         self.Xf += self.c
         self.Uf += du
-        return float(np.max(np.abs(du))) if du.size else 0.0
+        return float(np.max(np.abs(du) / self.u_scale)) if du.size else 0.0
 
     def stage_tags(self) -> tuple[np.ndarray, np.ndarray]:
         return self.qp.var_stage, self.qp.row_stage

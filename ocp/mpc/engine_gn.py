@@ -49,7 +49,8 @@ class GaussNewtonEngine:
             outputs of the subclass). h_sp, a_sp: patterns of the QP. qp_solver,
             qp_fallback: ``solvers.qp.CASADI_CONIC`` names (the fallback, if any, is tried on
             a QP the first one does not solve). scheme: ``"rti"`` or ``"sqp"``. max_iter,
-            tol: SQP iterations and step tolerance. jit: compile ``prep``.
+            tol: SQP iterations and step tolerance (max |Δu| / u_scale, ``OCP.scale``).
+            jit: compile ``prep``.
     """
 
     def __init__(self, st: Stages, prep: ca.Function, h_sp: ca.Sparsity, a_sp: ca.Sparsity, *,
@@ -79,6 +80,8 @@ class GaussNewtonEngine:
         self.X = self.Xf.reshape((nxa, N + 1), order="F")
         self.U = self.Uf.reshape((nu, N), order="F")
         self.P = self.Pf.reshape((nP, N + 1), order="F")
+        # the SQP step is measured in the OCP's control scale (OCP.scale(u=...))
+        self.u_scale = np.tile(np.asarray(st.problem.u_scale, dtype=float), N)
         self.lam: tuple[np.ndarray, np.ndarray] | None = None
         self.step_norm = np.inf
         self.objective = float("nan")        # a QP is a local model: no NLP objective
@@ -86,7 +89,7 @@ class GaussNewtonEngine:
 
     # ------------------------------------------------------------------ to be defined
     def apply(self, z: np.ndarray) -> float:
-        """Add the QP step ``z`` to the plan; returns max |Δu|."""
+        """Add the QP step ``z`` to the plan; returns max |Δu| / u_scale."""
         raise NotImplementedError
 
     def stage_tags(self) -> tuple[np.ndarray, np.ndarray]:

@@ -28,7 +28,7 @@ class SparseEngine(GaussNewtonEngine):
         du = z[self.qp.u_idx]
         self.Xf += z[self.qp.x_idx]
         self.Uf += du
-        return float(np.max(np.abs(du))) if du.size else 0.0
+        return float(np.max(np.abs(du) / self.u_scale)) if du.size else 0.0
 
     def stage_tags(self) -> tuple[np.ndarray, np.ndarray]:
         return self.qp.var_stage, self.qp.row_stage
