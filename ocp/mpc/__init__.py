@@ -1,10 +1,15 @@
-"""Model predictive control on an ``OCP``: the controller, its QP/NLP engines, the closed loop.
+"""Model predictive control on an ``OCP``: the controller, its engines, the closed loop.
 
-    controller   ``MPC`` (construction, step / prepare / feedback, plan, prediction), ``StepInfo``
-    stages       the stage Functions the QP builders need, from the OCP and its transcription
-    condensed    the condensed Gauss-Newton QP (controls only, dense)
-    sparse       the stage-structured Gauss-Newton QP (sparse)
-    closed_loop  ``closed_loop`` against a plant, ``ClosedLoopLog``
+    controller        ``MPC`` (construction, step / prepare / feedback, plan, prediction),
+                      ``StepInfo``
+    inputs            the reference along the horizon and the stage parameters of a step
+    stages            the stage Functions the QP builders need, from the OCP and its
+                      transcription (through ``ocp.transcription.stages``)
+    engine_gn         the Gauss-Newton engines' core: RTI / SQP, QP fallback, dual shift
+    engine_condensed  the condensed QP engine (``condensed``: the QP in the controls, dense)
+    engine_sparse     the sparse QP engine (``sparse``: the stage-structured QP)
+    engine_nlp        the transcription's own NLP as an engine (any transcription)
+    closed_loop       ``closed_loop`` against a plant, ``ClosedLoopLog``
 """
 
 from ocp.mpc.closed_loop import ClosedLoopLog, closed_loop
