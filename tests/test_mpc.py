@@ -125,11 +125,14 @@ def test_cartpole_schemes_reach_the_published_closed_loop_cost(p2_ocp, scheme, s
         assert abs(cost - P2_COST) < 2e-6
 
 
-def test_prediction_follows_the_model_discretisation(p2_ocp):
-    mpc = MPC(p2_ocp, scheme="sqp", reference="x_ref")
+@pytest.mark.parametrize("method,substeps", [("rk4", 1), ("heun", 3), ("rk38", 2)])
+def test_prediction_follows_the_model_discretisation(p2_ocp, method, substeps):
+    # the prediction is the transcription's integrator, checked against Model.discretize
+    mpc = MPC(p2_ocp, scheme="sqp", reference="x_ref",
+              transcription=MultipleShooting(method, substeps))
     mpc.step([0.0, np.pi - 0.2, 0.0, 0.0])
     pred = mpc.prediction()
-    f = cartpole().discretize(DT2, "rk4")
+    f = cartpole().discretize(DT2, method, substeps)
     for k in range(20):
         np.testing.assert_allclose(np.array(f(pred.x[k], pred.u[k], cartpole().p_nominal))
                                    .ravel(), pred.x[k + 1], atol=1e-8)
