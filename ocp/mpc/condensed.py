@@ -10,7 +10,7 @@ the integrator's quadrature points linearised too (``Stages.L_gn``): the general
 Gauss-Newton Hessian, exact for quadratic costs on linear dynamics and positive semi-definite
 for convex costs; constraint curvature is neglected. Constraints
 are linearised. Soft rows get slacks s >= 0 with an exact L1 penalty. The result is one dense
-QP in z = (ΔU, s):
+QP in z = (ΔU / u_scale, s) (``OCP.scale(u=...)``):
 
     min 1/2 zᵀ H z + gᵀ z   s.t.  lba <= A z <= uba,  lbz <= z <= ubz.
 
@@ -65,7 +65,9 @@ def build_condensed(st: Stages, soft_weight: float, regularization: float,
     Ub = ca.SX.sym("Ub", nu, N)
     Pm = ca.SX.sym("Pm", nP, N + 1)
     x0 = ca.SX.sym("x0", nxa)
-    dU = ca.SX.sym("dU", nu, N)
+    dUs = ca.SX.sym("dU", nu, N)               # the QP's variables: Δu / u_scale
+    u_sc = st.u_scale
+    dU = dUs * ca.DM(np.tile(u_sc.reshape(-1, 1), (1, N))) if np.any(u_sc != 1.0) else dUs
 
     X, U, dX = _condensed_states(st, Xb, Ub, Pm, x0, dU)
     cost = st.M(X[N], Pm[:, N])
@@ -74,7 +76,7 @@ def build_condensed(st: Stages, soft_weight: float, regularization: float,
     hard_e, hard_lb, hard_ub, hard_stage, soft_e, soft_lb, soft_ub, soft_stage = \
         _split_rows(st, X, U, Pm)
 
-    du = ca.vec(dU)
+    du = ca.vec(dUs)
     n_du = nu * N
     ns = len(soft_e)
     zero = ca.SX.zeros(n_du)
@@ -112,8 +114,9 @@ def build_condensed(st: Stages, soft_weight: float, regularization: float,
     gz = ca.vertcat(g, soft_weight * ca.SX.ones(ns))
     u_lb = ca.repmat(ca.DM(st.ua_lb), N, 1)
     u_ub = ca.repmat(ca.DM(st.ua_ub), N, 1)
-    lbz = ca.vertcat(u_lb - ca.vec(Ub), ca.SX.zeros(ns))
-    ubz = ca.vertcat(u_ub - ca.vec(Ub), ca.SX.inf(ns))
+    scale = ca.DM(np.tile(u_sc, N))
+    lbz = ca.vertcat((u_lb - ca.vec(Ub)) / scale, ca.SX.zeros(ns))
+    ubz = ca.vertcat((u_ub - ca.vec(Ub)) / scale, ca.SX.inf(ns))
     dx_all = ca.vertcat(*dX)
     G = at_zero(ca.jacobian(dx_all, du))
     c = at_zero(dx_all)

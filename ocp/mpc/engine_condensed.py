@@ -35,11 +35,11 @@ class CondensedEngine(GaussNewtonEngine):
         self._sensitivity: FastFunction | None = None
 
     def apply(self, z: np.ndarray) -> float:
-        du = z[:self.qp.n_du]
+        du = z[:self.qp.n_du]                 # Δu / u_scale
         self.Xf += self.Gm @ du
         self.Xf += self.c
-        self.Uf += du
-        return float(np.max(np.abs(du) / self.u_scale)) if du.size else 0.0
+        self.Uf += du * self.u_scale
+        return float(np.max(np.abs(du))) if du.size else 0.0
 
     def stage_tags(self) -> tuple[np.ndarray, np.ndarray]:
         return self.qp.var_stage, self.qp.row_stage

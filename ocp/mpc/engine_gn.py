@@ -80,8 +80,9 @@ class GaussNewtonEngine:
         self.X = self.Xf.reshape((nxa, N + 1), order="F")
         self.U = self.Uf.reshape((nu, N), order="F")
         self.P = self.Pf.reshape((nP, N + 1), order="F")
-        # the SQP step is measured in the OCP's control scale (OCP.scale(u=...))
-        self.u_scale = np.tile(np.asarray(st.problem.u_scale, dtype=float), N)
+        # the QP variables are in the OCP's scale (OCP.scale), and so is the SQP step
+        self.u_scale = np.tile(st.u_scale, N)
+        self.x_scale = np.tile(st.xa_scale, N + 1)
         self.lam: tuple[np.ndarray, np.ndarray] | None = None
         self.step_norm = np.inf
         self.objective = float("nan")        # a QP is a local model: no NLP objective
@@ -89,7 +90,7 @@ class GaussNewtonEngine:
 
     # ------------------------------------------------------------------ to be defined
     def apply(self, z: np.ndarray) -> float:
-        """Add the QP step ``z`` to the plan; returns max |Δu| / u_scale."""
+        """Add the QP step ``z`` (scaled) to the plan; returns max |Δu| / u_scale."""
         raise NotImplementedError
 
     def stage_tags(self) -> tuple[np.ndarray, np.ndarray]:

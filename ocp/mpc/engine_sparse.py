@@ -23,12 +23,13 @@ class SparseEngine(GaussNewtonEngine):
         super().__init__(st, self.qp.prep, self.qp.h_sp, self.qp.a_sp, **options)
         a = self.conic.args
         self.x0_lb, self.x0_ub = a["lbx"][:st.nxa], a["ubx"][:st.nxa]   # views: Δx_0 bounds
+        self._x0_scale = st.xa_scale
 
     def apply(self, z: np.ndarray) -> float:
-        du = z[self.qp.u_idx]
-        self.Xf += z[self.qp.x_idx]
-        self.Uf += du
-        return float(np.max(np.abs(du) / self.u_scale)) if du.size else 0.0
+        du = z[self.qp.u_idx]                 # Δu / u_scale
+        self.Xf += z[self.qp.x_idx] * self.x_scale
+        self.Uf += du * self.u_scale
+        return float(np.max(np.abs(du))) if du.size else 0.0
 
     def stage_tags(self) -> tuple[np.ndarray, np.ndarray]:
         return self.qp.var_stage, self.qp.row_stage
@@ -42,6 +43,6 @@ class SparseEngine(GaussNewtonEngine):
 
     def feedback(self, data: list[np.ndarray], dx0: np.ndarray) -> tuple[bool, str, int]:
         """Fix Δx_0 to the measurement and solve."""
-        self.x0_lb[:] = dx0
-        self.x0_ub[:] = dx0
+        self.x0_lb[:] = dx0 / self._x0_scale
+        self.x0_ub[:] = dx0 / self._x0_scale
         return self.solve_qp()

@@ -63,28 +63,32 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
     x_idx, u_idx = [], []
     var_stage: list[int] = []
     off = 0
-    dX = [ca.SX.sym(f"dx{k}", nxa) for k in range(N + 1)]
-    dU = [ca.SX.sym(f"du{k}", nu) for k in range(N)]
+    # the QP's variables are Δx / x_scale and Δu / u_scale (OCP.scale)
+    dXs = [ca.SX.sym(f"dx{k}", nxa) for k in range(N + 1)]
+    dUs = [ca.SX.sym(f"du{k}", nu) for k in range(N)]
+    x_sc, u_sc = ca.DM(st.xa_scale), ca.DM(st.u_scale)
+    dX = [x_sc * d for d in dXs]
+    dU = [u_sc * d for d in dUs]
     for k in range(N + 1):
         rows = st.first if k == 0 else (st.mid if k < N else st.last)
         soft = np.flatnonzero(rows.soft)
         sk = ca.SX.sym(f"s{k}", soft.size)
         # variables of stage k
-        w.append(dX[k])
+        w.append(dXs[k])
         x_idx.append(np.arange(off, off + nxa))
         off += nxa
         if k == 0:
-            lbw.append(x0 - Xb[:, 0])
-            ubw.append(x0 - Xb[:, 0])
+            lbw.append((x0 - Xb[:, 0]) / x_sc)
+            ubw.append((x0 - Xb[:, 0]) / x_sc)
         else:
             lbw.append(ca.DM(np.full(nxa, -np.inf)))
             ubw.append(ca.DM(np.full(nxa, np.inf)))
         if k < N:
-            w.append(dU[k])
+            w.append(dUs[k])
             u_idx.append(np.arange(off, off + nu))
             off += nu
-            lbw.append(ca.DM(st.ua_lb) - Ub[:, k])
-            ubw.append(ca.DM(st.ua_ub) - Ub[:, k])
+            lbw.append((ca.DM(st.ua_lb) - Ub[:, k]) / u_sc)
+            ubw.append((ca.DM(st.ua_ub) - Ub[:, k]) / u_sc)
         w.append(sk)
         off += soft.size
         var_stage += [k] * (off - len(var_stage))
@@ -106,7 +110,7 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
             row_stage += [k] * nxa
         if rows.n:
             args = [xk, Ub[:, k] + dU[k], Pm[:, k]] if k < N else [xk, Pm[:, k]]
-            v = ca.vertcat(dX[k], dU[k]) if k < N else dX[k]
+            v = ca.vertcat(dXs[k], dUs[k]) if k < N else dXs[k]
             n_rows = _linear_rows(rows, rows.fn(*args), v, sk, g, lba, uba)
             row_stage += [k] * n_rows
 

@@ -96,6 +96,17 @@ class Stages:
         return self.ref_rows.stop - self.ref_rows.start
 
     @property
+    def u_scale(self) -> np.ndarray:
+        """Typical control magnitudes (``OCP.scale(u=...)``), (nu,)."""
+        return np.asarray(self.problem.u_scale, dtype=float)
+
+    @property
+    def xa_scale(self) -> np.ndarray:
+        """Typical magnitudes of the augmented state (x; the previous control), (nxa,)."""
+        x = np.asarray(self.problem.x_scale, dtype=float)
+        return np.concatenate([x, self.u_scale]) if self.nxa > self.nx else x
+
+    @property
     def nP(self) -> int:
         """Size of the stage parameter vector P."""
         return self.n_p + self.n_user + 1 + self.nxa
