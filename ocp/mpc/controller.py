@@ -47,6 +47,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from ocp.errors import InvalidInputError, SolverError, UnknownNameError
@@ -183,7 +184,9 @@ class MPC:
         self._user = st.user_default.copy()
         self._offsets = param_offsets(problem)
         self._F = FastFunction(st.F)
-        self._L = FastFunction(st.L)
+        xs, us, ps = (ca.SX.sym("x", st.nxa), ca.SX.sym("u", st.nu), ca.SX.sym("P", st.nP))
+        self._FL = FastFunction(ca.Function("mpc_FL", [xs, us, ps],
+                                            [st.F(xs, us, ps), st.L(xs, us, ps)]))
         iters = int(max_iter if max_iter is not None else (20 if scheme == "sqp" else 1))
         self.engine: NLPEngine | GaussNewtonEngine
         if scheme == "nlp":
@@ -361,8 +364,8 @@ class MPC:
             self._U[:] = self._U_before
             status = f"fallback: {status}"
         u = np.clip(self._U[:, 0], st.ua_lb, st.ua_ub)
-        x_next = np.array(self._F(xa, u, Pm[:, 0]), copy=True).reshape(-1)[:self.nx]
-        cost = float(np.asarray(self._L(xa, u, Pm[:, 0])).reshape(-1)[0])
+        x_next, cost = self._FL(xa, u, Pm[:, 0])     # one call: the prediction and l(x, u)
+        x_next, cost = x_next[:self.nx].copy(), float(cost[0])
         ref = Pm[st.n_p + st.ref_rows.start:st.n_p + st.ref_rows.stop, 0].copy() \
             if st.n_r else None
         self.last = StepInfo(status, ok, iters, elapsed, feedback, not ok, t, cost, ref, x_next,
@@ -375,12 +378,12 @@ class MPC:
         """Shift the plan by one period for the next step (warm start)."""
         X, U = self._X, self._U
         self._X_plan, self._U_plan = X.copy(), U.copy()   # the plan of this step
-        xn = np.array(self._F(X[:, -1], U[:, -1], Pm[:, -1]), copy=True)
+        xn = self._F(X[:, -1], U[:, -1], Pm[:, -1])   # a view, used at once
         self.engine.shift()
-        X[:, :-1] = X[:, 1:].copy()
-        if np.all(np.isfinite(xn)):
-            X[:, -1] = xn.reshape(-1)
-        U[:, :-1] = U[:, 1:].copy()
+        X[:, :-1] = X[:, 1:]                 # numpy buffers overlapping copies itself
+        if np.isfinite(xn).all():
+            X[:, -1] = xn
+        U[:, :-1] = U[:, 1:]
 
 
 def _check_choices(problem: Any, scheme: str, qp_solver: str | None, qp_fallback: str | None,
