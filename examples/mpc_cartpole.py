@@ -34,8 +34,8 @@ def controller(**options) -> MPC:
     ocp = OCP(cartpole(), N=20, T=20 * DT)
     xr = ocp.parameter("x_ref", 4, X_REF)
     e = ocp.x - xr
-    # MPC sums dt * L over the stages: L = stage cost / dt gives P2's plain sum
-    ocp.running_cost((ca.bilin(ca.DM(Q), e, e) + R * ocp.u[0] ** 2) / DT)
+    # P2's cost is a plain sum over the stages (benchmarks/PROBLEMS.md): a stage cost
+    ocp.stage_cost(ca.bilin(ca.DM(Q), e, e) + R * ocp.u[0] ** 2)
     ocp.terminal_cost(10 * ca.bilin(ca.DM(Q), ocp.xf - xr, ocp.xf - xr))
     return MPC(ocp, reference="x_ref", **options)
 

@@ -2,7 +2,6 @@
 
 from ocp import plot  # registers Trajectory.plot; matplotlib is imported only when drawing
 from ocp.batch import BatchResult, closed_loop_many, grid, monte_carlo, solve_many
-from ocp.closed_loop import ClosedLoopLog, closed_loop
 from ocp.errors import (
     DimensionError,
     InfeasibleError,
@@ -21,7 +20,7 @@ from ocp.estimation import (
     fit_parameters,
     offset_free_loop,
 )
-from ocp.mpc import MPC, StepInfo
+from ocp.mpc import MPC, ClosedLoopLog, StepInfo, closed_loop
 from ocp.multistage import MultiStageMPC
 from ocp.phases import Link, MultiPhaseOCP, MultiPhaseSolution
 from ocp.polynomial import PiecewisePolynomial

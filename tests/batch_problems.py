@@ -31,7 +31,7 @@ def stabilise(params):
     xr = ocp.parameter("x_ref", 4, [0.0, np.pi, 0.0, 0.0])
     q = ca.DM(np.diag([1.0, 10.0, 0.1, 0.1]))
     e = ocp.x - xr
-    ocp.running_cost((ca.bilin(q, e, e) + 0.01 * ocp.u**2) / 0.05)
+    ocp.stage_cost(ca.bilin(q, e, e) + 0.01 * ocp.u**2)   # P2's plain sum over the stages
     ocp.terminal_cost(10 * ca.bilin(q, ocp.xf - xr, ocp.xf - xr))
     mpc = MPC(ocp, scheme="rti", reference="x_ref")
     return {"plant": cartpole(m2=params["m2"]), "controller": mpc,

@@ -8,10 +8,11 @@ import scipy.linalg
 
 from models import Model
 from models.cartpole import cartpole
-from ocp.closed_loop import closed_loop
-from ocp.errors import InvalidInputError, SolverError, UnknownNameError
-from ocp.mpc import MPC
+from ocp.errors import InvalidInputError, NonFiniteError, SolverError, UnknownNameError
+from ocp.mpc import MPC, closed_loop
 from ocp.problem import OCP, FreeTime
+from ocp.solve import OCPSolver
+from ocp.transcription import Collocation, MultipleShooting
 
 # ---------------------------------------------------------------- linear-quadratic: LQR
 A_C = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-0.5, -1.0, -0.3]])
@@ -36,18 +37,19 @@ def lq_problem():
     u = ca.SX.sym("u", 2)
     model = Model.from_expressions("lin3", x, u, ca.DM(A_C) @ x + ca.DM(B_C) @ u)
     ad, bd = _rk4_matrices(A_C, B_C, DT)
-    qd, rd = DT * Q_C, DT * R_C          # the MPC sums dt * L
+    qd, rd = DT * Q_C, DT * R_C          # the stage cost below sums dt * L at the nodes
     p_inf = scipy.linalg.solve_discrete_are(ad, bd, qd, rd)
     k_lqr = np.linalg.solve(rd + bd.T @ p_inf @ bd, bd.T @ p_inf @ ad)
     ocp = OCP(model, N=N_LQ, T=N_LQ * DT)
-    ocp.running_cost(ca.bilin(ca.DM(Q_C), ocp.x, ocp.x) + ca.bilin(ca.DM(R_C), ocp.u, ocp.u))
+    ocp.stage_cost(ocp.dt * (ca.bilin(ca.DM(Q_C), ocp.x, ocp.x)
+                              + ca.bilin(ca.DM(R_C), ocp.u, ocp.u)))
     ocp.terminal_cost(ca.bilin(ca.DM(p_inf), ocp.xf, ocp.xf))
     return ocp, k_lqr
 
 
 @pytest.mark.parametrize("scheme,solver,tol,condensing", [
-    ("rti", "daqp", 1e-8, True), ("rti", "qpoases", 1e-8, True), ("rti", "osqp", 1e-6, True),
-    ("rti", "qrqp", 1e-8, False), ("rti", "osqp", 1e-6, False), ("sqp", "daqp", 1e-8, True),
+    ("rti", "daqp", 1e-8, True), ("rti", "qpoases", 1e-8, True), ("rti", "casadi_osqp", 1e-6, True),
+    ("rti", "qrqp", 1e-8, False), ("rti", "casadi_osqp", 1e-6, False), ("sqp", "daqp", 1e-8, True),
     ("nlp", "ipopt", 1e-7, None), ("nlp", "fatrop", 1e-7, None)])
 def test_unconstrained_linear_mpc_equals_lqr(lq_problem, scheme, solver, tol, condensing):
     ocp, k_lqr = lq_problem
@@ -85,7 +87,7 @@ def _p2_ocp(model=None):
     ocp = OCP(model, N=20, T=1.0)
     xr = ocp.parameter("x_ref", 4, [0.0, np.pi, 0.0, 0.0])
     e = ocp.x - xr
-    ocp.running_cost((ca.bilin(ca.DM(Q2), e, e) + R2 * ocp.u**2) / DT2)
+    ocp.stage_cost(ca.bilin(ca.DM(Q2), e, e) + R2 * ocp.u**2)     # P2: a plain sum
     ocp.terminal_cost(QF2 * ca.bilin(ca.DM(Q2), ocp.xf - xr, ocp.xf - xr))
     return ocp
 
@@ -101,7 +103,7 @@ def _p2_cost(log):
 
 
 @pytest.mark.parametrize("scheme,solver,condensing", [
-    ("rti", "daqp", True), ("rti", "osqp", True), ("rti", "qpoases", True),
+    ("rti", "daqp", True), ("rti", "casadi_osqp", True), ("rti", "qpoases", True),
     ("rti", "qrqp", False), ("sqp", "daqp", True), ("sqp", "qrqp", False),
     ("nlp", "ipopt", None), ("nlp", "fatrop", None)])
 def test_cartpole_schemes_reach_the_published_closed_loop_cost(p2_ocp, scheme, solver,
@@ -112,7 +114,9 @@ def test_cartpole_schemes_reach_the_published_closed_loop_cost(p2_ocp, scheme, s
     log = closed_loop(cartpole(), mpc, [0.0, np.pi - 0.2, 0.0, 0.0], 5.0, integrator="rk4",
                       substeps=10)
     cost = _p2_cost(log)
-    assert abs(cost - P2_COST) / P2_COST < 0.01
+    # RTI takes one Gauss-Newton QP per step and lags the converged plan: every QP backend
+    # lands at +6.0e-6 relative (the same QP, solved to 1e-8 or better), so 1e-5
+    assert abs(cost - P2_COST) / P2_COST < 1e-5
     assert abs(log.cost - cost) < 1e-9 * cost      # the log's own cost is the same sum
     assert log.failures == 0
     assert np.linalg.norm(log.x[-1] - [0, np.pi, 0, 0]) < 0.01
@@ -121,11 +125,14 @@ def test_cartpole_schemes_reach_the_published_closed_loop_cost(p2_ocp, scheme, s
         assert abs(cost - P2_COST) < 2e-6
 
 
-def test_prediction_follows_the_model_discretisation(p2_ocp):
-    mpc = MPC(p2_ocp, scheme="sqp", reference="x_ref")
+@pytest.mark.parametrize("method,substeps", [("rk4", 1), ("heun", 3), ("rk38", 2)])
+def test_prediction_follows_the_model_discretisation(p2_ocp, method, substeps):
+    # the prediction is the transcription's integrator, checked against Model.discretize
+    mpc = MPC(p2_ocp, scheme="sqp", reference="x_ref",
+              transcription=MultipleShooting(method, substeps))
     mpc.step([0.0, np.pi - 0.2, 0.0, 0.0])
     pred = mpc.prediction()
-    f = cartpole().discretize(DT2, "rk4")
+    f = cartpole().discretize(DT2, method, substeps)
     for k in range(20):
         np.testing.assert_allclose(np.array(f(pred.x[k], pred.u[k], cartpole().p_nominal))
                                    .ravel(), pred.x[k + 1], atol=1e-8)
@@ -201,7 +208,9 @@ def test_time_varying_reference_is_tracked():
     model = Model.from_expressions("dint", x, u, ca.vertcat(x[1], u), u_lb=[-5], u_ub=[5])
     ocp = OCP(model, N=20, T=1.0)
     r = ocp.parameter("r", 1)
-    ocp.running_cost(100 * (ocp.x[0] - r) ** 2 + 0.01 * ocp.u**2)
+    # the reference is sampled at the nodes: the cost sums at the nodes too (an integrated
+    # cost would hold r_k over [t_k, t_k + dt] and lag the moving target by dt / 2)
+    ocp.stage_cost(ocp.dt * (100 * (ocp.x[0] - r) ** 2 + 0.01 * ocp.u**2))
     mpc = MPC(ocp, scheme="rti", reference="r")
     log = closed_loop(model, mpc, [0.0, 0.0], 6.0, reference=lambda t: [np.sin(t)])
     late = log.t[:-1] > 2.0
@@ -223,19 +232,119 @@ def test_bad_input_errors(p2_ocp):
         mpc.step([0.0, 1.0])
     with pytest.raises(InvalidInputError, match="parameters"):
         mpc.step([0, 3, 0, 0], parameters={"mass": 2.0})
+    with pytest.raises(NonFiniteError, match="t"):
+        mpc.step([0, 3, 0, 0], t=float("nan"))
+    with pytest.raises(NonFiniteError, match="reference"):
+        mpc.step([0, 3, 0, 0], reference=np.full((21, 4), np.nan))
+    with pytest.raises(InvalidInputError, match="input-rate"):
+        MPC(p2_ocp, scheme="nlp", reference="x_ref", input_rate=10.0)
+    with pytest.raises(UnknownNameError, match="qp_solver"):
+        MPC(p2_ocp, reference="x_ref", qp_solver="osqp")     # the package: not a conic name
 
 
-def test_qp_fallback_solver_takes_over_when_the_first_fails():
-    # qrqp stalls at its iteration limit on two QPs of the Aerosonde manoeuvre (reported by
-    # the examples); the fallback (daqp) solves them, so no step falls back to the old plan
-    from examples_loader import load_example
+def _inject_failures(mpc, every):
+    """Make the primary QP solver report a failure on every ``every``-th QP (after solving
+    it, so its buffers hold a point): the property under test is what the MPC does then."""
+    qp = mpc.engine.conic
+    solve = qp.solve
+    calls = []
 
-    manoeuvre = load_example("mpc_fixedwing").climb_and_turn
-    log = manoeuvre(qp_solver="qrqp")
-    rescued = [s for s in log.statuses if "solved by daqp" in s]
-    assert rescued and log.failures == 0
-    bare = manoeuvre(qp_solver="qrqp", qp_fallback=None)
-    assert bare.failures >= 1                    # without it the loop falls back
+    def failing():
+        calls.append(1)
+        ok, status, iters = solve()
+        return (False, "injected failure", -1) if len(calls) % every == 0 else \
+            (ok, status, iters)
+
+    qp.solve = failing
+    return calls
+
+
+def test_qp_fallback_solver_takes_over_when_the_first_fails(p2_ocp):
+    # forced failures of the primary QP solver (qrqp) on every 4th QP: the fallback (daqp)
+    # solves the same QP, so the loop is the one without failures, step for step; without a
+    # fallback the same steps fall back to the previous plan
+    x0 = [0.0, np.pi - 0.2, 0.0, 0.0]
+    opts = {"reference": "x_ref", "qp_solver": "qrqp", "first_step_iterations": 1}  # 1 QP/step
+    clean = closed_loop(cartpole(), MPC(p2_ocp, **opts), x0, 1.0, integrator="rk4")
+    mpc = MPC(p2_ocp, **opts)
+    calls = _inject_failures(mpc, 4)
+    log = closed_loop(cartpole(), mpc, x0, 1.0, integrator="rk4")
+    rescued = [s for s in log.statuses if "injected failure" in s and "solved by daqp" in s]
+    assert len(calls) == 20 and len(rescued) == 5 and log.failures == 0
+    np.testing.assert_allclose(log.u, clean.u, atol=1e-6)   # QP solvers' accuracy ~1e-8
+    bare = MPC(p2_ocp, **{**opts, "qp_fallback": None})
+    _inject_failures(bare, 4)
+    bare_log = closed_loop(cartpole(), bare, x0, 1.0, integrator="rk4")
+    assert bare_log.failures == len(rescued)                 # each one falls back
+    assert all("fallback: qp qrqp: injected failure" in s for s in bare_log.statuses
+               if "fallback" in s)
+
+
+def test_step_info_carries_what_a_loop_needs(p2_ocp):
+    mpc = MPC(p2_ocp, reference="x_ref")
+    x = np.array([0.1, np.pi - 0.1, 0.0, 0.2])
+    ref = np.array([0.2, np.pi, 0.0, 0.0])
+    u = mpc.step(x, 0.5, reference=ref)
+    info = mpc.last
+    # P2's stage cost of (x, u), computed here from its definition
+    e = x - ref
+    assert info.stage_cost == pytest.approx(e @ Q2 @ e + R2 * u[0] ** 2, rel=1e-12)
+    assert info.t == 0.5 and np.array_equal(info.reference, ref)
+    f = cartpole().discretize(DT2, "rk4")                 # the prediction's RK4 step
+    np.testing.assert_allclose(info.x_next, np.array(f(x, u, cartpole().p_nominal)).ravel(),
+                               atol=1e-12)
+    np.testing.assert_allclose(info.x_next, mpc.plan[0][1], atol=1e-8)   # = the plan
+    assert np.isnan(info.objective)                        # a QP has no NLP objective
+
+
+@pytest.mark.parametrize("transcription", [MultipleShooting("rk4", 2),
+                                           Collocation(3, "radau")])
+@pytest.mark.parametrize("kind", ["running", "stage"])
+def test_nlp_scheme_solves_the_ocps_own_nlp(transcription, kind):
+    # the same OCP from the same x0: OCPSolver and MPC(scheme="nlp") give the same plan and
+    # cost, with the OCP's scaling, for integrated and summed costs; both solve to IPOPT tol
+    # 1e-11 from different first guesses, so the plans agree to ~1e-9
+    ocp = OCP(cartpole(), N=20, T=1.0)
+    xr = ocp.parameter("x_ref", 4, [0.0, np.pi, 0.0, 0.0])
+    e = ocp.x - xr
+    L = ca.bilin(ca.DM(Q2), e, e) + R2 * ocp.u**2
+    ocp.running_cost(L) if kind == "running" else ocp.stage_cost(L)
+    ocp.terminal_cost(QF2 * ca.bilin(ca.DM(Q2), ocp.xf - xr, ocp.xf - xr))
+    ocp.scale(x=[1.0, 3.0, 2.0, 5.0], u=[10.0])
+    x0 = [0.0, np.pi - 0.2, 0.0, 0.0]
+    ocp.initial_state(x0)
+    ref = OCPSolver(ocp, transcription, tol=1e-11).solve()
+    mpc = MPC(ocp, scheme="nlp", transcription=transcription, reference="x_ref",
+              nlp_options={"ipopt": {"tol": 1e-11}})
+    mpc.step(x0)
+    X, U = mpc.plan
+    assert mpc.last.success
+    np.testing.assert_allclose(X, ref.x, atol=1e-8)
+    np.testing.assert_allclose(U, ref.u[:20], atol=1e-7)
+    assert mpc.last.objective == pytest.approx(ref.cost, rel=1e-10)
+
+
+def test_sqp_prediction_is_the_shooting_nlp_of_the_ocp():
+    # the Gauss-Newton stages come from the same extractor as MultipleShooting: converged
+    # SQP on the QPs reaches the multiple-shooting optimum of the OCP, integrated cost
+    # (RK4 with 2 substeps) included
+    ocp = OCP(cartpole(), N=20, T=1.0)
+    e = ocp.x - ca.DM([0.0, np.pi, 0.0, 0.0])
+    ocp.running_cost(ca.bilin(ca.DM(Q2), e, e) + R2 * ocp.u**2)
+    ef = ocp.xf - ca.DM([0.0, np.pi, 0.0, 0.0])
+    ocp.terminal_cost(QF2 * ca.bilin(ca.DM(Q2), ef, ef))
+    x0 = [0.0, np.pi - 0.2, 0.0, 0.0]
+    ocp.initial_state(x0)
+    tr = MultipleShooting("rk4", 2)
+    ref = OCPSolver(ocp, tr).solve()
+    mpc = MPC(ocp, scheme="sqp", transcription=tr, max_iter=50, tol=1e-10)
+    mpc.step(x0)
+    assert mpc.last.success
+    X, U = mpc.plan
+    np.testing.assert_allclose(X, ref.x, atol=1e-6)        # IPOPT tol 1e-8
+    np.testing.assert_allclose(U, ref.u[:20], atol=1e-5)
+    with pytest.raises(InvalidInputError, match="explicit multiple-shooting"):
+        MPC(ocp, scheme="rti", transcription=Collocation(3))
 
 
 def test_state_only_path_constraints_do_not_act_on_the_measured_state():
@@ -296,3 +405,25 @@ def test_vectorised_and_scalar_reference_callables_agree():
     np.testing.assert_allclose(a.step([0.1, 0.0], 0.3, reference=vectorised),
                                b.step([0.1, 0.0], 0.3, reference=scalar), atol=1e-12)
     assert calls == [1]                       # one call for the whole horizon
+
+
+@pytest.mark.parametrize("scheme,condensing", [("rti", True), ("rti", False), ("sqp", True)])
+def test_ocp_scale_reaches_the_qp_and_leaves_the_answer(scheme, condensing):
+    # the QP works in Δx / x_scale and Δu / u_scale: the same QP up to a change of variables,
+    # so the closed loop is the unscaled one (QP solvers' accuracy ~1e-8)
+    x0 = [0.0, np.pi - 0.2, 0.0, 0.0]
+    logs = []
+    for scale in (False, True):
+        ocp = _p2_ocp()
+        if scale:
+            ocp.scale(x=[2.0, 3.0, 5.0, 7.0], u=[20.0])
+        mpc = MPC(ocp, scheme=scheme, reference="x_ref", condensing=condensing,
+                  qp_solver="daqp" if condensing else "qrqp", tol=1e-9)
+        logs.append(closed_loop(cartpole(), mpc, x0, 1.0, integrator="rk4"))
+        eng = mpc.engine
+        idx = np.arange(eng.qp.n_du) if condensing else eng.qp.u_idx
+        span = eng.conic.args["ubx"][idx] - eng.conic.args["lbx"][idx]
+        # the box of Δu is 40 N wide; in units of u_scale = 20 N it is 2 wide
+        np.testing.assert_allclose(span, 2.0 if scale else 40.0, rtol=1e-12)
+    assert logs[0].failures == logs[1].failures == 0
+    np.testing.assert_allclose(logs[1].u, logs[0].u, atol=1e-6)

@@ -1,14 +1,16 @@
-"""The condensed Gauss-Newton QP of a multiple-shooting MPC problem (private to ``ocp.mpc``).
+"""The condensed Gauss-Newton QP of a multiple-shooting MPC problem (part of ``ocp.mpc``).
 
 Around a plan (X̄, Ū) the dynamics are linearised stage by stage,
 
     Δx_0 = x_meas - x̄_0,    Δx_{k+1} = A_k Δx_k + B_k Δu_k + (F(x̄_k, ū_k) - x̄_{k+1}),
 
 so that ΔX = G ΔU + c is affine in the control steps alone (condensing). The cost is
-expanded to second order in ΔU through this affine map: exact for quadratic costs and, for
-least-squares costs, the Gauss-Newton Hessian; constraint curvature is neglected. Constraints
+expanded to second order in ΔU through this affine map, with the running cost evaluated at
+the integrator's quadrature points linearised too (``Stages.L_gn``): the generalised
+Gauss-Newton Hessian, exact for quadratic costs on linear dynamics and positive semi-definite
+for convex costs; constraint curvature is neglected. Constraints
 are linearised. Soft rows get slacks s >= 0 with an exact L1 penalty. The result is one dense
-QP in z = (ΔU, s):
+QP in z = (ΔU / u_scale, s) (``OCP.scale(u=...)``):
 
     min 1/2 zᵀ H z + gᵀ z   s.t.  lba <= A z <= uba,  lbz <= z <= ubz.
 
@@ -19,11 +21,12 @@ building the QP costs one compiled call and no Python loop over the horizon.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ocp._mpc_stages import StageRows, Stages
+from ocp.mpc.stages import StageRows, Stages
 
 
 @dataclass
@@ -62,45 +65,18 @@ def build_condensed(st: Stages, soft_weight: float, regularization: float,
     Ub = ca.SX.sym("Ub", nu, N)
     Pm = ca.SX.sym("Pm", nP, N + 1)
     x0 = ca.SX.sym("x0", nxa)
-    dU = ca.SX.sym("dU", nu, N)
+    dUs = ca.SX.sym("dU", nu, N)               # the QP's variables: Δu / u_scale
+    u_sc = st.u_scale
+    dU = dUs * ca.DM(np.tile(u_sc.reshape(-1, 1), (1, N))) if np.any(u_sc != 1.0) else dUs
 
-    xs, us = ca.SX.sym("x", nxa), ca.SX.sym("u", nu)
-    ps = ca.SX.sym("P", nP)
-    fx = st.F(xs, us, ps)
-    lin = ca.Function("mpc_lin", [xs, us, ps], [fx, ca.jacobian(fx, xs), ca.jacobian(fx, us)])
-
-    dX = [x0 - Xb[:, 0]]
-    for k in range(N):
-        fk, ak, bk = lin(Xb[:, k], Ub[:, k], Pm[:, k])
-        dX.append(ak @ dX[k] + bk @ dU[:, k] + fk - Xb[:, k + 1])
-    X = [Xb[:, k] + dX[k] for k in range(N + 1)]
-    U = [Ub[:, k] + dU[:, k] for k in range(N)]
-
+    X, U, dX = _condensed_states(st, Xb, Ub, Pm, x0, dU)
     cost = st.M(X[N], Pm[:, N])
     for k in range(N):
-        cost += st.L(X[k], U[k], Pm[:, k])
+        cost += st.L_gn(Xb[:, k], Ub[:, k], X[k], U[k], Pm[:, k])
+    hard_e, hard_lb, hard_ub, hard_stage, soft_e, soft_lb, soft_ub, soft_stage = \
+        _split_rows(st, X, U, Pm)
 
-    hard_e, hard_lb, hard_ub, soft_e, soft_lb, soft_ub = [], [], [], [], [], []
-    hard_stage, soft_stage = [], []
-    for k in range(N + 1):
-        rows = st.first if k == 0 else (st.mid if k < N else st.last)
-        if not rows.n:
-            continue
-        args = [X[k], U[k], Pm[:, k]] if k < N else [X[k], Pm[:, k]]
-        e = _stage_rows(rows, args)
-        for i in range(rows.n):
-            if rows.soft[i]:
-                soft_e.append(e[i])
-                soft_lb.append(rows.lb[i])
-                soft_ub.append(rows.ub[i])
-                soft_stage.append(k)
-            else:
-                hard_e.append(e[i])
-                hard_lb.append(rows.lb[i])
-                hard_ub.append(rows.ub[i])
-                hard_stage.append(k)
-
-    du = ca.vec(dU)
+    du = ca.vec(dUs)
     n_du = nu * N
     ns = len(soft_e)
     zero = ca.SX.zeros(n_du)
@@ -138,8 +114,9 @@ def build_condensed(st: Stages, soft_weight: float, regularization: float,
     gz = ca.vertcat(g, soft_weight * ca.SX.ones(ns))
     u_lb = ca.repmat(ca.DM(st.ua_lb), N, 1)
     u_ub = ca.repmat(ca.DM(st.ua_ub), N, 1)
-    lbz = ca.vertcat(u_lb - ca.vec(Ub), ca.SX.zeros(ns))
-    ubz = ca.vertcat(u_ub - ca.vec(Ub), ca.SX.inf(ns))
+    scale = ca.DM(np.tile(u_sc, N))
+    lbz = ca.vertcat((u_lb - ca.vec(Ub)) / scale, ca.SX.zeros(ns))
+    ubz = ca.vertcat((u_ub - ca.vec(Ub)) / scale, ca.SX.inf(ns))
     dx_all = ca.vertcat(*dX)
     G = at_zero(ca.jacobian(dx_all, du))
     c = at_zero(dx_all)
@@ -161,6 +138,48 @@ def build_condensed(st: Stages, soft_weight: float, regularization: float,
     row_stage = np.array(hard_stage + soft_stage + soft_stage, dtype=int)
     var_stage = np.array([k for k in range(N) for _ in range(nu)] + soft_stage, dtype=int)
     return CondensedQP(prep, sens, n_du + ns, n_du, ns, m, row_stage, var_stage)
+
+
+def _condensed_states(st: Stages, Xb: ca.SX, Ub: ca.SX, Pm: ca.SX, x0: ca.SX,
+                      dU: ca.SX) -> tuple[list[ca.SX], list[ca.SX], list[ca.SX]]:
+    """X_k = X̄_k + ΔX_k and U_k = Ū_k + ΔU_k with ΔX affine in ΔU (linearised dynamics)."""
+    N, nxa, nu, nP = st.N, st.nxa, st.nu, st.nP
+    xs, us = ca.SX.sym("x", nxa), ca.SX.sym("u", nu)
+    ps = ca.SX.sym("P", nP)
+    fx = st.F(xs, us, ps)
+    lin = ca.Function("mpc_lin", [xs, us, ps], [fx, ca.jacobian(fx, xs), ca.jacobian(fx, us)])
+    dX = [x0 - Xb[:, 0]]
+    for k in range(N):
+        fk, ak, bk = lin(Xb[:, k], Ub[:, k], Pm[:, k])
+        dX.append(ak @ dX[k] + bk @ dU[:, k] + fk - Xb[:, k + 1])
+    return ([Xb[:, k] + dX[k] for k in range(N + 1)], [Ub[:, k] + dU[:, k] for k in range(N)],
+            dX)
+
+
+def _split_rows(st: Stages, X: list[ca.SX], U: list[ca.SX], Pm: ca.SX) -> tuple[Any, ...]:
+    """The constraint rows of all stages, split into hard and soft ones (with their bounds
+    and stages): (hard_e, hard_lb, hard_ub, hard_stage, soft_e, soft_lb, soft_ub,
+    soft_stage)."""
+    hard_e, hard_lb, hard_ub, soft_e, soft_lb, soft_ub = [], [], [], [], [], []
+    hard_stage, soft_stage = [], []
+    for k in range(st.N + 1):
+        rows = st.first if k == 0 else (st.mid if k < st.N else st.last)
+        if not rows.n:
+            continue
+        args = [X[k], U[k], Pm[:, k]] if k < st.N else [X[k], Pm[:, k]]
+        e = _stage_rows(rows, args)
+        for i in range(rows.n):
+            if rows.soft[i]:
+                soft_e.append(e[i])
+                soft_lb.append(rows.lb[i])
+                soft_ub.append(rows.ub[i])
+                soft_stage.append(k)
+            else:
+                hard_e.append(e[i])
+                hard_lb.append(rows.lb[i])
+                hard_ub.append(rows.ub[i])
+                hard_stage.append(k)
+    return hard_e, hard_lb, hard_ub, hard_stage, soft_e, soft_lb, soft_ub, soft_stage
 
 
 def _finite_part(e: ca.SX) -> ca.SX:

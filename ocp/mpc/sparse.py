@@ -1,27 +1,28 @@
 """The uncondensed (sparse, stage-structured) Gauss-Newton QP of a multiple-shooting MPC
-problem (private to ``ocp.mpc``).
+problem (part of ``ocp.mpc``).
 
 Variables in stage order w = (Δx_0, Δu_0, s_0, Δx_1, Δu_1, s_1, ..., Δx_N, s_N), constraints in
 stage order (gap_0, rows_0, gap_1, rows_1, ..., rows_N) with the gap-closing rows
 
     Δx_{k+1} - A_k Δx_k - B_k Δu_k = F(x̄_k, ū_k) - x̄_{k+1},
 
-and Δx_0 fixed to x_meas - x̄_0 through its simple bounds. The Hessian is the exact cost
-Hessian (block diagonal per stage), the constraint matrix block banded: the QP data cost O(N)
-to build, and a sparse solver exploits the structure (OSQP or qrqp here; CasADi's HPIPM
-interface, tried on this layout, returned points violating the gap rows, so it is not
-offered). This is the form to use when the state is large (condensing costs O(N²) in
-building and a dense QP of N·nu variables).
+and Δx_0 fixed to x_meas - x̄_0 through its simple bounds. The Hessian is the generalised
+Gauss-Newton Hessian of the cost (``Stages.L_gn``; block diagonal per stage), the constraint
+matrix block banded: the QP data cost O(N) to build, and a sparse solver exploits the
+structure (CasADi's OSQP or qrqp here; HPIPM is not offered, see ``solvers.qp.QP_BACKENDS``).
+This is the form to use when the state is large (condensing costs O(N²) in building and a
+dense QP of N·nu variables).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ocp._mpc_stages import Stages
+from ocp.mpc.stages import StageRows, Stages
 
 
 @dataclass
@@ -62,29 +63,32 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
     x_idx, u_idx = [], []
     var_stage: list[int] = []
     off = 0
-    dX = [ca.SX.sym(f"dx{k}", nxa) for k in range(N + 1)]
-    dU = [ca.SX.sym(f"du{k}", nu) for k in range(N)]
+    # the QP's variables are Δx / x_scale and Δu / u_scale (OCP.scale)
+    dXs = [ca.SX.sym(f"dx{k}", nxa) for k in range(N + 1)]
+    dUs = [ca.SX.sym(f"du{k}", nu) for k in range(N)]
+    x_sc, u_sc = ca.DM(st.xa_scale), ca.DM(st.u_scale)
+    dX = [x_sc * d for d in dXs]
+    dU = [u_sc * d for d in dUs]
     for k in range(N + 1):
         rows = st.first if k == 0 else (st.mid if k < N else st.last)
         soft = np.flatnonzero(rows.soft)
-        hard = np.flatnonzero(~rows.soft)
         sk = ca.SX.sym(f"s{k}", soft.size)
         # variables of stage k
-        w.append(dX[k])
+        w.append(dXs[k])
         x_idx.append(np.arange(off, off + nxa))
         off += nxa
         if k == 0:
-            lbw.append(x0 - Xb[:, 0])
-            ubw.append(x0 - Xb[:, 0])
+            lbw.append((x0 - Xb[:, 0]) / x_sc)
+            ubw.append((x0 - Xb[:, 0]) / x_sc)
         else:
             lbw.append(ca.DM(np.full(nxa, -np.inf)))
             ubw.append(ca.DM(np.full(nxa, np.inf)))
         if k < N:
-            w.append(dU[k])
+            w.append(dUs[k])
             u_idx.append(np.arange(off, off + nu))
             off += nu
-            lbw.append(ca.DM(st.ua_lb) - Ub[:, k])
-            ubw.append(ca.DM(st.ua_ub) - Ub[:, k])
+            lbw.append((ca.DM(st.ua_lb) - Ub[:, k]) / u_sc)
+            ubw.append((ca.DM(st.ua_ub) - Ub[:, k]) / u_sc)
         w.append(sk)
         off += soft.size
         var_stage += [k] * (off - len(var_stage))
@@ -93,7 +97,7 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
         # cost of stage k, second order in (dx, du)
         xk = Xb[:, k] + dX[k]
         if k < N:
-            cost += st.L(xk, Ub[:, k] + dU[k], Pm[:, k])
+            cost += st.L_gn(Xb[:, k], Ub[:, k], xk, Ub[:, k] + dU[k], Pm[:, k])
         else:
             cost += st.M(xk, Pm[:, k])
         cost += soft_weight * ca.sum1(sk) + 0.5 * soft_quadratic * ca.sumsqr(sk)
@@ -106,27 +110,9 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
             row_stage += [k] * nxa
         if rows.n:
             args = [xk, Ub[:, k] + dU[k], Pm[:, k]] if k < N else [xk, Pm[:, k]]
-            e = rows.fn(*args)
-            v = ca.vertcat(dX[k], dU[k]) if k < N else dX[k]
-            zero = ca.SX.zeros(v.numel())
-            e0 = ca.substitute([e], [v], [zero])[0]
-            jac = ca.substitute([ca.jacobian(e, v)], [v], [zero])[0]
-            lin_e = jac @ v                      # rows: lb - e0 <= J v <= ub - e0
-            if hard.size:
-                hl = hard.tolist()
-                g.append(lin_e[hl])
-                lba.append(ca.DM(rows.lb[hard]) - e0[hl])
-                uba.append(ca.DM(rows.ub[hard]) - e0[hl])
-            if soft.size:
-                sl = soft.tolist()
-                es = lin_e[sl]
-                g.append(es + sk)
-                lba.append(ca.DM(rows.lb[soft]) - e0[sl])
-                uba.append(ca.DM(np.full(soft.size, np.inf)))
-                g.append(es - sk)
-                lba.append(ca.DM(np.full(soft.size, -np.inf)))
-                uba.append(ca.DM(rows.ub[soft]) - e0[sl])
-            row_stage += [k] * (hard.size + 2 * soft.size)
+            v = ca.vertcat(dXs[k], dUs[k]) if k < N else dXs[k]
+            n_rows = _linear_rows(rows, rows.fn(*args), v, sk, g, lba, uba)
+            row_stage += [k] * n_rows
 
     wv = ca.vertcat(*w)
     gv = ca.vertcat(*g)
@@ -148,3 +134,30 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
                     np.concatenate(x_idx), np.concatenate(u_idx) if u_idx else
                     np.zeros(0, dtype=int), np.array(var_stage, dtype=int),
                     np.array(row_stage, dtype=int))
+
+
+def _linear_rows(rows: StageRows, e: ca.SX, v: ca.SX, sk: ca.SX, g: list[Any],
+                 lba: list[Any], uba: list[Any]) -> int:
+    """Append the rows ``e`` of one stage, linearised in the stage's steps ``v``
+    (lb - e0 <= J v <= ub - e0; soft rows with their slacks ``sk``); returns their count."""
+    soft = np.flatnonzero(rows.soft)
+    hard = np.flatnonzero(~rows.soft)
+    zero = ca.SX.zeros(v.numel())
+    e0 = ca.substitute([e], [v], [zero])[0]
+    jac = ca.substitute([ca.jacobian(e, v)], [v], [zero])[0]
+    lin_e = jac @ v
+    if hard.size:
+        hl = hard.tolist()
+        g.append(lin_e[hl])
+        lba.append(ca.DM(rows.lb[hard]) - e0[hl])
+        uba.append(ca.DM(rows.ub[hard]) - e0[hl])
+    if soft.size:
+        sl = soft.tolist()
+        es = lin_e[sl]
+        g.append(es + sk)
+        lba.append(ca.DM(rows.lb[soft]) - e0[sl])
+        uba.append(ca.DM(np.full(soft.size, np.inf)))
+        g.append(es - sk)
+        lba.append(ca.DM(np.full(soft.size, -np.inf)))
+        uba.append(ca.DM(rows.ub[soft]) - e0[sl])
+    return int(hard.size + 2 * soft.size)

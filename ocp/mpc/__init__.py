@@ -1,0 +1,18 @@
+"""Model predictive control on an ``OCP``: the controller, its engines, the closed loop.
+
+    controller        ``MPC`` (construction, step / prepare / feedback, plan, prediction),
+                      ``StepInfo``
+    inputs            the reference along the horizon and the stage parameters of a step
+    stages            the stage Functions the QP builders need, from the OCP and its
+                      transcription (through ``ocp.transcription.stages``)
+    engine_gn         the Gauss-Newton engines' core: RTI / SQP, QP fallback, dual shift
+    engine_condensed  the condensed QP engine (``condensed``: the QP in the controls, dense)
+    engine_sparse     the sparse QP engine (``sparse``: the stage-structured QP)
+    engine_nlp        the transcription's own NLP as an engine (any transcription)
+    closed_loop       ``closed_loop`` against a plant, ``ClosedLoopLog``
+"""
+
+from ocp.mpc.closed_loop import ClosedLoopLog, closed_loop
+from ocp.mpc.controller import MPC, StepInfo
+
+__all__ = ["MPC", "StepInfo", "ClosedLoopLog", "closed_loop"]
