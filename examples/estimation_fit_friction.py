@@ -62,7 +62,7 @@ def main(outdir: Path, seconds: float = 10.0, rate: float = 20.0, seed: int = 0)
     print(f"{fit.iterations} Gauss-Newton iterations, residual variance factor {fit.sigma2:.3f}")
     inside = {n: bool(lo <= TRUTH[n] <= hi) for n, (lo, hi) in zip(fit.names, fit.interval)}
     figures = plot_fit(t, y, x_true, fit, Path(outdir))
-    return {"t": t, "u": u, "y": y, "x_true": x_true, "truth": dict(TRUTH), "noise": NOISE,
+    return {"t": t, "u": u, "y": y, "x_true": x_true, "truth": dict(TRUTH),
             "fit": fit, "model": model, "figures": figures,
             "m estimate [kg]": float(fit.values[0]), "m std [kg]": float(fit.std[0]),
             "c estimate [N s/m]": float(fit.values[1]), "c std [N s/m]": float(fit.std[1]),

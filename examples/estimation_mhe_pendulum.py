@@ -52,14 +52,14 @@ def main(outdir: Path, steps: int = 200, horizon: int = 10, seed: int = 2) -> di
               w_ub=0.05)
     flow = model.discretize(DT, "rk4", 10)
     rng = np.random.default_rng(seed)
-    x, log = np.array([1.0, 0.0]), {key: [] for key in ("x", "u", "y", "w", "ekf", "mhe",
+    x, log = np.array([1.0, 0.0]), {key: [] for key in ("x", "u", "y", "w", "x_ekf", "x_mhe",
                                                         "P_ekf", "P_mhe")}
     for k in range(steps):
         u = np.array([0.5 * np.sin(0.5 * k * DT)])
         y = meas.sample(x, u, rng=rng)
         for name, estimator in (("ekf", ekf), ("mhe", mhe)):
             xe, P = estimator.update(y, u, k * DT)
-            log[name].append(xe)
+            log["x_" + name].append(xe)
             log["P_" + name].append(np.diag(P))
         w = rng.normal(0, PROCESS_NOISE)
         log["x"].append(x)
@@ -69,9 +69,9 @@ def main(outdir: Path, steps: int = 200, horizon: int = 10, seed: int = 2) -> di
         x = np.array(flow(x, u, ca.DM()).full()).reshape(-1) + w
     arrays = {key: np.array(value) for key, value in log.items()}
     settled = slice(int(round(1.0 / DT)), None)          # after 1 s
-    rms = {name: np.sqrt(np.mean((arrays[name] - arrays["x"])[settled] ** 2, axis=0))
+    rms = {name: np.sqrt(np.mean((arrays["x_" + name] - arrays["x"])[settled] ** 2, axis=0))
            for name in ("ekf", "mhe")}
-    top = {name: float(np.max(np.abs(arrays[name][:, 1]))) for name in ("ekf", "mhe")}
+    top = {name: float(np.max(np.abs(arrays["x_" + name][:, 1]))) for name in ("ekf", "mhe")}
     print(f"RMS error after 1 s (theta rad, omega rad/s): EKF {rms['ekf']}, MHE {rms['mhe']}")
     print(f"largest |omega| estimate: EKF {top['ekf']:.3f}, MHE {top['mhe']:.3f} "
           f"(bound {OMEGA_MAX:g} rad/s)")
@@ -108,8 +108,8 @@ def plot_estimates(t, log, outdir: Path) -> list[Path]:
         ax, ax_e = axes[i]
         ax.plot(t, log["x"][:, i], "k-", lw=2.5, alpha=0.4, label="true")
         for est, colour, style in styles:
-            ax.plot(t, log[est][:, i], style, color=colour, lw=1.3, label=f"{est.upper()}")
-            error, sd = log[est][:, i] - log["x"][:, i], np.sqrt(log["P_" + est][:, i])
+            ax.plot(t, log["x_" + est][:, i], style, color=colour, lw=1.3, label=f"{est.upper()}")
+            error, sd = log["x_" + est][:, i] - log["x"][:, i], np.sqrt(log["P_" + est][:, i])
             ax_e.plot(t, error, style, color=colour, lw=1.0, label=f"{est.upper()} x̂ - x")
             ax_e.fill_between(t, -2 * sd, 2 * sd, color=colour, alpha=0.15,
                               label=f"{est.upper()} ±2σ")

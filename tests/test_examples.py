@@ -15,7 +15,8 @@ simulations), never from the verdicts the example computes for itself.
   window) and rolling constraints recomputed here with plain numpy on the simulated motion;
 * wheeled robots, flip, trim, IK, timing, WBID, batch: closed forms (circle radius, steady
   turn), attitude from the quaternion, trim derivatives, finite-difference modes, forward
-  kinematics of the IK answers, RNEA torques, contact forces re-evaluated.
+  kinematics of the IK answers, RNEA torques, contact forces re-evaluated;
+* estimation (fit, EKF/MHE, multi-stage and offset-free MPC): tests/test_examples_estimation.py.
 """
 
 from __future__ import annotations

@@ -62,5 +62,11 @@ SECTIONS: dict[str, Section] = {
                      (("batch_cartpole_grid", {"m2": (0.2, 0.3),
                                                "u_max": (0.0, 15.0, 20.0)}),
                       ("batch_quadrotor_mc", {"runs": 8}))),
+    "estimation": Section("Estimation: parameter fit with intervals, EKF and MHE, robust "
+                          "multi-stage MPC, offset-free MPC",
+                          (("estimation_fit_friction", {"seconds": 8.0}),
+                           ("estimation_mhe_pendulum", {"steps": 100}),
+                           ("estimation_multistage_cart", {"steps": 40}),
+                           ("estimation_offset_free_quadrotor", {"seconds": 6.0}))),
 }
 """Section name -> ``Section``, run in this order."""
