@@ -1,9 +1,10 @@
 """EKF and moving-horizon estimation of a pendulum from a noisy horizontal-position sensor.
 
-Problem: the pendulum θ̈ = -(g/l) sin θ - c θ̇ + u (g/l = 9.81 s⁻², c = 0.2 s⁻¹, torque
-input u = 0.5 sin(0.25 t)) is measured through y = sin θ + v (σ = 0.02) at 20 Hz and
-perturbed by process noise (σ = 1e-3 rad, 1e-2 rad/s per sample); it starts at θ = 1 rad at
-rest, and both estimators start from a wrong guess (θ = 0.3 rad). The MHE (10 periods,
+Problem: the pendulum θ̈ = -(g/l) sin θ - c θ̇ + u (g/l = 9.81 s⁻², c = 0.2 s⁻¹, input
+u = 0.5 sin(0.5 t) rad/s², a torque per inertia) is measured through y = sin θ + v
+(σ = 0.02) at 20 Hz and perturbed by process noise (σ = 1e-3 rad, 1e-2 rad/s per sample);
+it starts at θ = 1 rad at rest, and both estimators start from a wrong guess (θ = 0.3 rad).
+The MHE (10 periods,
 IPOPT) also knows that |θ̇| <= 4 rad/s and bounds the process disturbances to ±0.05; in
 this run those bounds stay inactive, so both reach the same accuracy (the MHE's bounds matter
 where the data would push the estimate out of them: tests/test_estimation_mhe.py). Known

@@ -5,9 +5,11 @@ wall at 1 m (state bound pos <= 1 m); the MPC runs at 10 Hz with a 2 s horizon
 (20 intervals). Its mass is 0.8, 1.0 or 1.25 kg, and the true one is 1.25 kg (the hardest to
 stop: its braking deceleration is only 0.8 m/s²). The nominal MPC (1 kg) brakes too late
 and crosses the wall; the multi-stage MPC, one branch per mass over a robust horizon of one
-stage, stops at it. Known numbers (physics of the double integrator): a cart at pos p moving
-at v > 0 cannot stop before p + m v² / (2 u_max); the multi-stage plan keeps that point
-behind the wall.
+stage, stops at it. Known numbers (physics of the double integrator): a cart at p moving at
+v > 0 cannot stop before p + m v² / (2 u_max), 0.8 m/s² of braking for 1.25 kg; the nominal
+MPC plans with 1 m/s² and so starts braking too late. The bound is imposed at the 10 Hz
+samples (the transcription's nodes): between two samples the cart may pass it slightly
+(here by less than 1 mm), which tests/test_examples_estimation.py computes exactly.
 
 Run: python examples/estimation_multistage_cart.py [OUTDIR]
      -> OUTDIR/estimation_multistage_cart.png (default examples/out/)
