@@ -4,13 +4,12 @@ Problem: the pendulum θ̈ = -(g/l) sin θ - c θ̇ + u (g/l = 9.81 s⁻², c = 
 u = 0.5 sin(0.5 t) rad/s², a torque per inertia) is measured through y = sin θ + v
 (σ = 0.02) at 20 Hz and perturbed by process noise (σ = 1e-3 rad, 1e-2 rad/s per sample);
 it starts at θ = 1 rad at rest, and both estimators start from a wrong guess (θ = 0.3 rad).
-The MHE (10 periods,
-IPOPT) also knows that |θ̇| <= 4 rad/s and bounds the process disturbances to ±0.05; in
-this run those bounds stay inactive, so both reach the same accuracy (the MHE's bounds matter
-where the data would push the estimate out of them: tests/test_estimation_mhe.py). Known
-numbers (from the simulation itself): the true states; expected: both estimators converge
-within 1 s to an RMS θ error near the measurement noise (below 0.02 rad) and the MHE's
-estimates keep the bound.
+The MHE (10 periods, IPOPT) also knows that |θ̇| <= 4 rad/s and bounds the process
+disturbances to ±0.05; in this run those bounds stay inactive, so both reach the same
+accuracy (the MHE's bounds matter where the data would push the estimate out of them:
+tests/test_estimation_mhe.py). Known numbers (from the simulation itself): the true states;
+expected: both estimators converge within 1 s to an RMS θ error near the measurement noise
+(below 0.02 rad) and the MHE's estimates keep the bound.
 
 Run: python examples/estimation_mhe_pendulum.py [OUTDIR]
      -> OUTDIR/estimation_mhe_pendulum.png (default examples/out/)
