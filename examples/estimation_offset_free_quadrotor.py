@@ -1,12 +1,16 @@
 """Offset-free MPC of a hovering quadrotor whose controller believes it 10 % heavier.
 
-The Iris quadrotor with collective thrust and body-rate inputs (``models.quadrotor``,
-``inputs="thrust_rates"``), 10 states. The plain MPC (state feedback, no disturbance model)
-settles ~4 cm above the set point; the MPC on the input-disturbance model, fed by an EKF that
-estimates the state and the thrust offset from noisy measurements of every state, settles on
-it. The figure shows the altitude, its estimate with the ±2σ band, and the thrust offset.
+Problem: the Iris quadrotor (1.5 kg) with collective thrust and body-rate inputs
+(``models.quadrotor``, ``inputs="thrust_rates"``, 10 states) hovers from (0, 0, 0.8) m to the
+set point (0.5, -0.3, 1.0) m under an MPC at 20 Hz whose model is 10 % heavier. The plain MPC
+(state feedback, no disturbance model) settles ~4 cm above the set point; the MPC on the
+input-disturbance model (thrust T + d), fed by an EKF that estimates the state and d from
+noisy measurements of every state (1 mm, 1 mm/s, 1e-3), settles on it. Known number
+(physics of hover): the true thrust holds m g, the controller's model needs T + d = 1.1 m g,
+so the estimate must approach d = 0.1 m g = 1.4715 N. The figure shows the altitude, its
+estimate with the ±2σ band, the horizontal position and the thrust offset with its band.
 
-Run: .venv/bin/python examples/estimation_offset_free_quadrotor.py [OUTDIR]
+Run: python examples/estimation_offset_free_quadrotor.py [OUTDIR]
      -> OUTDIR/estimation_offset_free_quadrotor.png (default examples/out/)
 """
 
