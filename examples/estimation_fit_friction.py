@@ -50,10 +50,10 @@ def main(outdir: Path, seconds: float = 10.0, rate: float = 20.0, seed: int = 0)
     t = dt * np.arange(int(round(seconds * rate)) + 1)
     u = force(t)
     step = plant.discretize(dt, "rk4", 10)
-    x_true = [np.array([0.1, 0.0])]
+    states = [np.array([0.1, 0.0])]
     for uk in u:
-        x_true.append(np.array(step(x_true[-1], uk, plant.p_nominal).full()).reshape(-1))
-    x_true = np.array(x_true)
+        states.append(np.array(step(states[-1], uk, plant.p_nominal).full()).reshape(-1))
+    x_true = np.array(states)
     y = x_true[:, :1] + NOISE * np.random.default_rng(seed).standard_normal((t.size, 1))
     fit = fit_parameters(model, t, y, u, free=["m", "c"],
                          measurement=Measurement(model, ["pos"], R=NOISE ** 2))

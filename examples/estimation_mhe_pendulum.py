@@ -52,8 +52,9 @@ def main(outdir: Path, steps: int = 200, horizon: int = 10, seed: int = 2) -> di
               w_ub=0.05)
     flow = model.discretize(DT, "rk4", 10)
     rng = np.random.default_rng(seed)
-    x, log = np.array([1.0, 0.0]), {key: [] for key in ("x", "u", "y", "w", "x_ekf", "x_mhe",
-                                                        "P_ekf", "P_mhe")}
+    x = np.array([1.0, 0.0])
+    log: dict[str, list[np.ndarray]] = {key: [] for key in ("x", "u", "y", "w", "x_ekf",
+                                                            "x_mhe", "P_ekf", "P_mhe")}
     for k in range(steps):
         u = np.array([0.5 * np.sin(0.5 * k * DT)])
         y = meas.sample(x, u, rng=rng)
@@ -76,7 +77,9 @@ def main(outdir: Path, steps: int = 200, horizon: int = 10, seed: int = 2) -> di
     print(f"largest |omega| estimate: EKF {top['ekf']:.3f}, MHE {top['mhe']:.3f} "
           f"(bound {OMEGA_MAX:g} rad/s)")
     res = mhe.last_result
-    print(f"last MHE solve: {res.status}, {res.iterations} iterations, {res.solve_time:.4f} s")
+    if res is not None:
+        print(f"last MHE solve: {res.status}, {res.iterations} iterations, "
+              f"{res.solve_time:.4f} s")
     t = DT * np.arange(steps)
     figures = plot_estimates(t, arrays, Path(outdir))
     return {"t": t, **arrays, "model": model, "measurement": meas, "mhe": mhe, "ekf": ekf,

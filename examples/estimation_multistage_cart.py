@@ -50,7 +50,7 @@ def problem(model: Model) -> OCP:
     return ocp
 
 
-def run(plant: Model, controller, steps: int) -> tuple[np.ndarray, np.ndarray]:
+def run(plant: Model, controller: MPC | MultiStageMPC, steps: int) -> tuple[np.ndarray, np.ndarray]:
     """The plant (RK4 over each period) under ``controller``: states (steps+1, 2), forces
     (steps, 1)."""
     step = plant.discretize(DT, "rk4")
@@ -66,8 +66,9 @@ def main(outdir: Path, steps: int = 60) -> dict:
     """Both controllers on the 1.25 kg cart for ``steps`` periods of 0.1 s."""
     model = cart()
     plant = model.with_parameters({"m": TRUE_MASS})
-    controllers = {"nominal MPC": MPC(problem(model), scheme="nlp"),
-                   "multi-stage MPC": MultiStageMPC(problem(model), {"m": list(MASSES)})}
+    controllers: dict[str, MPC | MultiStageMPC] = {
+        "nominal MPC": MPC(problem(model), scheme="nlp"),
+        "multi-stage MPC": MultiStageMPC(problem(model), {"m": list(MASSES)})}
     runs = {name: run(plant, ctrl, steps) for name, ctrl in controllers.items()}
     tops = {name: float(np.max(x[:, 0])) for name, (x, _) in runs.items()}
     for name, (x, _) in runs.items():
