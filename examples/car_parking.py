@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from models import wheeled as wh
-from ocp import OCP, FreeTime, MultipleShooting, PathConstraint, solve
+from ocp import OCP, FreeTime, MultipleShooting, solve
 from ocp.footprint import Footprint
 
 CAR = Footprint(rear=0.10, front=0.45, width=0.30)
@@ -38,10 +38,11 @@ def parking(N: int = 60) -> OCP:
               name="car parking")
     ocp.set_bounds("v", -0.5, 0.5)
     X, Y, th = ocp.x[0], ocp.x[1], ocp.x[2]
-    ocp.path_constraint(CAR.clearances(X, Y, th, PARKED, CAR.radius), lb=MARGIN, ub=np.inf,
-                        name="clearance")
+    # the plan keeps MARGIN of clearance; validation checks the true bound 0
+    ocp.path_constraint(CAR.clearances(X, Y, th, PARKED, CAR.radius), lb=0.0, ub=np.inf,
+                        name="clearance", margin=MARGIN)
     ocp.path_constraint(ca.vertcat(*[py - CAR.radius for _, py in CAR.discs(X, Y, th)]),
-                        lb=MARGIN, ub=np.inf, name="curb")
+                        lb=0.0, ub=np.inf, name="curb", margin=MARGIN)
     ocp.terminal_cost(ocp.T)
     ocp.running_cost(0.1 * ocp.u[0] ** 2 + 0.1 * ocp.u[1] ** 2)
     ocp.initial_state([0.9, 0.65, 0.0, 0.0])
@@ -50,17 +51,9 @@ def parking(N: int = 60) -> OCP:
     return ocp
 
 
-def true_geometry(traj, margin: float = MARGIN):
-    """The trajectory with its collision constraints at the true bound (the plan's ``lb``
-    lowered by ``margin``), for validation."""
-    cons = [PathConstraint(c.name, c.fn, c.lb - margin, c.ub)
-            if c.name.startswith(("clearance", "curb")) else c for c in traj.constraints]
-    return traj.replace(constraints=cons)
-
-
 def main(outdir: Path, compare: bool = True, N: int = 60) -> dict:
     """Solve, validate against the true geometry, plot; with ``compare`` also FATROP."""
-    traj = true_geometry(solve(parking(N), MultipleShooting("rk4", 1)))
+    traj = solve(parking(N), MultipleShooting("rk4", 1))
     report = traj.validate()
     print(f"car parking: T = {traj.duration:.4f} s, {traj.stats['iterations']} iterations\n"
           f"{report.summary()}")
@@ -76,7 +69,7 @@ def main(outdir: Path, compare: bool = True, N: int = 60) -> dict:
     if compare:
         other = solve(parking(N), MultipleShooting("rk4", 1), "fatrop")
         result["FATROP objective"] = other.cost
-        result["checks"]["FATROP validated"] = true_geometry(other).validate().ok
+        result["checks"]["FATROP validated"] = other.validate().ok
     return result
 
 

@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from models import wheeled as wh
-from ocp import OCP, FreeTime, MultipleShooting, PathConstraint, solve
+from ocp import OCP, FreeTime, MultipleShooting, solve
 from ocp.footprint import Footprint
 
 TRUCK = Footprint(rear=0.5, front=1.5, width=1.0)
@@ -49,7 +49,7 @@ def docking(N: int = 80) -> OCP:
                                                     WALL_RADIUS),
                                    TRAILER.clearances(*trailer_pose(ocp.x, L1), WALLS,
                                                       WALL_RADIUS)),
-                        lb=MARGIN, ub=np.inf, name="clearance")
+                        lb=0.0, ub=np.inf, name="clearance", margin=MARGIN)
     ocp.terminal_cost(ocp.T)
     ocp.running_cost(0.1 * ocp.u[0] ** 2 + ocp.u[1] ** 2)
     ocp.initial_state([4.0, 3.0, 0.0, 0.0])
@@ -58,17 +58,9 @@ def docking(N: int = 80) -> OCP:
     return ocp
 
 
-def true_geometry(traj):
-    """The trajectory with its clearance constraint at the true bound 0 (the plan's MARGIN
-    removed), for validation."""
-    return traj.replace(constraints=[
-        PathConstraint(c.name, c.fn, c.lb - MARGIN, c.ub) if c.name.startswith("clearance")
-        else c for c in traj.constraints])
-
-
 def main(outdir: Path, compare: bool = True, N: int = 80) -> dict:
     """Solve with FATROP, validate against the true clearance, plot; ``compare``: IPOPT."""
-    traj = true_geometry(solve(docking(N), MultipleShooting("rk4", 1), "fatrop"))
+    traj = solve(docking(N), MultipleShooting("rk4", 1), "fatrop")
     report = traj.validate()
     print(f"truck-trailer docking: T = {traj.duration:.4f} s, {traj.stats['iterations']} "
           f"iterations\n{report.summary()}")
@@ -84,7 +76,7 @@ def main(outdir: Path, compare: bool = True, N: int = 80) -> dict:
     if compare:
         other = solve(docking(N), MultipleShooting("rk4", 1), "ipopt")
         result["IPOPT objective"] = other.cost
-        result["checks"]["IPOPT validated"] = true_geometry(other).validate().ok
+        result["checks"]["IPOPT validated"] = other.validate().ok
     return result
 
 

@@ -7,14 +7,19 @@ guess of the next round (states, controls, and T for a free final time). Rounds 
 the trajectory validates, when the solver fails, or when the budget (``max_rounds``, ``max_N``)
 is spent. Validation proves that the trajectory is consistent (the controls, simulated,
 give the states; bounds hold between the nodes), not that the grid resolves the optimum: a
-piecewise-constant control on a coarse grid validates and still misses the optimal cost. So
-once the trajectory validates, one more solve on the grid twice as fine (warm-started) measures
-how much the cost still changes (``cost_change``, relative); the validated trajectory is
-returned and the check's cost reported. The ``RefinementReport`` lists each round, the cost
-change, and, when something still fails, says so and what it would take (``summary()``,
-``advice``). ``ok``: validated and the cost resolved to ``cost_rtol`` (default 1e-3).
+piecewise-constant control on a coarse grid validates and still misses the optimal cost of
+the continuous problem. So once the trajectory validates, one more solve on the grid twice as
+fine (warm-started) measures how much the cost still changes (``cost_change``, relative). By
+default (``refine_for_cost=False``) the validated trajectory on the grid asked for is returned
+with that measurement: a problem stated on its grid (a peer's example, benchmarks/PROBLEMS.md's
+P1) keeps its discrete optimum, and the report says when the continuous optimum is not yet
+resolved. With ``refine_for_cost=True`` (``solve(..., refine={"cost_rtol": ...})``) the grid is
+refined until the cost changes by less than ``cost_rtol``. The ``RefinementReport`` lists each
+round, the cost change, and, when something still fails, says so and what it would take
+(``summary()``, ``advice``). ``ok``: validated and the cost resolved to ``cost_rtol``.
 
     traj = ocp.solve(problem)                     # refine=True: only rounds that are needed
+    traj = ocp.solve(problem, refine={"cost_rtol": 1e-3})   # also until the cost settles
     traj.refinement.summary()
 """
 
@@ -71,7 +76,7 @@ class RefinementReport:
 
     @property
     def ok(self) -> bool:
-        """Validated and the cost resolved."""
+        """Validated, and the cost resolved when the cost check was asked for."""
         return self.validated and self.cost_resolved
 
     @property
@@ -162,7 +167,7 @@ def refined_problem(problem: OCP, previous: Any, N: int) -> OCP:
 
 def refine(problem: OCP, solve_once: Callable[[OCP, Any], Any], first: Any, *,
            max_rounds: int = 3, max_N: int = 320, factor: int = 2,
-           cost_rtol: float | None = 1e-3) -> Any:
+           cost_rtol: float | None = 1e-3, refine_for_cost: bool = False) -> Any:
     """Refine from the validated trajectory ``first`` of ``problem``.
 
     Args:
@@ -173,6 +178,8 @@ def refine(problem: OCP, solve_once: Callable[[OCP, Any], Any], first: Any, *,
         max_rounds: most re-solves; max_N: most intervals (the cost check included);
             factor: N grows by it per round.
         cost_rtol: relative cost change allowed on the grid twice as fine (None: no check).
+        refine_for_cost: keep refining a validated trajectory until its cost is resolved
+            (False: measure once and return the validated trajectory of the grid asked for).
 
     Returns:
         The last trajectory (validated, or the finest one) with ``.refinement`` attached.
@@ -207,6 +214,9 @@ def refine(problem: OCP, solve_once: Callable[[OCP, Any], Any], first: Any, *,
             if cost_rtol is not None and np.isfinite(change) and 2 * change <= cost_rtol:
                 reason = "validated"
                 break
+            if not refine_for_cost:
+                reason = "validated; cost not resolved on this grid"
+                break
             if not nxt.ok:
                 reason = "refined grid failed validation"
                 break
@@ -215,6 +225,14 @@ def refine(problem: OCP, solve_once: Callable[[OCP, Any], Any], first: Any, *,
     failures = tuple(traj.validation.failures()) if not traj.ok else ()
     report = RefinementReport(tuple(rounds), bool(traj.ok), reason, failures, change, check_N,
                               1e-3 if cost_rtol is None else float(cost_rtol))
+    return traj.with_reports(refinement=report)
+
+
+def attach_unrefined(traj: Any, reason: str) -> Any:
+    """``traj`` with a one-round ``RefinementReport`` saying why it was not refined."""
+    validated = bool(traj.ok)
+    failures = tuple(traj.validation.failures()) if not validated else ()
+    report = RefinementReport((round_of(traj),), validated, reason, failures)
     return traj.with_reports(refinement=report)
 
 

@@ -36,6 +36,7 @@ from ocp.errors import (
 from ocp.phases import Link, MultiPhaseOCP, MultiPhaseSolution
 from ocp.precheck import precheck
 from ocp.problem import OCP
+from ocp.refine import attach_unrefined
 from ocp.refine import refine as refine_solution
 from ocp.transcription import PhaseBlock, Transcription, make_transcription
 from ocp.validate import validate as validate_trajectory
@@ -381,11 +382,16 @@ def solve(problem: OCP | MultiPhaseOCP, transcription: Any = None, solver: str =
 
     ``refine`` (on by default; single-phase problems with validation on): when the solution
     converged but does not validate, re-solve with N doubled, warm-started from it, until it
-    validates or the budget is spent (``ocp.refine``: 3 rounds, N <= 320); then one solve on
-    the grid twice as fine measures how much the cost still changes (``cost_rtol`` 1e-3; the
-    validated trajectory is returned). A mapping sets ``max_rounds``, ``max_N``, ``factor``,
-    ``cost_rtol`` (None: no cost check). It costs one extra solve at 2N when the first
-    validates; ``traj.refinement`` lists the rounds and says what a failing result needs.
+    validates or the budget is spent (``ocp.refine``: 3 rounds, N <= 320). Once it validates,
+    one solve on the grid twice as fine measures how much the cost still changes (cost_rtol
+    1e-3): the validated trajectory on the grid asked for is returned with that measurement
+    (``traj.refinement.cost_resolved``, advice when not), so a problem stated on its grid keeps
+    its discrete optimum. ``refine={"cost_rtol": 1e-3}`` (any mapping with ``cost_rtol``)
+    refines until the cost is resolved (the continuous optimum; the returned N may grow); a
+    mapping also sets ``max_rounds``, ``max_N``, ``factor``; ``cost_rtol=None`` skips the
+    check (no extra solve). Problems with ``stage_cost`` terms are never refined nor checked
+    (a sum over the nodes changes meaning with N); their report says so.
+    ``traj.refinement`` lists the rounds and says what a failing result needs.
     See ``OCPSolver`` for the other arguments; build an ``OCPSolver`` to solve repeatedly
     (``OCPSolver.solve`` validates but never changes N).
     """
@@ -400,7 +406,7 @@ def solve(problem: OCP | MultiPhaseOCP, transcription: Any = None, solver: str =
         if unknown:
             raise UnknownNameError(f"refine: unknown option(s) {sorted(unknown)}; expected "
                                    "max_rounds, max_N, factor, cost_rtol")
-        budget = dict(refine)
+        budget = {**refine, "refine_for_cost": refine.get("cost_rtol") is not None}
     else:
         raise InvalidInputError(f"refine: expected True, False or a mapping, got {refine!r}")
 
@@ -408,4 +414,7 @@ def solve(problem: OCP | MultiPhaseOCP, transcription: Any = None, solver: str =
         return OCPSolver(refined, transcription, solver, **nlp_options).solve(
             guess=previous, params=params, best_iterate=best_iterate, validate=validate)
 
+    if problem.stage_terms:
+        return attach_unrefined(traj, "not refined: stage costs are sums over the grid nodes, "
+                                      "whose meaning changes with N")
     return refine_solution(problem, solve_once, traj, **budget)
