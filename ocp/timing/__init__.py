@@ -5,6 +5,9 @@
   torque, tool speed).
 * ``parametrize`` / ``time_optimal``: TOPP-RA with dense rows, the exact check and its
   correction (``rows``, ``passes``, ``check``, ``diagnose``), giving a ``TimingResult``.
+* ``parametrize_jerk`` (``jerk``): jerk-limited time-optimal parametrisation (``JerkLimit``),
+  an OCP in (s, ṡ, s̈; s⃛) warm-started from TOPP-RA, checked and corrected like TOPP-RA.
+* ``online``: state-to-state jerk-limited motions by Ruckig (optional ``ruckig``).
 * ``time_optimal_nlp``: the Verscheure et al. (2009) convex program by IPOPT (a cross-check).
 * ``controllers`` and ``tracking``: joint and operational-space control laws, and the
   closed-loop validation of a timed trajectory.
@@ -13,7 +16,9 @@
 Figures: ``ocp.plot.timing``.
 """
 
+from ocp.timing.jerk import JerkTimingResult, LinePath, parametrize_jerk
 from ocp.timing.limits import (
+    JerkLimit,
     JointAccelerationLimit,
     JointTorqueLimit,
     JointVelocityLimit,
@@ -28,7 +33,9 @@ from ocp.timing.paths import FunctionPath, JointPath, SplinePath
 from ocp.timing.result import TimingInfeasibleError, TimingResult
 from ocp.timing.robot import ChainDynamics, ChainKinematics
 
-__all__ = ["ChainDynamics", "ChainKinematics", "FunctionPath", "JointAccelerationLimit",
+__all__ = ["ChainDynamics", "ChainKinematics", "FunctionPath", "JerkLimit", "JerkTimingResult",
+           "JointAccelerationLimit", "LinePath",
            "JointPath", "JointTorqueLimit", "JointVelocityLimit", "LimitBase", "PathLimit",
            "SplinePath", "TimingInfeasibleError", "TimingResult", "ToolSpeedLimit",
-           "limits_from_keywords", "parametrize", "time_optimal", "time_optimal_nlp"]
+           "limits_from_keywords", "parametrize", "parametrize_jerk", "time_optimal",
+           "time_optimal_nlp"]

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ocp.timing.limits.base import LimitBase, LimitRows, PathLimit, joint_limit_vector
+from ocp.timing.limits.jerk import JerkLimit
 from ocp.timing.limits.joint_acceleration import JointAccelerationLimit
 from ocp.timing.limits.joint_torque import JointTorqueLimit
 from ocp.timing.limits.joint_velocity import JointVelocityLimit
@@ -20,8 +21,8 @@ from ocp.timing.limits.tool_speed import ToolSpeedLimit
 from ocp.timing.robot import ChainDynamics
 from solvers.errors import InvalidInputError
 
-__all__ = ["JointAccelerationLimit", "JointTorqueLimit", "JointVelocityLimit", "LimitBase",
-           "LimitRows", "PathLimit", "ToolSpeedLimit", "joint_limit_vector",
+__all__ = ["JerkLimit", "JointAccelerationLimit", "JointTorqueLimit", "JointVelocityLimit",
+           "LimitBase",           "LimitRows", "PathLimit", "ToolSpeedLimit", "joint_limit_vector",
            "limits_from_keywords"]
 
 
