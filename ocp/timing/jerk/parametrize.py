@@ -89,6 +89,11 @@ def parametrize_jerk(
         raise InvalidInputError(f"check_points >= 2 and tol > 0 expected, got {check_points}, "
                                 f"{tol}")
     g = make_grid(path, grid)
+    if np.any(np.max(np.abs(path.dq(g[[0, -1]])), axis=1) <= 1e-12):
+        raise InvalidInputError(
+            "parametrize_jerk: q'(s) = 0 at an end of the path (e.g. a clamped spline), where "
+            "the path coordinate is singular for a jerk limit (s̈ unbounded at rest); use a "
+            "path with q' != 0 at the ends (SplinePath(..., bc='not-a-knot') or 'natural')")
     second = parametrize(path, lims, grid=g)
     t_second = time.perf_counter() - t_start
     use_fr = any(lim.uses_speed_estimate for lim in lims)

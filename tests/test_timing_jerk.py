@@ -1,0 +1,171 @@
+"""Jerk-limited time-optimal parametrisation (ocp.timing.jerk): checked against the closed-form
+1-D jerk-limited rest-to-rest duration, finite differences of the returned motion, and an
+independent uniform-time-grid NLP written here with CasADi Opti."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ocp.timing import JerkLimit, LinePath, SplinePath, parametrize_jerk
+from ocp.timing.jerk import third_derivative
+from solvers.errors import DimensionError, InvalidInputError
+
+Q1 = np.array([0.8, -0.6, 0.5, 0.4, -0.3, 0.2])
+WAYPOINTS = np.array([[0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.5, -0.3, 0.4, 0.2, -0.2, 0.1],
+                      [0.9, -0.6, 0.2, 0.5, -0.4, 0.3], [0.6, -0.2, -0.1, 0.3, 0.0, 0.5]])
+
+
+def jerk_limited_duration(dist: float, v: float, a: float, j: float) -> float:
+    """Closed-form time-optimal rest-to-rest duration of a 1-D triple integrator over
+    ``dist`` with |v|, |a|, |j| limits (the classical 7-phase profile and its degenerations)."""
+    t_acc = v / a + a / j if v * j >= a * a else 2 * np.sqrt(v / j)
+    if dist >= v * t_acc:                       # cruise at v
+        return dist / v + t_acc
+    vp = 0.5 * a * (-a / j + np.sqrt((a / j) ** 2 + 4 * dist / a))
+    if vp >= a * a / j:                         # a reached, v not
+        return 2 * (vp / a + a / j)
+    return 4 * (dist / (2 * j)) ** (1 / 3)      # neither reached
+
+
+def line_limits(q1: np.ndarray, v: float, a: float, j: float) -> tuple[float, float, float]:
+    """Path-coordinate limits of the line q = s q1 under per-joint limits (s in [0, 1])."""
+    m = np.max(np.abs(q1))
+    return v / m, a / m, j / m
+
+
+def test_straight_line_equals_closed_form():
+    res = parametrize_jerk(LinePath(np.zeros(6), Q1), qd_max=2.0, qdd_max=5.0, qddd_max=50.0,
+                           grid=300)
+    expected = jerk_limited_duration(1.0, *line_limits(Q1, 2.0, 5.0, 50.0))
+    assert expected == pytest.approx(0.906226, abs=1e-6)     # the issue's value
+    # 1e-4: the fixed path grid (300 points) places the 7 jerk switches to about 3e-5
+    assert res.duration == pytest.approx(expected, rel=1e-4)
+    assert res.duration >= expected * (1 - 1e-9)            # never faster than the optimum
+    # second order: bang-bang at 6.25 s^-2 over s = 1: T = 2 sqrt(1/6.25) = 0.8 s
+    assert res.second_order_duration == pytest.approx(0.8, rel=1e-4)
+    assert res.excess_over_second_order == pytest.approx(expected / 0.8 - 1, rel=1e-3)
+    assert res.worst_ratio <= 1 + 1e-6
+
+
+def test_jerk_only_degenerate_case_and_scalar_limits():
+    # v, a far away: only the jerk limit acts: T = 4 (D / 2j)^(1/3)
+    q1 = np.array([0.1, 0.05])
+    res = parametrize_jerk(LinePath(np.zeros(2), q1), qd_max=100.0, qdd_max=100.0,
+                           qddd_max=[5.0, 5.0], grid=300)
+    expected = jerk_limited_duration(1.0, *line_limits(q1, 100.0, 100.0, 5.0))
+    assert expected == pytest.approx(4 * (0.1 / 10) ** (1 / 3), rel=1e-12)
+    assert res.duration == pytest.approx(expected, rel=1e-4)   # grid placement as above
+
+
+@pytest.fixture(scope="module")
+def spline_result():
+    path = SplinePath.from_waypoints(WAYPOINTS, s="chord", bc="not-a-knot")
+    return path, parametrize_jerk(path, qd_max=2.0, qdd_max=5.0, qddd_max=50.0, grid=200)
+
+
+def test_spline_limits_hold_by_finite_differences(spline_result):
+    path, res = spline_result
+    assert res.worst_ratio <= 1 + 1e-6
+    assert max(res.check(64).values()) <= 1 + 1e-4   # denser check than the correction's
+    t = np.linspace(0.0, res.duration, 20001)
+    q, qd, qdd, qddd = res.joints(t)
+    dt = t[1] - t[0]
+    # central differences of the returned q, q̇, q̈: O(dt²) ≈ 1e-8 relative on smooth parts
+    fd_qd = (q[2:] - q[:-2]) / (2 * dt)
+    fd_qddd = (qdd[2:] - qdd[:-2]) / (2 * dt)
+    assert np.allclose(fd_qd, qd[1:-1], atol=1e-5)
+    # the jerk jumps at grid times: compare where both neighbours share the interval
+    i = np.clip(np.searchsorted(res.t, t, side="right") - 1, 0, res.t.size - 2)
+    same = (i[2:] == i[:-2])
+    assert np.allclose(fd_qddd[same], qddd[1:-1][same], atol=1e-3 * 50)
+    assert np.max(np.abs(qd)) <= 2.0 * (1 + 1e-6)
+    assert np.max(np.abs(qdd)) <= 5.0 * (1 + 1e-6)
+    # finite-difference jerk: a 1e-3 margin for the O(dt²) difference error
+    assert np.max(np.abs(fd_qddd[same])) <= 50.0 * (1 + 1e-3)
+    assert np.allclose(q[-1], WAYPOINTS[-1], atol=1e-9)
+    assert res.duration >= res.second_order_duration
+
+
+def opti_reference(path: SplinePath, v: float, a: float, j: float, T0: float,
+                   n_steps: int = 160) -> float:
+    """Independent fine-mesh NLP: uniform time grid h = T/K, state (s, ṡ, s̈), piecewise
+    constant s⃛, exact integration, joint limits at the time nodes from the path's symbolic
+    q', q'', q'''."""
+    sym = ca.SX.sym("s")
+    d1 = path.dq(sym)
+    d2 = path.ddq(sym)
+    d3 = ca.jacobian(d2, sym)
+    f = ca.Function("f", [sym], [d1, d2, d3])
+    opti = ca.Opti()
+    K = n_steps
+    X = opti.variable(3, K + 1)
+    U = opti.variable(1, K)
+    T = opti.variable()
+    h = T / K
+    for k in range(K):
+        s, sd, sdd = X[0, k], X[1, k], X[2, k]
+        u = U[0, k]
+        opti.subject_to(X[:, k + 1] == ca.vertcat(s + sd * h + sdd * h ** 2 / 2 + u * h ** 3 / 6,
+                                                  sd + sdd * h + u * h ** 2 / 2, sdd + u * h))
+        for node in (k, k + 1):
+            p1, p2, p3 = f(X[0, node])
+            jerk = p1 * u + 3 * p2 * X[1, node] * X[2, node] + p3 * X[1, node] ** 3
+            opti.subject_to(opti.bounded(-j, jerk, j))
+        opti.subject_to(opti.bounded(-v, f(s)[0] * sd, v))
+        opti.subject_to(opti.bounded(-a, f(s)[0] * sdd + f(s)[1] * sd ** 2, a))
+    opti.subject_to(X[:, 0] == ca.vertcat(0, 0, 0))
+    opti.subject_to(X[:, K] == ca.vertcat(1, 0, 0))
+    opti.subject_to(X[1, :] >= 0)
+    opti.subject_to(T >= 0.1)
+    opti.minimize(T)
+    # start: the smooth rest-to-rest s(t) = 3τ² - 2τ³ of duration T0 (independent of ours)
+    tau = np.linspace(0.0, 1.0, K + 1)
+    opti.set_initial(X, np.vstack([3 * tau ** 2 - 2 * tau ** 3, (6 * tau - 6 * tau ** 2) / T0,
+                                   (6 - 12 * tau) / T0 ** 2]))
+    opti.set_initial(U, -12 / T0 ** 3)
+    opti.set_initial(T, T0)
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes",
+                                                  "max_iter": 3000})
+    return float(opti.solve().value(T))
+
+
+def test_spline_within_one_percent_of_independent_nlp(spline_result):
+    path, res = spline_result
+    ref = opti_reference(path, 2.0, 5.0, 50.0, T0=2.0 * res.second_order_duration)
+    # 1 %: the issue's bound; both are discretisations of the same continuous optimum
+    assert res.duration == pytest.approx(ref, rel=1e-2)
+
+
+def test_third_derivative_of_spline_matches_finite_differences(spline_result):
+    path, _ = spline_result
+    s = np.linspace(0.05, 0.95, 37)
+    h = 1e-5
+    fd = (path.ddq(s + h) - path.ddq(s - h)) / (2 * h)
+    assert np.allclose(third_derivative(path, s), fd, atol=1e-4)   # exact away from knots
+
+
+def test_trajectory_has_jerk_extra(spline_result):
+    _, res = spline_result
+    traj = res.trajectory(2)
+    assert traj.t[-1] == pytest.approx(res.duration)
+    assert traj.extras["qddd"].shape == (traj.t.size, 6)
+    assert np.max(np.abs(traj.extras["qddd"])) <= 50.0 * (1 + 1e-6)
+
+
+def test_input_errors():
+    line = LinePath(np.zeros(2), [1.0, 0.5])
+    with pytest.raises(InvalidInputError):
+        parametrize_jerk(line, qd_max=1.0)                                   # no jerk limit
+    with pytest.raises(InvalidInputError):
+        parametrize_jerk(line, qd_max=1.0, qddd_max=1.0, jerk=JerkLimit(1.0, 2))
+    with pytest.raises(DimensionError):
+        parametrize_jerk(line, qd_max=1.0, jerk=JerkLimit([1.0, 1.0, 1.0]))
+    with pytest.raises(InvalidInputError):
+        JerkLimit([1.0, -1.0])
+    clamped = SplinePath.from_waypoints(WAYPOINTS[:, :2])
+    with pytest.raises(InvalidInputError, match="not-a-knot"):
+        parametrize_jerk(clamped, qd_max=1.0, qddd_max=1.0)
+    with pytest.raises(InvalidInputError):
+        LinePath([0.0, 1.0], [0.0, 1.0])
