@@ -169,3 +169,32 @@ def test_input_errors():
         parametrize_jerk(clamped, qd_max=1.0, qddd_max=1.0)
     with pytest.raises(InvalidInputError):
         LinePath([0.0, 1.0], [0.0, 1.0])
+
+
+def test_example_puma_limits_by_rnea_and_torque_rates(tmp_path):
+    from examples_loader import load_example
+
+    result = load_example("timing_jerk_limited").main(tmp_path, grid=100)
+    chain, jerk, second = result["chain"], result["jerk_limited"], result["second_order"]
+    t = np.linspace(0.0, jerk.duration, 8001)
+    q, qd, qdd, _ = jerk.joints(t)
+    # torques by RNEA + friction (the chain's own recursive algorithm, not the limit's rows)
+    tau = chain.batch("rnea", q, qd, qdd) + chain.batch("friction", qd)
+    assert np.max(np.abs(tau) / (0.85 * chain.tau_max)) <= 1 + 1e-5   # dense-grid margin
+    assert np.max(np.abs(qd) / (0.9 * chain.qd_max)) <= 1 + 1e-6
+    dt = t[1] - t[0]
+    fd_jerk = (qdd[2:] - qdd[:-2]) / (2 * dt)
+    # the finite difference smears the jerk jumps at grid times: a 1e-3 margin
+    assert np.max(np.abs(fd_jerk)) <= 40.0 * (1 + 1e-3)
+    assert jerk.duration >= second.duration
+    for key in ("tracking_second_order", "tracking_jerk_limited"):
+        rep = result[key]
+        assert np.max(np.abs(rep.q - rep.q_ref)) < 1e-6
+    rates = []
+    for key in ("tracking_second_order", "tracking_jerk_limited"):
+        rep = result[key]
+        h = np.diff(rep.t)
+        rates.append(np.max(np.abs(np.diff(rep.tau, axis=0)[h > 1e-12] / h[h > 1e-12, None])))
+    assert rates[1] < 0.1 * rates[0]          # the jerk limit bounds dτ/dt; TOPP-RA's does not
+    assert all(result["checks"].values())
+    assert all(p.is_file() for p in result["figures"])
