@@ -21,7 +21,13 @@ Also reported: how far toppra's outputs exceed their limits (their limits hold a
 points only; no test asserts this peer behaviour), and the time of the first ``parametrize``
 call in a fresh interpreter (toppra is imported lazily, without matplotlib.pyplot).
 
-Run: .venv/bin/python benchmarks/timing.py [--repeat 7] [--json out.json]
+Jerk section (``--jerk``, or ``--jerk-only``): ``ocp.timing.parametrize_jerk`` against Ruckig
+(``ocp.timing.online``; rest-to-rest straight lines: ratio of durations and of compute times)
+and against an independent uniform-time-grid NLP (CasADi Opti, IPOPT) on the P3 waypoints
+with "not-a-knot" spline ends and jerk limits (50, 50, 50, 80, 80, 80) rad/s³; the goal is a
+6-DOF 1,000-point path in <= 50 ms (``--jerk-grid``, default 300 and 1000).
+
+Run: .venv/bin/python benchmarks/timing.py [--repeat 7] [--json out.json] [--jerk]
 """
 
 from __future__ import annotations
@@ -141,7 +147,13 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--json", default=None)
     ap.add_argument("--no-nlp", action="store_true", help="skip the IPOPT reference")
+    ap.add_argument("--jerk", action="store_true", help="also run the jerk section")
+    ap.add_argument("--jerk-only", action="store_true", help="run the jerk section only")
+    ap.add_argument("--jerk-grid", type=int, nargs="*", default=[300, 1000])
     args = ap.parse_args()
+    if args.jerk_only:
+        jerk_section(args.jerk_grid, args.no_nlp)
+        return
     # warm up imports and caches of every tool once
     run_ours(100)
     run_toppra(100, False)
@@ -188,6 +200,89 @@ def main() -> None:
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1)
+    if args.jerk:
+        jerk_section(args.jerk_grid, args.no_nlp)
+
+
+# ---------------------------------------------------------------------------- jerk section
+JMAX = np.array([50.0, 50.0, 50.0, 80.0, 80.0, 80.0])
+
+
+def jerk_lines() -> list[tuple[np.ndarray, np.ndarray, float, float, float]]:
+    """(q0, q1, v, a, j) rest-to-rest lines: the issue's case and three seeded random ones."""
+    rng = np.random.default_rng(19)
+    out = [(np.zeros(6), np.array([0.8, -0.6, 0.5, 0.4, -0.3, 0.2]), 2.0, 5.0, 50.0)]
+    for _ in range(3):
+        out.append((rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6), 2.0, 5.0, 50.0))
+    return out
+
+
+def jerk_nlp_reference(path, v, a, j, T0: float, steps: int = 200) -> float:
+    """Uniform time grid T/K, state (s, ṡ, s̈), constant s⃛ per step, exact integration, joint
+    limits at the time nodes from the path's symbolic q', q'', q''' (CasADi Opti, IPOPT)."""
+    import casadi as ca
+
+    sym = ca.SX.sym("s")
+    d2 = path.ddq(sym)
+    f = ca.Function("f", [sym], [path.dq(sym), d2, ca.jacobian(d2, sym)])
+    opti = ca.Opti()
+    X, U, T = opti.variable(3, steps + 1), opti.variable(1, steps), opti.variable()
+    h = T / steps
+    for k in range(steps):
+        s, sd, sdd, u = X[0, k], X[1, k], X[2, k], U[0, k]
+        opti.subject_to(X[:, k + 1] == ca.vertcat(s + sd * h + sdd * h ** 2 / 2 + u * h ** 3 / 6,
+                                                  sd + sdd * h + u * h ** 2 / 2, sdd + u * h))
+        for node in (k, k + 1):
+            p1, p2, p3 = f(X[0, node])
+            qddd = p1 * u + 3 * p2 * X[1, node] * X[2, node] + p3 * X[1, node] ** 3
+            opti.subject_to(opti.bounded(-j, qddd, j))
+        p1, p2, _ = f(s)
+        opti.subject_to(opti.bounded(-v, p1 * sd, v))
+        opti.subject_to(opti.bounded(-a, p1 * sdd + p2 * sd ** 2, a))
+    opti.subject_to(X[:, 0] == 0)
+    opti.subject_to(X[:, steps] == ca.vertcat(path.s_range[1], 0, 0))
+    opti.subject_to(X[1, :] >= 0)
+    opti.subject_to(T >= 1e-2)
+    opti.minimize(T)
+    tau = np.linspace(0.0, 1.0, steps + 1)
+    opti.set_initial(X, np.vstack([3 * tau ** 2 - 2 * tau ** 3, (6 * tau - 6 * tau ** 2) / T0,
+                                   (6 - 12 * tau) / T0 ** 2]))
+    opti.set_initial(U, -12 / T0 ** 3)
+    opti.set_initial(T, T0)
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
+    return float(opti.solve().value(T))
+
+
+def jerk_section(grids: list[int], no_nlp: bool) -> None:
+    """Print the jerk cases (one run each: the OCP takes seconds, not milliseconds)."""
+    from ocp.timing import LinePath, parametrize_jerk
+    from ocp.timing.online import online_motion, through_waypoints
+
+    print("jerk-limited: straight lines, ours (grid 300) vs Ruckig (phase synchronisation)")
+    for q0, q1, v, a, j in jerk_lines():
+        m = online_motion(q0, q1, qd_max=v, qdd_max=a, qddd_max=j)
+        res = parametrize_jerk(LinePath(q0, q1), qd_max=v, qdd_max=a, qddd_max=j, grid=300)
+        print(f"  T ours {res.duration:.6f} s, Ruckig {m.duration:.6f} s, ratio "
+              f"{res.duration / m.duration:.6f}; compute ours {1e3 * res.stats['compute_s']:.0f}"
+              f" ms, Ruckig {1e6 * m.compute_s:.1f} us (ratio "
+              f"{res.stats['compute_s'] / m.compute_s:.0f})")
+    path = SplinePath(S_WAYPOINTS, WAYPOINTS, bc="not-a-knot")
+    segments = sum(m.duration for m in through_waypoints(WAYPOINTS, qd_max=VMAX, qdd_max=AMAX,
+                                                         qddd_max=JMAX))
+    print("jerk-limited: P3 waypoints (not-a-knot spline), 6 DOF")
+    for n_points in grids:
+        res = parametrize_jerk(path, qd_max=VMAX, qdd_max=AMAX, qddd_max=JMAX, grid=n_points)
+        print(f"  N={n_points}: T {res.duration:.5f} s (second order "
+              f"{res.second_order_duration:.5f} s, +{100 * res.excess_over_second_order:.1f} %),"
+              f" k = {res.time_scale:.6f}, worst ratio {res.worst_ratio:.7f}, compute "
+              f"{1e3 * res.stats['compute_s']:.0f} ms ({res.stats['ocp_iterations']} IPOPT "
+              f"iterations); Ruckig segment by segment {segments:.5f} s (ours / segments "
+              f"{res.duration / segments:.4f})")
+        if not no_nlp:
+            t0 = time.perf_counter()
+            ref = jerk_nlp_reference(path, VMAX, AMAX, JMAX, 2 * res.second_order_duration)
+            print(f"    independent uniform-time NLP (200 steps): T {ref:.5f} s "
+                  f"({time.perf_counter() - t0:.1f} s); ours / NLP {res.duration / ref:.5f}")
 
 
 if __name__ == "__main__":
