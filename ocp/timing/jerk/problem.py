@@ -103,12 +103,11 @@ def solve_jerk_ocp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit
     p0, pp0, ppp0, p1, pp1, ppp1 = _jerk_rows(path, grid, jerk)
     r = p0.shape[1]
     for (dq, ddq, dddq, vv, aa) in ((p0, pp0, ppp0, v0, a0), (p1, pp1, ppp1, v1, a1)):
-        rep = lambda x: ca.repmat(x, 1, r)  # noqa: E731 - local broadcast
-        expr = (ca.DM(dq) * rep(jk) + 3 * ca.DM(ddq) * rep(vv * aa)
-                + ca.DM(dddq) * rep(vv ** 3))
-        cons.append(ca.vec(expr))
-        lbg.append(np.full(expr.numel(), -1.0))
-        ubg.append(np.full(expr.numel(), 1.0))
+        jerk_expr = (ca.DM(dq) * ca.repmat(jk, 1, r) + 3 * ca.DM(ddq) * ca.repmat(vv * aa, 1, r)
+                     + ca.DM(dddq) * ca.repmat(vv ** 3, 1, r))
+        cons.append(ca.vec(jerk_expr))
+        lbg.append(np.full(jerk_expr.numel(), -1.0))
+        ubg.append(np.full(jerk_expr.numel(), 1.0))
     w = ca.vertcat(v, a, jk, h)
     solver = NLPSolver({"x": w, "f": ca.sum1(h), "g": ca.vertcat(*cons)},
                        lbg=np.concatenate(lbg), ubg=np.concatenate(ubg), tol=tol,
