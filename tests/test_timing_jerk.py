@@ -198,3 +198,17 @@ def test_example_puma_limits_by_rnea_and_torque_rates(tmp_path):
     assert rates[1] < 0.1 * rates[0]          # the jerk limit bounds dτ/dt; TOPP-RA's does not
     assert all(result["checks"].values())
     assert all(p.is_file() for p in result["figures"])
+
+
+def test_third_derivative_of_function_paths_against_calculus():
+    from ocp.timing import FunctionPath
+
+    s = np.linspace(0.1, 0.9, 9)
+    exact = np.column_stack([-np.cos(s), np.full(s.size, 6.0)])   # (sin s, s³)'''
+    symbolic = FunctionPath(lambda x: ca.vertcat(ca.sin(x), x ** 3), 2)
+    assert np.allclose(third_derivative(symbolic, s), exact, atol=1e-12)   # AD: exact
+    numeric = FunctionPath(lambda x: np.column_stack([np.sin(x), x ** 3]), 2,
+                           dq_fn=lambda x: np.column_stack([np.cos(x), 3 * x ** 2]),
+                           ddq_fn=lambda x: np.column_stack([-np.sin(x), 6 * x]))
+    # central difference of q'' with h = 1e-4: error h² |q⁽⁵⁾| / 6 ≈ 2e-9
+    assert np.allclose(third_derivative(numeric, s), exact, atol=1e-7)
