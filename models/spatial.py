@@ -26,11 +26,23 @@ stay finite.
 
 This module is the public facade: the code lives in ``models.rotations`` (matrices, Euler
 angles, rotation vectors), ``models.quaternions`` and ``models.transforms`` (homogeneous
-transforms, position parametrisations).
+transforms, position parametrisations) and ``models.lie`` (SO(3)/SE(3) exp and log,
+frame-placement residuals, the manifold state difference).
 """
 
 from models._spatial_core import (
     EULER_SEQUENCES,
+)
+from models.lie import (
+    SEGMENT_KINDS,
+    StateLayout,
+    exp3,
+    exp6,
+    log3,
+    log6,
+    placement_error,
+    state_difference,
+    state_layout,
 )
 from models.quaternions import (
     matrix_to_quat,
@@ -93,6 +105,8 @@ from models.transforms import (
 __all__ = [
     "EULER_SEQUENCES",
     "POSITION_PARAMETRISATIONS",
+    "SEGMENT_KINDS",
+    "StateLayout",
     "adjoint",
     "angle_axis_to_matrix",
     "cartesian",
@@ -106,10 +120,15 @@ __all__ = [
     "euler_rate_matrix",
     "euler_rate_matrix_inverse",
     "euler_to_matrix",
+    "exp3",
+    "exp6",
+    "log3",
+    "log6",
     "matrix_to_angle_axis",
     "matrix_to_euler",
     "matrix_to_quat",
     "matrix_to_rotvec",
+    "placement_error",
     "position_rate_matrix",
     "quat_angular_velocity",
     "quat_conjugate",
@@ -136,6 +155,8 @@ __all__ = [
     "spherical_rate_matrix",
     "spherical_rate_matrix_inverse",
     "spherical_to_cartesian",
+    "state_difference",
+    "state_layout",
     "trans_x",
     "trans_z",
     "transform",
