@@ -20,7 +20,10 @@ What is read, per the URDF specification (https://wiki.ros.org/urdf/XML):
   1e-9 rad of a multiple of π/2 are read as the exact multiple, which gives leaner
   expressions for files that print π/2 as 1.57079632679), ``<axis xyz>`` (default 1 0 0, in the
   joint = child link frame), ``<limit lower upper velocity effort>`` (rad or m, rad/s or m/s,
-  N m or N; missing or non-positive velocity/effort mean unlimited).
+  N m or N). Read as unbounded (±inf): the position of continuous joints, absent limits,
+  ``lower = upper = 0`` (the usual "no limit" placeholder; a joint meant to be locked is a
+  ``fixed`` joint), absent or non-positive velocity and effort. Each is recorded in
+  ``URDFJoint.unbounded``, and one :class:`URDFLimitWarning` per robot lists them by joint.
   ``<dynamics damping friction>`` is ignored unless ``joint_dynamics=True`` (then viscous and
   Coulomb :class:`models.friction.JointFriction`).
 - Unsupported, with a :class:`URDFError` naming the joint: ``floating`` and ``planar`` joints
@@ -40,6 +43,7 @@ moving joints in depth-first order (children in file order), which is Pinocchio'
 from __future__ import annotations
 
 import os
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -53,8 +57,8 @@ from models.errors import InvalidInputError
 from models.friction import JointFriction
 from models.tree import KinematicTree
 
-__all__ = ["URDFError", "URDFInertial", "URDFJoint", "URDFRobot", "load_urdf", "parse_urdf",
-           "rpy_matrix"]
+__all__ = ["URDFError", "URDFInertial", "URDFJoint", "URDFLimitWarning", "URDFRobot", "load_urdf",
+           "parse_urdf", "rpy_matrix"]
 
 SUPPORTED = ("revolute", "continuous", "prismatic", "fixed")
 
@@ -77,7 +81,7 @@ class URDFInertial:
 class URDFJoint:
     """A joint: type, parent and child link, origin (4, 4) of the child link frame in the
     parent link frame, unit axis (3,), limits (±inf where absent), dynamics and mimic
-    ((leader joint, multiplier, offset) or None)."""
+    ((leader joint, multiplier, offset) or None), and which limits were read as unbounded."""
 
     name: str
     type: str
@@ -92,6 +96,9 @@ class URDFJoint:
     damping: float
     friction: float
     mimic: tuple[str, float, float] | None
+    unbounded: tuple[str, ...] = ()
+    """Limits read as unbounded (±inf), each with the reason, e.g. ``"position (lower = upper
+    = 0)"``, ``"velocity (0)"``; empty when every limit was given."""
 
 
 @dataclass(frozen=True)
@@ -232,23 +239,41 @@ def _joint_axis(el: ET.Element, kind: str, where: str) -> np.ndarray:
     return axis / norm if norm > 0 else np.array([1.0, 0, 0])
 
 
-def _joint_limits(el: ET.Element, kind: str, where: str) -> tuple[float, float, float, float]:
-    """(lower, upper, velocity, effort); absent or non-positive velocity/effort: inf."""
+def _joint_limits(el: ET.Element, kind: str, where: str,
+                  ) -> tuple[float, float, float, float, tuple[str, ...]]:
+    """(lower, upper, velocity, effort, notes). Read as unbounded (±inf), each with a note:
+    continuous joints, an absent ``<limit>`` or absent lower and upper, ``lower = upper = 0``
+    (the usual "no limit" placeholder), absent or non-positive velocity and effort."""
     lower, upper, velocity, effort = -np.inf, np.inf, np.inf, np.inf
+    if kind == "fixed":
+        return lower, upper, velocity, effort, ()
+    notes: list[str] = []
     lim = el.find("limit")
-    if lim is not None:
-        velocity = _float(lim, "velocity", f"{where} limit", np.inf)
-        effort = _float(lim, "effort", f"{where} limit", np.inf)
-        if kind in ("revolute", "prismatic"):
-            lower = _float(lim, "lower", f"{where} limit", 0.0)
-            upper = _float(lim, "upper", f"{where} limit", 0.0)
-            if lower > upper:
-                raise URDFError(f"{where}: limit lower {lower} > upper {upper}")
-            if lower == upper == 0.0 and lim.get("lower") is None \
-                    and lim.get("upper") is None:
-                lower, upper = -np.inf, np.inf
+    if kind == "continuous":
+        notes.append("position (continuous joint)")
+    if lim is None:
+        if kind != "continuous":
+            notes.append("position (no <limit>)")
+        return lower, upper, velocity, effort, (*notes, "velocity (no <limit>)",
+                                                "effort (no <limit>)")
+    velocity = _float(lim, "velocity", f"{where} limit", np.inf)
+    effort = _float(lim, "effort", f"{where} limit", np.inf)
+    if kind in ("revolute", "prismatic"):
+        lower = _float(lim, "lower", f"{where} limit", 0.0)
+        upper = _float(lim, "upper", f"{where} limit", 0.0)
+        if lower > upper:
+            raise URDFError(f"{where}: limit lower {lower} > upper {upper}")
+        if lower == upper == 0.0:
+            notes.append("position (lower = upper = 0)" if lim.get("lower") is not None
+                         or lim.get("upper") is not None else "position (no lower, upper)")
+            lower, upper = -np.inf, np.inf
+    for what, value in (("velocity", velocity), ("effort", effort)):
+        if lim.get(what) is None:
+            notes.append(f"{what} (absent)")
+        elif not value > 0:
+            notes.append(f"{what} ({value:g})")
     return (lower, upper, velocity if velocity > 0 else np.inf,
-            effort if effort > 0 else np.inf)
+            effort if effort > 0 else np.inf, tuple(notes))
 
 
 def _parse_joint(el: ET.Element, links: Mapping[str, Any], children: set[str],
@@ -270,7 +295,7 @@ def _parse_joint(el: ET.Element, links: Mapping[str, Any], children: set[str],
     if child in children:
         raise URDFError(f"{where}: link {child!r} has several parent joints")
     children.add(child)
-    lower, upper, velocity, effort = _joint_limits(el, kind, where)
+    lower, upper, velocity, effort, notes = _joint_limits(el, kind, where)
     dyn = el.find("dynamics")
     damping = _float(dyn, "damping", f"{where} dynamics", 0.0) if dyn is not None else 0.0
     friction = _float(dyn, "friction", f"{where} dynamics", 0.0) if dyn is not None else 0.0
@@ -281,7 +306,7 @@ def _parse_joint(el: ET.Element, links: Mapping[str, Any], children: set[str],
                  _float(mim, "offset", f"{where} mimic", 0.0))
     return URDFJoint(name, kind, parent, child, _origin(el.find("origin"), where, snap),
                      _joint_axis(el, kind, where), lower, upper, velocity, effort, damping,
-                     friction, mimic)
+                     friction, mimic, notes)
 
 
 def _drop_floating_root(floating: list[tuple[str, str | None, str | None]],
@@ -330,7 +355,21 @@ def parse_urdf(path_or_xml: Any, snap_angles: bool = False,
                         f"child), got {roots}" + (" (a loop?)" if not roots else ""))
     robot = URDFRobot(root.get("name") or "robot", links, tuple(joints), roots[0])
     _order(robot)  # detects links not connected to the root
+    _warn_unbounded(robot)
     return robot
+
+
+class URDFLimitWarning(UserWarning):
+    """Some joint limits of a URDF were read as unbounded (see ``URDFJoint.unbounded``)."""
+
+
+def _warn_unbounded(robot: URDFRobot) -> None:
+    """One warning for the whole robot listing every limit read as unbounded, by joint."""
+    lines = [f"{j.name}: {', '.join(j.unbounded)}" for j in robot.joints if j.unbounded]
+    if lines:
+        warnings.warn(f"URDF {robot.name!r}: limits read as unbounded (±inf) for "
+                      f"{len(lines)} joint(s): " + "; ".join(lines), URDFLimitWarning,
+                      stacklevel=3)
 
 
 def _order(robot: URDFRobot) -> list[URDFJoint]:

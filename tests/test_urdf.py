@@ -383,10 +383,13 @@ def test_urdf_model_in_an_ocp():
     from ocp.transcription import HermiteSimpson
 
     path = urdf_path("double_pendulum.urdf")
-    tree = load_urdf(path)
-    # the file gives both joints lower = upper = 0 (read literally, as Pinocchio does)
-    assert np.all(tree.q_min == 0) and np.all(tree.q_max == 0)
-    model = tree.model().with_bounds(x_lb=np.full(4, -np.inf), x_ub=np.full(4, np.inf))
+    with pytest.warns(UserWarning, match="lower = upper = 0"):
+        tree = load_urdf(path)
+    # the file gives both joints lower = upper = 0, velocity = effort = 0: the "no limit"
+    # placeholder, read as unbounded (Pinocchio reads it literally as q in [0, 0])
+    assert np.all(tree.q_min == -np.inf) and np.all(tree.q_max == np.inf)
+    model = tree.model()
+    assert np.all(np.isinf(model.x_lb)) and np.all(np.isinf(model.x_ub))
     o = OCP(model, N=120, T=1.0)
     o.running_cost(ca.sumsqr(o.u))
     o.initial_state([np.pi, 0.0, 0.0, 0.0])          # hanging (q = 0 is upright)
