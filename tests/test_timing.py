@@ -47,7 +47,7 @@ def line(q0: np.ndarray, q1: np.ndarray) -> FunctionPath:
 def test_spline_path_matches_scipy_and_casadi_form():
     rng = np.random.default_rng(3)
     w = rng.uniform(-1, 1, (6, 4))
-    path = SplinePath.from_waypoints(w, s="chord")
+    path = SplinePath.from_waypoints(w, s="chord", bc="clamped")
     ref = CubicSpline(path.s_knots, w, bc_type="clamped")
     s = np.linspace(0, 1, 37)
     for k in range(3):
@@ -158,7 +158,7 @@ def test_limits_never_exceeded_on_random_paths(seed, n_points):
     w = rng.uniform(-1.5, 1.5, (5, 6))
     vmax = rng.uniform(1.0, 3.0, 6)
     amax = rng.uniform(3.0, 9.0, 6)
-    res = parametrize(SplinePath.from_waypoints(w), qd_max=vmax, qdd_max=amax,
+    res = parametrize(SplinePath.from_waypoints(w, bc="clamped"), qd_max=vmax, qdd_max=amax,
                       grid=np.linspace(0, 1, n_points))
     # independent check: 20000 uniform times, q(s(t)) differentiated by the chain rule here
     t = np.linspace(0, res.duration, 20000)
@@ -182,7 +182,7 @@ def test_p3_duration_matches_verscheure_nlp_within_discretisation_error():
     # two independent methods on the P3 path: reachability (ours) and IPOPT on the convex
     # b = sdot^2 program (collocation at the grid points). Their gap is the discretisation
     # error, O(1/N): it must shrink with the grid and be small on the fine grid.
-    path = SplinePath.from_waypoints(P3_WAYPOINTS)
+    path = SplinePath.from_waypoints(P3_WAYPOINTS, bc="clamped")
     gaps = []
     for n_points in (250, 1000):
         ours = parametrize(path, qd_max=P3_VMAX, qdd_max=P3_AMAX,
@@ -286,7 +286,7 @@ def test_infeasible_mid_path_names_the_first_overloaded_point():
 
 
 def test_timing_input_errors():
-    path = SplinePath.from_waypoints(P3_WAYPOINTS)
+    path = SplinePath.from_waypoints(P3_WAYPOINTS, bc="clamped")
     with pytest.raises(DimensionError):
         parametrize(path, qd_max=np.ones(5))
     with pytest.raises(InvalidInputError):
@@ -360,7 +360,9 @@ def test_duration_matches_a_path_coordinate_ocp_by_orthogonal_collocation():
     rng = np.random.default_rng(4)
     w = rng.uniform(-1.5, 1.5, (5, 6))
     vmax, amax = rng.uniform(1, 3, 6), rng.uniform(3, 9, 6)
-    path = SplinePath.from_waypoints(w)
+    # clamped (written when it was the default; the 3e-3 below is the OCP's node-only
+    # constraint error on this path: on the not-a-knot path it is 1.9 % at 60 intervals)
+    path = SplinePath.from_waypoints(w, bc="clamped")
     fine = parametrize(path, qd_max=vmax, qdd_max=amax, grid=np.linspace(0, 1, 2000))
     default = parametrize(path, qd_max=vmax, qdd_max=amax)
     x, u = ca.SX.sym("x", 2), ca.SX.sym("u")

@@ -3,7 +3,8 @@
 A path maps a path coordinate s in [s0, s1] (dimensionless) to joint positions q(s) (rad or
 m, shape (n,)). Time parametrisation (``ocp.timing``) needs q, q' = dq/ds and q'' = d²q/ds².
 
-* ``SplinePath``: a C2 cubic spline through joint waypoints (``from_waypoints``).
+* ``SplinePath``: a C2 cubic spline through joint waypoints (``from_waypoints``), end
+  conditions selectable (default "not-a-knot", as toppra's ``SplineInterpolator``).
 * ``FunctionPath``: any q(s) given as a Python function that works on CasADi symbols (its
   derivatives by automatic differentiation), or as three numeric callables q, q', q''.
 
@@ -23,7 +24,7 @@ import numpy as np
 from solvers.checks import is_symbolic
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError
 
-__all__ = ["FunctionPath", "JointPath", "SplinePath"]
+__all__ = ["SPLINE_END_CONDITIONS", "FunctionPath", "JointPath", "SplinePath"]
 
 
 def _as_s(s: Any) -> tuple[np.ndarray, bool]:
@@ -111,17 +112,57 @@ class JointPath:
         return f"{type(self).__name__}(n={self.n}, s_range={self.s_range})"
 
 
+SPLINE_END_CONDITIONS: tuple[str, ...] = ("not-a-knot", "clamped", "natural")
+"""Named end conditions of ``SplinePath`` (scipy ``CubicSpline``'s names)."""
+
+_BC_EXPECTED = (f"one of {list(SPLINE_END_CONDITIONS)} or ((order, values), (order, values)) "
+                "with order 1 or 2")
+
+
+def _end_condition(bc: Any, n: int) -> Any:
+    """``bc`` checked, in scipy's form: a name, or ((order, (n,)), (order, (n,)))."""
+    if isinstance(bc, str):
+        if bc not in SPLINE_END_CONDITIONS:
+            raise InvalidInputError(f"bc: expected {_BC_EXPECTED}, got {bc!r}")
+        return bc
+    try:
+        (o0, v0), (o1, v1) = bc
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"bc: expected {_BC_EXPECTED}, got {bc!r}") from None
+    ends = []
+    for where, order, values in (("start", o0, v0), ("end", o1, v1)):
+        if isinstance(order, bool) or order not in (1, 2):
+            raise InvalidInputError(f"bc ({where}): expected derivative order 1 or 2, got "
+                                    f"{order!r}")
+        arr = np.asarray(values, dtype=float).reshape(-1)
+        if arr.size == 1:
+            arr = np.full(n, float(arr[0]))
+        if arr.size != n:
+            raise DimensionError(f"bc ({where}): expected {n} values of the derivative of "
+                                 f"order {order}, got {arr.size}")
+        if not np.all(np.isfinite(arr)):
+            raise NonFiniteError(f"bc ({where}): expected finite values, got {arr}")
+        ends.append((int(order), arr))
+    return tuple(ends)
+
+
 class SplinePath(JointPath):
     """A C2 cubic spline q(s) through waypoints.
 
     Args:
         s_knots: (K,) strictly increasing path coordinates of the waypoints.
         waypoints: (K, n) joint positions at the knots (rad or m).
-        bc: end conditions, as scipy's ``CubicSpline``: ``"clamped"`` (q'(s0) = q'(s1) = 0,
-            the default: rest-to-rest paths), ``"natural"`` (q'' = 0) or ``"not-a-knot"``.
+        bc: end conditions, scipy ``CubicSpline``'s ``bc_type``: ``"not-a-knot"`` (the
+            default, as ``toppra.SplineInterpolator``'s: the third derivative is continuous
+            at the second and the second-to-last knot; the same waypoints give toppra's
+            path and toppra's duration), ``"clamped"`` (q'(s0) = q'(s1) = 0: at rest in s
+            at both ends), ``"natural"`` (q'' = 0 at both ends), or ``((order, values),
+            (order, values))``: q' (order 1) or q'' (order 2) given at the start and at the
+            end, values (n,) or one number for every joint. With two waypoints
+            "not-a-knot" gives the straight line (scipy's rule), with three one parabola.
     """
 
-    def __init__(self, s_knots: Any, waypoints: Any, bc: str = "clamped") -> None:
+    def __init__(self, s_knots: Any, waypoints: Any, bc: Any = "not-a-knot") -> None:
         from scipy.interpolate import CubicSpline
 
         s = np.asarray(s_knots, dtype=float).reshape(-1)
@@ -136,9 +177,7 @@ class SplinePath(JointPath):
             raise NonFiniteError("waypoints and s_knots must be finite")
         if not np.all(np.diff(s) > 0):
             raise InvalidInputError("s_knots: expected strictly increasing values")
-        if bc not in ("clamped", "natural", "not-a-knot"):
-            raise InvalidInputError(
-                f"bc: expected 'clamped', 'natural' or 'not-a-knot', got {bc!r}")
+        bc = _end_condition(bc, w.shape[1])
         super().__init__(w.shape[1], (s[0], s[-1]))
         self._spline = CubicSpline(s, w, bc_type=bc, axis=0)
         self._d = (self._spline.derivative(1), self._spline.derivative(2))
@@ -147,11 +186,11 @@ class SplinePath(JointPath):
         self.bc = bc
 
     @classmethod
-    def from_waypoints(cls, waypoints: Any, s: Any = "uniform", bc: str = "clamped",
+    def from_waypoints(cls, waypoints: Any, s: Any = "uniform", bc: Any = "not-a-knot",
                        ) -> SplinePath:
         """Spline through (K, n) waypoints; ``s`` = "uniform" (K points evenly on [0, 1]),
         "chord" (cumulative joint-space distance, normalised to [0, 1]) or an explicit (K,)
-        array."""
+        array; ``bc`` as for ``SplinePath`` (default "not-a-knot", toppra's)."""
         w = np.asarray(waypoints, dtype=float)
         if w.ndim != 2 or w.shape[0] < 2:
             raise DimensionError(f"waypoints: expected shape (K >= 2, n), got {w.shape}")
