@@ -1,4 +1,5 @@
-"""``Model``: a continuous-time system xdot = f(x, u, p) as a CasADi Function.
+"""``Model``: a continuous-time system xdot = f(x, u, p) as a CasADi Function, or a
+discrete-time one x⁺ = F(x, u, p) with its sample time (``Model.discrete``).
 
 One object serves trajectory optimisation, MPC, linearisation and simulation. States,
 controls and parameters have names, units, default bounds and nominal values.
@@ -64,6 +65,14 @@ def _bounds(given: Any, n: int, default: float, what: str) -> np.ndarray:
     return vector(given, n, what, default)
 
 
+def _sample_time(dt: Any, what: str) -> float:
+    """A positive finite sample time in s."""
+    if not isinstance(dt, (int, float, np.floating, np.integer)) or isinstance(dt, bool) \
+            or not np.isfinite(dt) or not dt > 0:
+        raise InvalidInputError(f"{what}: expected a positive sample time in s, got {dt!r}")
+    return float(dt)
+
+
 def _checked_bounds(lb: np.ndarray, ub: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
     ordered_bounds(lb, ub, what)
     return lb, ub
@@ -71,17 +80,20 @@ def _checked_bounds(lb: np.ndarray, ub: np.ndarray, what: str) -> tuple[np.ndarr
 
 @dataclass(frozen=True, eq=False)
 class Model:
-    """Continuous-time system ẋ = f(x, u, p).
+    """Continuous-time system ẋ = f(x, u, p), or discrete-time x⁺ = F(x, u, p).
 
     Attributes:
         name: short name of the system.
-        f: CasADi Function ``f(x[nx], u[nu], p[np]) -> xdot[nx]``.
+        f: CasADi Function ``f(x[nx], u[nu], p[np]) -> xdot[nx]``; for a discrete model
+            (``is_discrete``, built by ``Model.discrete``) the step ``F(x, u, p) -> x_next``
+            over one sample time ``dt``.
         state_names, control_names, param_names: names, in order.
         state_units, control_units, param_units: SI unit strings, in order.
         x_lb, x_ub, u_lb, u_ub: default bounds, shape (nx,) and (nu,); ±inf where free.
         p_nominal: nominal parameter values, shape (np,).
         meta: free-form hints for other code (e.g. ``{"xy": (0, 1)}`` for a planar path,
             ``{"chain": chain}`` for an arm). Never used for the physics.
+        dt: sample time (s) of a discrete model; None for a continuous one.
     """
 
     name: str
@@ -98,6 +110,7 @@ class Model:
     u_ub: np.ndarray = field(default_factory=lambda: np.zeros(0))
     p_nominal: np.ndarray = field(default_factory=lambda: np.zeros(0))
     meta: Mapping[str, Any] = field(default_factory=dict)
+    dt: float | None = None
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -192,6 +205,43 @@ class Model:
             meta=dict(meta or {}),
         )
 
+    @classmethod
+    def discrete(
+        cls,
+        name: str,
+        x: ca.SX | ca.MX,
+        u: ca.SX | ca.MX,
+        x_next: ca.SX | ca.MX,
+        p: ca.SX | ca.MX | None = None,
+        dt: float | None = None,
+        **options: Any,
+    ) -> Model:
+        """A discrete-time model x⁺ = F(x, u, p) with sample time ``dt`` (s), from symbolic
+        x (nx), u (nu), p (np) and the expression ``x_next`` (nx): do-mpc's discrete models,
+        Crocoddyl's action models. ``options``: the keywords of ``from_expressions`` (names,
+        units, bounds, p_nominal, meta).
+
+        The model is marked (``is_discrete``, ``dt``) so that transcriptions and simulation
+        use F as it is: ``discretize(dt)`` returns F for the model's own dt and refuses any
+        other, ``models.simulate.simulate`` steps F, ``next_state`` evaluates it; ``rhs``
+        (ẋ) is refused.
+        """
+        _check_name(name)
+        step = _sample_time(dt, f"{name}: dt")
+        if p is None:
+            p = type(x).sym("p", 0)
+        if x_next.numel() != x.numel():
+            raise DimensionError(f"{name}: x_next must have nx = {x.numel()} entries, got "
+                                 f"{x_next.numel()}")
+        f = ca.Function(f"{casadi_identifier(name)}_F", [x, u, p], [ca.vec(x_next)],
+                        ["x", "u", "p"], ["x_next"])
+        return replace(cls.from_function(name, f, **options), dt=step)
+
+    @property
+    def is_discrete(self) -> bool:
+        """True for a discrete-time model x⁺ = F(x, u, p) (``Model.discrete``)."""
+        return self.dt is not None
+
     # ------------------------------------------------------------------ dimensions
     @property
     def nx(self) -> int:
@@ -241,20 +291,35 @@ class Model:
         return column(p, self.np, f"{self.name}: p")
 
     def rhs(self, x: Any, u: Any, p: Any = None) -> Any:
-        """ẋ = f(x, u, p): numbers in, numpy (nx,) out; symbols in, symbols out."""
+        """ẋ = f(x, u, p): numbers in, numpy (nx,) out; symbols in, symbols out. Refused for
+        a discrete model (it has no ẋ: ``next_state``)."""
+        if self.is_discrete:
+            raise InvalidInputError(f"{self.name}: a discrete model (dt = {self.dt} s) has no "
+                                    "xdot; use next_state(x, u, p) or discretize(dt)")
+        return self._evaluate(x, u, p, "xdot")
+
+    __call__ = rhs
+
+    def next_state(self, x: Any, u: Any, p: Any = None) -> Any:
+        """x⁺ = F(x, u, p) of a discrete model, one sample time ``dt`` later: numbers in,
+        numpy (nx,) out; symbols in, symbols out."""
+        if not self.is_discrete:
+            raise InvalidInputError(f"{self.name}: next_state needs a discrete model; a "
+                                    "continuous one steps through discretize(dt)")
+        return self._evaluate(x, u, p, "x_next")
+
+    def _evaluate(self, x: Any, u: Any, p: Any, what: str) -> Any:
         symbolic = is_symbolic(x, u, p)
         xc = column(x, self.nx, f"{self.name}: x")
         uc = column(u, self.nu, f"{self.name}: u")
         out = to_output(self.f(xc, uc, self.params(p)), symbolic)
         if not symbolic and not np.all(np.isfinite(out)):
             raise NonFiniteError(
-                f"{self.name}: xdot is not finite at x = {np.asarray(ca.DM(xc).full()).ravel()},"
+                f"{self.name}: {what} is not finite at x = {np.asarray(ca.DM(xc).full()).ravel()},"
                 f" u = {np.asarray(ca.DM(uc).full()).ravel()} (entries "
                 f"{np.flatnonzero(~np.isfinite(out)).tolist()}): a singular model at this point "
                 "(e.g. a zero mass or length)")
         return out
-
-    __call__ = rhs
 
     def with_parameters(self, values: Mapping[str, float] | Any) -> Model:
         """A copy whose nominal parameters are replaced (by name or as a full vector)."""
@@ -284,8 +349,13 @@ class Model:
         ``"semi_implicit_euler"`` (x = (q, v) with ``n_q`` positions, from the argument or
         ``meta["n_q"]``), each with ``substeps`` steps of ``dt / substeps``; or ``"cvodes"``
         (adaptive BDF, tolerances 1e-10). Integration failures raise ``SimulationError``.
+
+        A discrete model is its own discretisation: its F for ``dt`` equal to the model's
+        (to 1e-12 relative); any other dt, a free step (None) or substeps > 1 are refused.
         """
         substeps = _integer_at_least(substeps, 1, "substeps")
+        if self.is_discrete:
+            return self._own_step(dt, substeps)
         if dt is not None and (not isinstance(dt, (int, float, np.floating, np.integer))
                                or isinstance(dt, bool) or not np.isfinite(dt) or not dt > 0):
             raise InvalidInputError(f"dt: expected a positive step in s, got {dt!r}")
@@ -315,6 +385,17 @@ class Model:
         return guard(fixed, f"{self.name}: {method} step") if isinstance(fn, GuardedFunction) \
             else fixed
 
+    def _own_step(self, dt: Any, substeps: int) -> ca.Function:
+        """F of a discrete model, for its own sample time only."""
+        own = float(self.dt)  # type: ignore[arg-type]
+        if dt is None or substeps != 1 or not isinstance(dt, (int, float, np.floating,
+                                                             np.integer)) \
+                or not abs(float(dt) - own) <= 1e-12 * own:
+            raise InvalidInputError(
+                f"{self.name}: a discrete model steps with its own sample time dt = {own} s "
+                f"(one substep); got dt = {dt!r}, substeps = {substeps}")
+        return self.f
+
     def _n_q(self, n_q: int | None) -> int:
         value = self.meta.get("n_q") if n_q is None else n_q
         if value is None:
@@ -336,7 +417,8 @@ class Model:
         return guard(fn, f"{self.name}: cvodes step")
 
     def linearize(self, x: Any, u: Any, p: Any = None) -> tuple[np.ndarray, np.ndarray]:
-        """Jacobians A = ∂f/∂x (nx, nx) and B = ∂f/∂u (nx, nu) at a numeric point."""
+        """Jacobians A = ∂f/∂x (nx, nx) and B = ∂f/∂u (nx, nu) at a numeric point (of the step
+        F for a discrete model: the discrete-time A and B)."""
         xv = numeric_vector(x, self.nx, f"{self.name}: x")
         uv = numeric_vector(u, self.nu, f"{self.name}: u")
         a, b = self._jacobians()(xv, uv, self.params(p))

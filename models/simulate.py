@@ -1,4 +1,5 @@
-"""Forward simulation of a ``Model`` with CVODES at tight tolerances.
+"""Forward simulation of a ``Model`` with CVODES at tight tolerances; a discrete model
+(``Model.discrete``) is stepped with its own F.
 
 A failed integration (CVODES gives up, a state becomes non-finite) raises ``SimulationError``.
 """
@@ -81,6 +82,49 @@ def _function_integrator(model: Model, control: ca.Function, rtol: float,
                  f"{model.name}: simulation")
 
 
+def _discrete_controls(model: Model, tg: np.ndarray, controls: Any, policy: Policy | None,
+                       hold: str) -> Callable[[int, np.ndarray], np.ndarray]:
+    """u_k = control(k, x_k) for a discrete model on the grid tg (checked: uniform, dt)."""
+    dt = float(model.dt)  # type: ignore[arg-type]
+    steps = np.diff(tg)
+    if not np.allclose(steps, dt, rtol=1e-9, atol=0):
+        raise InvalidInputError(
+            f"{model.name}: a discrete model (dt = {dt} s) needs a grid of step dt; got steps "
+            f"from {steps.min():.6g} to {steps.max():.6g} s")
+    if hold != "zoh":
+        raise InvalidInputError(f"{model.name}: a discrete model holds each control for one "
+                                f"sample: hold='zoh' only, got {hold!r}")
+    if policy is not None:
+        def from_policy(k: int, x: np.ndarray) -> np.ndarray:
+            try:
+                return numeric_vector(policy(tg[k], x.copy()), model.nu, "policy output")
+            except NonFiniteError as exc:
+                raise SimulationError(f"policy returned non-finite u at t = {tg[k]}") from exc
+        return from_policy
+    if isinstance(controls, ca.Function):
+        return lambda k, x: np.array(controls(tg[k]).full()).reshape(-1)
+    if controls is None:
+        if model.nu:
+            raise InvalidInputError(f"{model.name} has {model.nu} controls: give controls or "
+                                    "policy")
+        return lambda k, x: np.zeros(0)
+    table = time_major(controls, model.nu, "controls", rows=None)
+    if table.shape[0] not in (tg.size - 1, tg.size):
+        raise DimensionError(f"controls: expected {tg.size - 1} rows (one per sample), got "
+                             f"{table.shape[0]}")
+    return lambda k, x: table[k]
+
+
+def _step_discrete(model: Model, tg: np.ndarray, xs: np.ndarray, us: np.ndarray,
+                   control: Callable[[int, np.ndarray], np.ndarray], pv: Any,
+                   check: Callable[[int], None]) -> None:
+    """x_{k+1} = F(x_k, u_k, p) in place over the grid."""
+    for k in range(tg.size - 1):
+        us[k] = control(k, xs[k])
+        xs[k + 1] = np.array(model.f(xs[k], us[k], pv).full()).reshape(-1)
+        check(k + 1)
+
+
 def simulate(
     model: Model,
     x0: Any,
@@ -102,6 +146,11 @@ def simulate(
         continuously inside the integrator (for polynomial controls of a transcription);
       * ``policy(t, x) -> u``: a feedback law sampled at each grid time, held until the next.
     A model with no controls needs none of these.
+
+    A discrete model (``model.is_discrete``) is stepped with its F, x_{k+1} = F(x_k, u_k, p):
+    the grid must be uniform with the model's sample time (t_{k+1} - t_k = dt to 1e-9
+    relative); controls as an array hold per sample (``hold="zoh"`` only), a Function u(t)
+    and a policy are sampled at each t_k; rtol and atol are not used.
     """
     if hold not in ("zoh", "linear"):
         raise InvalidInputError(f"hold: expected 'zoh' or 'linear', got {hold!r}")
@@ -121,6 +170,11 @@ def simulate(
         if not np.all(np.isfinite(xs[i])):
             raise SimulationError(
                 f"{model.name}: state became non-finite at t = {tg[i]:.6g} s: {xs[i]}")
+
+    if model.is_discrete:
+        _step_discrete(model, tg, xs, us, _discrete_controls(model, tg, controls, policy, hold),
+                       pv, check)
+        return Simulation(tg, xs, us, model)
 
     if isinstance(controls, ca.Function):
         step = _function_integrator(model, controls, rtol, atol)
