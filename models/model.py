@@ -209,10 +209,10 @@ class Model:
     def discrete(
         cls,
         name: str,
-        x: ca.SX | ca.MX,
-        u: ca.SX | ca.MX,
-        x_next: ca.SX | ca.MX,
-        p: ca.SX | ca.MX | None = None,
+        x: Any,
+        u: Any,
+        x_next: Any,
+        p: Any = None,
         dt: float | None = None,
         **options: Any,
     ) -> Model:
