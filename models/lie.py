@@ -128,10 +128,24 @@ class StateLayout:
         return sum(SEGMENT_KINDS[k][1] * c for k, c in self.segments)
 
 
+def _joint_layout(continuous: tuple[bool, ...]) -> StateLayout:
+    """x = (q, q̇) of a chain: angles where a joint is continuous, the rest Euclidean."""
+    segments: list[tuple[str, int]] = []
+    for flag in (*continuous, *(False,) * len(continuous)):   # q, then q̇ (Euclidean)
+        kind = "angle" if flag else "euclidean"
+        if segments and segments[-1][0] == kind:
+            segments[-1] = (kind, segments[-1][1] + 1)
+        else:
+            segments.append((kind, 1))
+    return StateLayout(tuple(segments))
+
+
 def state_layout(model_or_layout: Any) -> StateLayout:
-    """The ``StateLayout`` of a model (``meta["state_layout"]`` if set; a floating-base model
-    of ``models.floating``: base (7) then Euclidean; else all Euclidean), or of a layout given
-    as a ``StateLayout`` or a sequence of (kind, count)."""
+    """The ``StateLayout`` of a model or of a layout given as a ``StateLayout`` or a sequence
+    of (kind, count). A model's: ``meta["state_layout"]`` if set; a floating-base model of
+    ``models.floating``: base (7) then Euclidean; a URDF tree's model (x = (q, q̇)): angles
+    for its continuous joints (``chain.continuous_joints``), the rest Euclidean; else all
+    Euclidean."""
     if isinstance(model_or_layout, StateLayout):
         return model_or_layout
     meta = getattr(model_or_layout, "meta", None)
@@ -142,6 +156,9 @@ def state_layout(model_or_layout: Any) -> StateLayout:
         nx = int(model_or_layout.nx)
         if meta.get("floating") is not None:
             return StateLayout((("floating", 1), ("euclidean", nx - 7)))
+        continuous = getattr(meta.get("chain"), "continuous_joints", None)
+        if continuous is not None and any(continuous) and 2 * len(continuous) == nx:
+            return _joint_layout(tuple(bool(c) for c in continuous))
         return StateLayout((("euclidean", nx),))
     if isinstance(model_or_layout, Sequence) and not isinstance(model_or_layout, str):
         return StateLayout(tuple(tuple(s) for s in model_or_layout))  # type: ignore[misc]

@@ -455,6 +455,10 @@ def tree_from_urdf(robot: URDFRobot, *, mimic: str = "independent",
         missing_inertials=missing)
     tree.mimic = {j.name: j.mimic for j in ordered if j.mimic is not None}
     tree.urdf = robot
+    # per coordinate of q (moving joints in the tree's order): a continuous joint, whose
+    # angle differences wrap (models.lie.state_layout reads this)
+    continuous = {j.name for j in ordered if j.type == "continuous"}
+    tree.continuous_joints = tuple(nm in continuous for nm in tree.joint_names)
     return tree
 
 

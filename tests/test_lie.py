@@ -178,3 +178,25 @@ def test_state_layout_of_models() -> None:
         StateLayout((("torus", 1),))
     with pytest.raises(DimensionError):
         spatial.state_difference(LAYOUT, np.zeros(3), np.zeros(3))
+
+
+def test_urdf_continuous_joints_wrap_in_the_model_state_difference() -> None:
+    from models.urdf import load_urdf
+
+    link = ('<link name="{0}"><inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" '
+            'iyy="0.01" iyz="0" izz="0.01"/></inertial></link>')
+    joint = ('<joint name="{0}" type="{1}"><parent link="{2}"/><child link="{3}"/>'
+             '<origin xyz="0 0 0.2"/><axis xyz="0 0 1"/>{4}</joint>')
+    limit = '<limit lower="-3" upper="3" velocity="2" effort="5"/>'
+    xml = ('<robot name="r">' + "".join(link.format(f"l{i}") for i in range(4))
+           + joint.format("a", "revolute", "l0", "l1", limit)
+           + joint.format("b", "continuous", "l1", "l2", "")
+           + joint.format("c", "revolute", "l2", "l3", limit) + "</robot>")
+    with pytest.warns(UserWarning, match="b: position"):
+        model = load_urdf(xml).model()
+    assert state_layout(model).segments == (("euclidean", 1), ("angle", 1), ("euclidean", 4))
+    x = np.array([3.0, 3.0, 3.0, 0.1, 0.2, 0.3])
+    x_ref = np.array([-3.0, -3.0, -3.0, 0.0, 0.0, 0.0])
+    # only the continuous joint b wraps: 6 rad is 6 - 2 pi across the cut
+    np.testing.assert_allclose(spatial.state_difference(model, x, x_ref),
+                               [6.0, 6.0 - 2 * np.pi, 6.0, 0.1, 0.2, 0.3], atol=1e-12)
