@@ -119,3 +119,14 @@ def test_discrete_model_refusals() -> None:
     continuous = Model.from_expressions("c", x, u, x)
     with pytest.raises(InvalidInputError, match="discrete model"):
         continuous.next_state([0.0, 0.0], [0.0])
+
+
+def test_an_ocp_refuses_a_discrete_model_instead_of_integrating_it():
+    """A discrete model's F is not an ẋ: an OCP (and so an MPC) must refuse it, naming it,
+    rather than integrate x+ as if it were a derivative."""
+    import ocp
+
+    x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    model = Model.discrete("halving", x, u, 0.5 * x + u, dt=0.1)
+    with pytest.raises(InvalidInputError, match="discrete-time"):
+        ocp.OCP(model, N=10, T=1.0)
