@@ -373,9 +373,18 @@ def test_fixedwing_climb_turn_two_collocations_agree(tmp_path):
     result = ex.main(tmp_path, compare=False)
     traj, rep = result["traj"], result["report"]
     assert traj.converged and rep.ok
-    other = solve(ex.climb_and_turn(30), Collocation(6, "radau"), expand=False)
-    assert other.validate().ok
-    assert other.cost == pytest.approx(traj.cost, rel=1e-5)
+    # two high-order collocations with polynomial controls (their order holds at the nodes;
+    # the default first-order-hold controls are second order) agree to 1e-5 on the optimum
+    five = solve(ex.climb_and_turn(40), Collocation(5, control="collocated"), expand=False,
+                 refine=False)
+    other = solve(ex.climb_and_turn(30), Collocation(6, "radau", control="collocated"),
+                  expand=False, refine=False)
+    assert five.converged and other.converged
+    assert other.cost == pytest.approx(five.cost, rel=1e-5)
+    # the default (bound-keeping, first-order-hold) controls are second order in h = T / 60:
+    # their optimum is 3.4e-3 (relative) above the polynomial one here, consistent with
+    # (1/60)^2 times an O(10) constant; 1e-2 bounds that constant by 36
+    assert traj.cost == pytest.approx(five.cost, rel=1e-2)
     x = traj.x[-1]
     assert -(x[2] - traj.x[0, 2]) == pytest.approx(30.0, abs=1e-8)
     assert x[8] - traj.x[0, 8] == pytest.approx(np.pi / 2, abs=1e-8)

@@ -164,7 +164,7 @@ def test_input_errors():
         parametrize_jerk(line, qd_max=1.0, jerk=JerkLimit([1.0, 1.0, 1.0]))
     with pytest.raises(InvalidInputError):
         JerkLimit([1.0, -1.0])
-    clamped = SplinePath.from_waypoints(WAYPOINTS[:, :2])
+    clamped = SplinePath.from_waypoints(WAYPOINTS[:, :2], bc="clamped")
     with pytest.raises(InvalidInputError, match="not-a-knot"):
         parametrize_jerk(clamped, qd_max=1.0, qddd_max=1.0)
     with pytest.raises(InvalidInputError):
