@@ -17,6 +17,7 @@ import argparse
 import functools
 import http.server
 import pathlib
+import posixpath
 import re
 import shutil
 import subprocess
@@ -101,8 +102,7 @@ def check(build: pathlib.Path, out: pathlib.Path) -> list[str]:
             if page.startswith(("auto_examples", "guide/mpc")) and not images:
                 problems.append(f"{page}: no figure on the page")
             for src in images:
-                path = "/" + str(pathlib.PurePosixPath(page).parent / src).lstrip("./")
-                path = str(pathlib.PurePosixPath(path))
+                path = posixpath.normpath("/" + posixpath.join(posixpath.dirname(page), src))
                 if served.get(path) != 200:
                     problems.append(f"{page}: image {src} not served ({served.get(path)})")
             for href in re.findall(r'href="([^"#:]+\.html)(?:#[^"]*)?"', html):

@@ -61,15 +61,41 @@ sphinx_gallery_conf = {
 }
 
 
+def _public_members(name: str, documented: set[int]) -> list[str]:
+    """The names module ``name`` documents: its public names (``__all__``, else what it
+    defines) that live in it or in a private module of the toolbox, each object once."""
+    import importlib
+    import inspect
+
+    module = importlib.import_module(name)
+    names = list(getattr(module, "__all__", [n for n in vars(module) if not n.startswith("_")]))
+    keep = []
+    for member in names:
+        obj = getattr(module, member, None)
+        if obj is None or inspect.ismodule(obj) or id(obj) in documented:
+            continue
+        home = getattr(obj, "__module__", name) or name
+        private_home = any(part.startswith("_") for part in home.split("."))
+        if not (home == name or (private_home and home.split(".")[0] == name.split(".")[0])):
+            continue
+        if not (inspect.isclass(obj) or inspect.isfunction(obj) or callable(obj)):
+            continue
+        documented.add(id(obj))
+        keep.append(member)
+    return keep
+
+
 def _write_api_pages() -> None:
     """One API page per public module of the three packages, regenerated at every build so
-    the reference always covers the code (a module whose name starts with ``_`` is private
-    and documented through the public module that re-exports it)."""
+    the reference always covers the code: each page lists the public names defined in that
+    module (or re-exported from a private one), so every public object appears exactly once;
+    a package page shows its docstring (its names live on their modules' pages)."""
     out = pathlib.Path(__file__).resolve().parent / "api"
     out.mkdir(exist_ok=True)
     for old in out.glob("*.md"):
         old.unlink()
     entries = []
+    documented: set[int] = set()
     for pkg in ("solvers", "models", "ocp"):
         for path in sorted((ROOT / pkg).rglob("*.py")):
             rel = path.relative_to(ROOT).with_suffix("")
@@ -80,10 +106,13 @@ def _write_api_pages() -> None:
                 continue
             name = ".".join(parts)
             entries.append(name)
-            # a package page shows its docstring; its names are documented where they live
-            members = "" if path.name == "__init__.py" else "   :members:\n   :show-inheritance:\n"
+            options = ""
+            if path.name != "__init__.py":
+                members = _public_members(name, documented)
+                if members:
+                    options = f"   :members: {', '.join(members)}\n   :show-inheritance:\n"
             (out / f"{name}.md").write_text(
-                f"# `{name}`\n\n```{{eval-rst}}\n.. automodule:: {name}\n{members}```\n")
+                f"# `{name}`\n\n```{{eval-rst}}\n.. automodule:: {name}\n{options}```\n")
     toc = "\n".join(f"api/{n}" for n in entries)
     (pathlib.Path(__file__).resolve().parent / "api.md").write_text(
         "# API reference\n\nGenerated from the docstrings, one page per public module. Arrays "
@@ -92,3 +121,45 @@ def _write_api_pages() -> None:
 
 
 _write_api_pages()
+
+
+class ExampleFigures:
+    """A sphinx-gallery image scraper for the examples: they save their figures as PNG files
+    under their output folder (``examples/out``) and close them, so the scraper collects the
+    PNG files a code block wrote, in the order it wrote them."""
+
+    def __init__(self) -> None:
+        self.folder = ROOT / "examples" / "out"
+        self.seen: dict[str, float] = {}
+
+    def __repr__(self) -> str:
+        return "ExampleFigures"
+
+    def __call__(self, block: object, block_vars: dict, gallery_conf: dict) -> str:
+        import shutil
+
+        from sphinx_gallery.scrapers import figure_rst
+
+        fresh = []
+        for png in sorted(self.folder.rglob("*.png"), key=lambda p: p.stat().st_mtime):
+            stamp = png.stat().st_mtime
+            if self.seen.get(str(png)) != stamp:
+                self.seen[str(png)] = stamp
+                fresh.append(png)
+        names = []
+        for png, target in zip(fresh, block_vars["image_path_iterator"]):
+            shutil.copyfile(png, target)
+            names.append(target)
+        return figure_rst(names, gallery_conf["src_dir"])
+
+
+sphinx_gallery_conf["image_scrapers"] = (ExampleFigures(),)
+def _example_argv(gallery_conf: dict, script_vars: dict) -> list[str]:
+    """The examples' command line: their output folder (sys.argv[1])."""
+    return [str(ROOT / "examples" / "out")]
+
+
+sphinx_gallery_conf["reset_argv"] = _example_argv
+
+# the page snippets (``{testcode}`` blocks) run in a scratch folder: their figures go there
+doctest_global_setup = "import os, tempfile\nos.chdir(tempfile.mkdtemp(prefix='ocp_docs_'))"

@@ -1,4 +1,6 @@
-"""PUMA 560 point to point in minimum time with torque and joint-rate limits (free final time).
+"""PUMA 560 point to point in minimum time with torque and joint-rate limits (free final time)
+===========================================================================================
+
 
 Robot: ``models.robots.puma560`` (Corke & Armstrong-Helouvry 1994 parameters; torque limits
 97.6, 186.4, 89.4, 24.2, 20.1, 21.3 N m, Armstrong, Khatib & Burdick 1986; rate limits 1.92,
@@ -96,4 +98,6 @@ def plot_limits(traj, chain, path: Path) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

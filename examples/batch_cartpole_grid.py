@@ -1,4 +1,6 @@
-"""Cart-pole swing-up over a grid of pole masses and force limits (``ocp.batch.solve_many``).
+"""Cart-pole swing-up over a grid of pole masses and force limits (``ocp.batch.solve_many``)
+=========================================================================================
+
 
 The problem is P1 of benchmarks/PROBLEMS.md (Kelly 2017; multiple shooting, one RK4 step per
 interval, N = 100, T = 2 s, min ∫ F² dt from hanging at q1 = 0 to upright at rest at q1 = 1 m,
@@ -32,7 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+HERE = Path(globals().get("__file__", sys.argv[0])).resolve().parent
+"""This folder (the docs' gallery runs examples without ``__file__``)."""
+sys.path.insert(0, str(HERE))
 import batch_factories as bf  # noqa: E402
 
 from ocp import BatchResult, grid, solve_many  # noqa: E402
@@ -105,8 +109,10 @@ def main(outdir: Path, resume: bool = False, executor: str = "process", m2=M2,
 
 if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    default = Path(__file__).resolve().parent / "out"
+    default = HERE / "out"
     chosen = [e for e in ("serial", "dask") if f"--{e}" in sys.argv]
     result = main(Path(args[0]) if args else default, "--resume" in sys.argv,
                   chosen[0] if chosen else "process")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,4 +1,6 @@
-"""Module-level problem and scenario factories for the batch examples, demo and benchmark.
+"""Module-level problem and scenario factories for the batch examples, demo and benchmark
+======================================================================================
+
 
 ``ocp.batch`` sends a factory to its workers by name (pickle stores the module and function
 name), so factories live at module level in an importable module: this one. With Dask, make

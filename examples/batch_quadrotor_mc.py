@@ -1,4 +1,6 @@
-"""Quadrotor MPC Monte Carlo over mass and wind (``ocp.batch.closed_loop_many``).
+"""Quadrotor MPC Monte Carlo over mass and wind (``ocp.batch.closed_loop_many``)
+=============================================================================
+
 
 Each run (``examples/batch_factories.quadrotor_wind``) flies the 3DR Iris (PX4's simulator
 model, 1.5 kg) from hover at the origin to the waypoint (2, 0, 1) m and holds it, with a small
@@ -27,7 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+HERE = Path(globals().get("__file__", sys.argv[0])).resolve().parent
+"""This folder (the docs' gallery runs examples without ``__file__``)."""
+sys.path.insert(0, str(HERE))
 import batch_factories as bf  # noqa: E402
 
 from ocp import closed_loop_many, monte_carlo  # noqa: E402
@@ -98,7 +102,9 @@ if __name__ == "__main__":
         n = int(argv[i + 1])
         del argv[i:i + 2]
     args = [a for a in argv if not a.startswith("--")]
-    default = Path(__file__).resolve().parent / "out"
+    default = HERE / "out"
     result = main(Path(args[0]) if args else default, n,
                   "serial" if "--serial" in argv else "process")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

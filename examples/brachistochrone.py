@@ -1,4 +1,8 @@
-"""Brachistochrone: the curve of fastest descent from (0, 0) to (2 m, 1 m below).
+"""Brachistochrone
+===============
+
+the curve of fastest descent from (0, 0) to (2 m, 1 m below).
+
 
 Model: ``models.brachistochrone`` (speed from energy, v = sqrt(v0² + 2 g y), g = 9.81 m/s²)
 with start speed v0 = 0.5 m/s; minimum time with a free final time, Legendre collocation of
@@ -86,4 +90,6 @@ def plot_path(traj, exact, path: Path) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

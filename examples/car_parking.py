@@ -1,4 +1,6 @@
-"""Car parallel parking between two parked cars (kinematic bicycle, minimum time).
+"""Car parallel parking between two parked cars (kinematic bicycle, minimum time)
+==============================================================================
+
 
 Model: ``models.wheeled.kinematic_bicycle(steering_rate=True)`` with the F1TENTH 1/10 car
 (wheelbase 0.3302 m, steering ±0.4189 rad and ±3.2 rad/s, f1tenth_gym), speed limited to
@@ -103,4 +105,6 @@ def plot_top_view(traj, path: Path, frames: int = 9) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

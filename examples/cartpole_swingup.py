@@ -1,4 +1,8 @@
-"""Cart-pole swing-up (Kelly 2017): min ∫ F² dt from hanging to upright in T = 2 s.
+"""Cart-pole swing-up (Kelly 2017)
+===============================
+
+min ∫ F² dt from hanging to upright in T = 2 s.
+
 
 Model: ``models.cartpole`` with Kelly's (2017, SIAM Review 59(4), Appendix E) parameters:
 cart 1 kg, pole point mass 0.3 kg, pole 0.5 m, g = 9.81 m/s², |F| <= 20 N, |q1| <= 2 m.
@@ -90,4 +94,6 @@ def plot_snapshots(traj, path: Path, frames: int = 11) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

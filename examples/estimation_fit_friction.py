@@ -1,4 +1,6 @@
-"""Fit the mass and the viscous friction of a cart on a spring from noisy position data.
+"""Fit the mass and the viscous friction of a cart on a spring from noisy position data
+====================================================================================
+
 
 Problem: m ẍ = u - c ẋ - k x with k = 4 N/m known; the true plant has m = 1.3 kg and
 c = 0.8 N s/m. 10 s of a two-sine force u = sin(1.3 t) + 0.5 sin(3.7 t) N (held between
@@ -124,4 +126,6 @@ def plot_fit(t, y, x_true, fit, outdir: Path) -> list[Path]:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,4 +1,6 @@
-"""EKF and moving-horizon estimation of a pendulum from a noisy horizontal-position sensor.
+"""EKF and moving-horizon estimation of a pendulum from a noisy horizontal-position sensor
+=======================================================================================
+
 
 Problem: the pendulum θ̈ = -(g/l) sin θ - c θ̇ + u (g/l = 9.81 s⁻², c = 0.2 s⁻¹, input
 u = 0.5 sin(0.5 t) rad/s², a torque per inertia) is measured through y = sin θ + v
@@ -145,4 +147,6 @@ def plot_estimates(t, log, outdir: Path) -> list[Path]:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,4 +1,8 @@
-"""Robust multi-stage MPC: a cart of uncertain mass must not hit a wall at 1 m.
+"""Robust multi-stage MPC
+======================
+
+a cart of uncertain mass must not hit a wall at 1 m.
+
 
 Problem: a cart m ẍ = u (|u| <= 1 N), from rest at 0 m, is driven towards 1.5 m, beyond a
 wall at 1 m (state bound pos <= 1 m); the MPC runs at 10 Hz with a 2 s horizon
@@ -123,4 +127,6 @@ def plot_runs(t, runs, outdir: Path) -> list[Path]:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,4 +1,6 @@
-"""Offset-free MPC of a hovering quadrotor whose controller believes it 10 % heavier.
+"""Offset-free MPC of a hovering quadrotor whose controller believes it 10 % heavier
+=================================================================================
+
 
 Problem: the Iris quadrotor (1.5 kg) with collective thrust and body-rate inputs
 (``models.quadrotor``, ``inputs="thrust_rates"``, 10 states) hovers from (0, 0, 0.8) m to the
@@ -121,4 +123,6 @@ def plot_loops(plain, log, d_analytic: float, outdir: Path) -> list[Path]:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

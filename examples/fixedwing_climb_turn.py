@@ -1,4 +1,6 @@
-"""The Aerosonde climbing 30 m while turning 90° right, from wings-level trim, in 8 s.
+"""The Aerosonde climbing 30 m while turning 90° right, from wings-level trim, in 8 s
+==================================================================================
+
 
 Model: ``models.fixedwing.aerosonde()`` (Beard & McLain, "Small Unmanned Aircraft", 2012,
 chapters 3-5, appendix E parameters), trimmed at 25 m/s straight and level with
@@ -77,4 +79,6 @@ def main(outdir: Path, compare: bool = True, N: int = 60) -> dict:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

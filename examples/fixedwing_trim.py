@@ -1,5 +1,9 @@
-"""The Aerosonde trimmed in level flight, a 5° climb and a 150 m turn, its longitudinal modes,
-and its response to an elevator doublet.
+"""Aerosonde trim, longitudinal modes and elevator doublet
+=======================================================
+
+The Aerosonde trimmed in level flight, a 5° climb and a 150 m turn, its longitudinal modes, and
+its response to an elevator doublet.
+
 
 Model: ``models.fixedwing.aerosonde()`` (Beard & McLain, "Small Unmanned Aircraft", 2012,
 appendix E parameters). ``trim`` solves ẋ = ẋ* at 25 m/s; ``linearize_longitudinal`` gives
@@ -78,4 +82,6 @@ def plot(sim, controls: np.ndarray, path: Path) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,6 +1,10 @@
-"""The Franka Panda reaching four flange poses under resolved-rate control with three strict
-priority levels (joint limits > flange pose > posture), then iterative IK on random
-reachable targets, and a Cartesian straight line turned into joint waypoints.
+"""Franka Panda IK with three strict priority levels
+=================================================
+
+The Franka Panda reaching four flange poses under resolved-rate control with three strict
+priority levels (joint limits > flange pose > posture), then iterative IK on random reachable
+targets, and a Cartesian straight line turned into joint waypoints.
+
 
 Robot: ``models.robots.panda``. Resolved rate: q_{k+1} = q_k + Δt q̇_k with q̇_k from
 ``ocp.ik.differential_ik`` (hierarchical QP) every 10 ms, 2 s per target. Expected (strict
@@ -132,4 +136,6 @@ def plot(run: dict, chain, path: Path) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,4 +1,6 @@
-"""MPC joint-space tracking by a planar two-link arm with torque limits.
+"""MPC joint-space tracking by a planar two-link arm with torque limits
+====================================================================
+
 
 ``models.robots.planar(2)``: two 1 m, 1 kg uniform rods in a vertical plane, angles from the
 vertical. From rest at q = (π/2 - 0.5, 0.5) the arm tracks q1 = π/2 + 0.5 sin ωt,
@@ -66,4 +68,6 @@ def main(outdir: Path, duration: float = 6.0, **options) -> dict:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,4 +1,6 @@
-"""MPC stabilisation of Kelly's (2017) cart-pole from 0.2 rad off upright (P2).
+"""MPC stabilisation of Kelly's (2017) cart-pole from 0.2 rad off upright (P2)
+===========================================================================
+
 
 The problem is P2 of benchmarks/PROBLEMS.md: horizon N = 20 stages of 0.05 s, stage cost
 (x - x_ref)' Q (x - x_ref) + R u², Q = diag(1, 10, 0.1, 0.1), R = 0.01, terminal weight 10 Q,
@@ -81,4 +83,6 @@ def main(outdir: Path, schemes: tuple = tuple(SCHEMES)) -> dict:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

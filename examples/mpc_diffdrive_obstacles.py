@@ -1,4 +1,6 @@
-"""MPC path tracking with obstacle avoidance by a differential-drive robot (TurtleBot3 Burger).
+"""MPC path tracking with obstacle avoidance by a differential-drive robot (TurtleBot3 Burger)
+===========================================================================================
+
 
 The robot (``models.wheeled.differential_drive``: wheel radius 33 mm, track 160 mm, wheel
 speeds within ±6.67 rad/s = 0.22 m/s / 0.033 m, ROBOTIS e-manual) follows a straight 3.5 m
@@ -98,4 +100,6 @@ def plot(log, outdir: Path) -> list[Path]:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

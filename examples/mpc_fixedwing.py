@@ -1,4 +1,8 @@
-"""MPC of a fixed-wing UAV (Aerosonde, Beard & McLain 2012): climb 10 m and turn 60° from trim.
+"""MPC of a fixed-wing UAV (Aerosonde, Beard & McLain 2012)
+========================================================
+
+climb 10 m and turn 60° from trim.
+
 
 The 12-state 6-DOF model of ``models.fixedwing`` starts in straight and level trim at
 V_a = 25 m/s (``models.fixedwing.trim``). The reference is the trim state with altitude and
@@ -78,4 +82,6 @@ def main(outdir: Path, duration: float = 20.0, **options) -> dict:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

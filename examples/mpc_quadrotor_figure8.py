@@ -1,4 +1,6 @@
-"""MPC of a quadrotor tracking a figure-eight, with rotor thrust limits and a 10 % mass error.
+"""MPC of a quadrotor tracking a figure-eight, with rotor thrust limits and a 10 % mass error
+==========================================================================================
+
 
 The 3DR Iris of PX4's simulator (1.5 kg, ``models.quadrotor.IRIS``; rotor constant b =
 5.84e-6 N/(rad/s)², 1100 rad/s), 13 states (position, velocity, unit quaternion, body rates)
@@ -95,4 +97,6 @@ def plot(log, outdir: Path) -> list[Path]:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,4 +1,6 @@
-"""The PUMA 560 falling under gravity from a bent pose, with an energy-conservation check.
+"""The PUMA 560 falling under gravity from a bent pose, with an energy-conservation check
+======================================================================================
+
 
 Robot: ``models.robots.puma560`` (Corke & Armstrong-Helouvry 1994 parameters), friction off,
 all torques zero, from rest at q0 = (0.3, 0.4, -1.2, 0.5, 0.8, 0.2) rad for 2 s. CVODES
@@ -88,4 +90,6 @@ def plot_fall(chain, t, q, kinetic, energy, tool, drift, outdir: Path) -> list[P
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,5 +1,9 @@
-"""PUMA 560: tool waypoints -> IK -> time-optimal timing under torque limits -> computed-torque
-tracking in simulation with a heavier robot than the model.
+"""PUMA 560: IK waypoints, time-optimal timing and tracking
+========================================================
+
+The PUMA 560: tool waypoints -> IK -> time-optimal timing under torque limits ->
+computed-torque tracking in simulation with a heavier robot than the model.
+
 
 1. Four tool poses around a home pose (translations of 0.2-0.3 m, turns about z) become joint
    waypoints by iterative IK (``ocp.ik``: joint limits above the pose), warm-started in turn.
@@ -89,4 +93,6 @@ def plot(timing, tracking, outdir: Path) -> list[Path]:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,5 +1,9 @@
-"""A Crazyflie 2.0 hovering, climbing and rolling through 360° under a geometric SE(3)
-controller, then recovering its hover point.
+"""Crazyflie 2.0 flip under a geometric SE(3) controller
+=====================================================
+
+A Crazyflie 2.0 hovering, climbing and rolling through 360° under a geometric SE(3) controller,
+then recovering its hover point.
+
 
 Model: ``models.quadrotor.quadrotor(CRAZYFLIE_2)`` (Förster 2015 parameters, quaternion
 attitude, rotor speeds squared as inputs). Controller: Lee, Leok & McClamroch, "Geometric
@@ -119,4 +123,6 @@ def plot(sim, params: qr.QuadrotorParams, path: Path) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,4 +1,6 @@
-"""A Crazyflie 2.0 flying through a window in minimum time (two phases).
+"""A Crazyflie 2.0 flying through a window in minimum time (two phases)
+====================================================================
+
 
 Model: ``models.quadrotor.quadrotor(CRAZYFLIE_2)`` (Förster 2015 parameters: 0.027 kg,
 I = diag(1.395e-5, 1.436e-5, 2.173e-5) kg m², k_F = 3.16e-10 N/rpm², k_M = 7.94e-12 N m/rpm²,
@@ -125,4 +127,6 @@ def plot(sol, path: Path) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

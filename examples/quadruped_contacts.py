@@ -1,4 +1,8 @@
-"""A Solo12 quadruped on hard point contacts: Hutter 2017's table, standing, and a foot impact.
+"""A Solo12 quadruped on hard point contacts
+=========================================
+
+Hutter 2017's table, standing, and a foot impact.
+
 
 Run from the repository root:
 
@@ -146,4 +150,6 @@ def plot(sim, fz, weight, drift, delta_e, path: Path) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

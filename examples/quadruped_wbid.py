@@ -1,4 +1,6 @@
-"""Solo12 takes one step under prioritised whole-body inverse dynamics (Hutter 2018).
+"""Solo12 takes one step under prioritised whole-body inverse dynamics (Hutter 2018)
+=================================================================================
+
 
 The robot (example-robot-data's ``solo12.urdf``, floating base, feet as hard point contacts)
 is controlled by ``ocp.ik.WholeBodyID``: a sequence of QPs over (u̇, F_c, τ) with strict
@@ -186,4 +188,6 @@ def plot(t, x, foot, want, forces, tau, feet0, path: Path) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,5 +1,9 @@
-"""PUMA 560: jerk-limited time-optimal motion along a joint spline, against the second-order
+"""PUMA 560: jerk-limited time-optimal motion
+==========================================
+
+The PUMA 560: jerk-limited time-optimal motion along a joint spline, against the second-order
 (TOPP-RA) optimum, with computed-torque tracking of both.
+
 
 1. A C2 spline ("not-a-knot" ends: q' != 0 there, which the jerk-limited parametrisation
    needs) through four joint waypoints around a home pose.
@@ -104,4 +108,6 @@ def plot(second, jerk, outdir: Path) -> list[Path]:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

@@ -1,4 +1,6 @@
-"""A truck with one trailer reversing from the road into a loading dock (minimum time).
+"""A truck with one trailer reversing from the road into a loading dock (minimum time)
+===================================================================================
+
 
 Model: ``models.wheeled.truck_trailer(1)`` (kinematic car towing an on-axle trailer: truck
 wheelbase L0 = 1 m, hitch-to-axle L1 = 1.5 m, |δ| <= 0.6 rad, hitch angle within ±90°),
@@ -110,4 +112,6 @@ def plot_top_view(traj, path: Path, frames: int = 10) -> Path:
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

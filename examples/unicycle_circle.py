@@ -1,5 +1,9 @@
-"""Wheeled robots on circles: a TurtleBot3 Burger (a unicycle driven by its wheel speeds) and a
-truck with two on-axle trailers settling into its steady turn.
+"""Wheeled robots on circles
+=========================
+
+a TurtleBot3 Burger (a unicycle driven by its wheel speeds) and a truck with two on-axle
+trailers settling into its steady turn.
+
 
 Models: ``models.wheeled`` (TurtleBot3 Burger: wheel radius 33 mm, track 160 mm, ROBOTIS
 e-manual). Known results (kinematics): constant (v, ω) draws a circle of radius v / ω; the
@@ -85,4 +89,6 @@ def plot(circle, turn, hitch_steady, track: float, radius: float, path: Path) ->
 
 if __name__ == "__main__":
     result = main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "out")
-    sys.exit(0 if all(result["checks"].values()) else 1)
+    failed = [check for check, passed in result["checks"].items() if not passed]
+    if failed:
+        sys.exit(f"{Path(sys.argv[0]).name}: checks failed: {failed}")

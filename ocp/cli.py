@@ -1,5 +1,5 @@
 """The ``ocp`` command: ``ocp demo`` runs the example scripts section by section and writes
-their figures.
+their figures; ``ocp docs`` builds the documentation site (``ocp.docsite``).
 
 The sections (``ocp.demos.SECTIONS``) name files of the repository's ``examples/`` folder;
 the demo imports them by path and calls their ``main``. ``examples/`` is not installed: it is
@@ -63,7 +63,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     demo.add_argument("--only", nargs="*", default=None, metavar="SECTION",
                       help=f"run only these sections: {', '.join(SECTIONS)}")
     demo.add_argument("--list", action="store_true", help="list the sections and exit")
+    docs = sub.add_parser("docs", help="build the documentation site into docs/_build/html")
+    docs.add_argument("--no-gallery", action="store_true",
+                      help="do not execute the examples for the gallery (faster)")
+    docs.add_argument("--doctest", action="store_true", help="run the pages' code snippets")
     args = parser.parse_args(argv)
+    if args.command == "docs":
+        return _docs(args.no_gallery, args.doctest)
     if args.list:
         print("\n".join(SECTIONS))
         return 0
@@ -83,6 +89,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("ocp demo: no section ran, nothing was checked", file=sys.stderr)
         return 1
     return 1 if failed else 0
+
+
+def _docs(no_gallery: bool, doctest: bool) -> int:
+    from ocp.docsite import build_docs
+
+    try:
+        status = build_docs(gallery=not no_gallery, builder="doctest" if doctest else "html")
+    except InvalidInputError as err:
+        print(err, file=sys.stderr)
+        return 1
+    if status == 0 and not doctest:
+        print("ocp docs: built docs/_build/html/index.html")
+    return status
 
 
 if __name__ == "__main__":

@@ -132,3 +132,54 @@ class BatchFunction:
                 res.append(flat.reshape(self.k, c, r).transpose(0, 2, 1))
         del keep
         return res[0] if len(res) == 1 else tuple(res)
+
+
+class BoundBuffers:
+    """A CasADi Function's numeric buffer with numpy arrays bound as its arguments and results:
+    the one place the toolbox binds memory to a Function (``FastFunction`` and every engine
+    that shares arrays between Functions, e.g. QP data written straight into a QP solver's
+    inputs, use it).
+
+    Attributes:
+        function: the wrapped ``casadi.Function``.
+        args, results: the bound flat float64 arrays (nonzeros, column-major), one per input
+            and output; writing ``args`` and calling ``evaluate()`` fills ``results``.
+    """
+
+    def __init__(self, function: ca.Function, args: Any = None, results: Any = None) -> None:
+        self.function = function
+        self._buffer, self._eval = function.buffer()
+        self.args = self._arrays(args, [function.nnz_in(i) for i in range(function.n_in())],
+                                 "argument")
+        self.results = self._arrays(results, [function.nnz_out(i)
+                                              for i in range(function.n_out())], "result")
+        for i, arr in enumerate(self.args):
+            _bind(self._buffer, "arg", i, arr)
+        for i, arr in enumerate(self.results):
+            _bind(self._buffer, "res", i, arr)
+
+    def _arrays(self, given: Any, sizes: list[int], what: str) -> list[np.ndarray]:
+        given = list(given) if given is not None else [None] * len(sizes)
+        if len(given) > len(sizes):
+            raise DimensionError(f"{self.function.name()}: {len(given)} {what} arrays for "
+                                 f"{len(sizes)} {what}s")
+        given += [None] * (len(sizes) - len(given))
+        out = []
+        for i, (arr, size) in enumerate(zip(given, sizes)):
+            if arr is None:
+                arr = np.zeros(size)
+            if not (isinstance(arr, np.ndarray) and arr.dtype == np.float64 and arr.ndim == 1
+                    and arr.flags.c_contiguous and arr.size == size):
+                raise InvalidInputError(
+                    f"{self.function.name()}: {what} {i} must be a contiguous float64 array "
+                    f"of {size} nonzeros, got {getattr(arr, 'shape', type(arr).__name__)}")
+            out.append(arr)
+        return out
+
+    def evaluate(self) -> None:
+        """Evaluate the Function on the bound arguments into the bound results."""
+        self._eval()
+
+    def stats(self) -> dict[str, Any]:
+        """The Function's statistics of the last evaluation (costly: ~30 µs)."""
+        return dict(self._buffer.stats())

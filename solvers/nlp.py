@@ -38,8 +38,14 @@ from solvers.names import casadi_identifier
 SOLVERS = ("ipopt", "fatrop", "sqpmethod")
 """Names accepted for ``solver`` (``"sqp"`` is an alias of ``"sqpmethod"``)."""
 
-QP_SOLVERS = ("qrqp", "osqp", "hpipm", "qpoases", "daqp", "proxqp", "piqp", "highs")
-"""QP back-ends accepted by ``sqpmethod`` (CasADi conic plugins)."""
+QP_SOLVERS = ("qrqp", "casadi_osqp", "qpoases", "daqp", "proxqp", "piqp", "highs")
+"""QP back-ends of ``sqpmethod``: the names of ``solvers.qp.QP_BACKENDS`` that are CasADi conic
+plugins (one name, one meaning: ``"casadi_osqp"`` is CasADi's OSQP plugin; the osqp package,
+``"osqp"`` there, cannot run inside CasADi's SQP; HPIPM is left out for the reason given in
+``solvers.qp``)."""
+
+_PLUGIN = {"casadi_osqp": "osqp"}
+"""Toolbox name -> CasADi plugin name, where they differ."""
 
 DEFAULT_MAX_ITER: dict[str, int] = {"ipopt": 3000, "fatrop": 1000, "sqpmethod": 50}
 """Iteration caps used when ``max_iter`` is not given (IPOPT's and CasADi's SQP defaults; FATROP
@@ -303,12 +309,12 @@ class NLPSolver:
                 qp_opts["print_iter"] = False
                 qp_opts["print_header"] = False
                 qp_opts["print_info"] = False
-            elif qp_solver == "osqp":
+            elif qp_solver == "casadi_osqp":
                 qp_opts["osqp"] = {"verbose": False, "eps_abs": 1e-10, "eps_rel": 1e-10,
                                    "max_iter": 20000, "polish": True}
             elif qp_solver == "qpoases":
                 qp_opts["printLevel"] = "none"
-            opts.update({"qpsol": qp_solver, "qpsol_options": qp_opts,
+            opts.update({"qpsol": _PLUGIN.get(qp_solver, qp_solver), "qpsol_options": qp_opts,
                          "print_header": verbose, "print_iteration": verbose,
                          "print_status": verbose, "error_on_fail": False,
                          "tol_pr": 1e-8 if tol is None else tol,

@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+from solvers.buffers import BoundBuffers
 from solvers.checks import merge_options, vector
 from solvers.errors import (
     DimensionError,
@@ -243,17 +244,14 @@ class QPSolver:
         with _quiet_stdout() if plugin == "qpoases" else contextlib.nullcontext():
             try:
                 fun = ca.conic("qp", plugin, {"h": hs, "a": as_}, opts)
-                self._buf, self._eval = fun.buffer()
             except RuntimeError as exc:
                 raise SolverError(f"casadi.conic could not set up {plugin!r}: {exc}",
                                   status="setup failed") from exc
         self._fun = fun
-        self._in = {name: np.zeros(fun.nnz_in(i)) for i, name in enumerate(fun.name_in())}
-        self._out = {name: np.zeros(fun.nnz_out(i)) for i, name in enumerate(fun.name_out())}
-        for i, name in enumerate(fun.name_in()):
-            self._buf.set_arg(i, memoryview(self._in[name]))
-        for i, name in enumerate(fun.name_out()):
-            self._buf.set_res(i, memoryview(self._out[name]))
+        self._buf = BoundBuffers(fun)
+        self._eval = self._buf.evaluate
+        self._in = dict(zip(fun.name_in(), self._buf.args))
+        self._out = dict(zip(fun.name_out(), self._buf.results))
         # nonzero positions of the patterns in column-major order (CasADi's storage)
         self._h_rows, self._h_cols = _csc_coords(self._h_pat)
         self._a_rows, self._a_cols = _csc_coords(self._a_pat)
@@ -532,15 +530,10 @@ class ConicQP:
             except RuntimeError as exc:
                 raise SolverError(f"casadi.conic could not set up {plugin!r}: {exc}",
                                   status="setup failed") from exc
-        self._buf, self._eval = self.fn.buffer()
-        names = self.fn.name_in()
-        self.args = {n: np.zeros(self.fn.nnz_in(i)) for i, n in enumerate(names)}
-        for i, n in enumerate(names):
-            self._buf.set_arg(i, memoryview(self.args[n]))
-        onames = self.fn.name_out()
-        self.res = {n: np.zeros(self.fn.nnz_out(i)) for i, n in enumerate(onames)}
-        for i, n in enumerate(onames):
-            self._buf.set_res(i, memoryview(self.res[n]))
+        self._buf = BoundBuffers(self.fn)
+        self._eval = self._buf.evaluate
+        self.args = dict(zip(self.fn.name_in(), self._buf.args))
+        self.res = dict(zip(self.fn.name_out(), self._buf.results))
         self.H = matrix_view(self.args["h"], h_sp)
         self.A = matrix_view(self.args["a"], a_sp)
 

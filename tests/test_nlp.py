@@ -14,7 +14,7 @@ from solvers.errors import (
     SolverError,
     UnknownNameError,
 )
-from solvers.nlp import NLPSolver, solve_nlp
+from solvers.nlp import QP_SOLVERS, NLPSolver, solve_nlp
 
 # Hock-Schittkowski problem 71: published optimum f* = 17.0140173 at
 # x* = (1, 4.7429994, 3.8211503, 1.3794082) (Hock & Schittkowski 1981; IPOPT's example).
@@ -33,7 +33,7 @@ HS71_ARGS = {"lbx": [1] * 4, "ubx": [5] * 4, "lbg": [25, 40], "ubg": [np.inf, 40
 
 
 @pytest.mark.parametrize("solver,extra", [("ipopt", {}), ("sqpmethod", {"qp_solver": "qrqp"}),
-                                          ("sqp", {"qp_solver": "osqp"})])
+                                          ("sqp", {"qp_solver": "casadi_osqp"})])
 def test_hs071_published_optimum(solver: str, extra: dict) -> None:
     res = solve_nlp(hs071(), [1, 5, 5, 1], solver=solver, **HS71_ARGS, **extra)
     assert res.success and res.converged
@@ -204,3 +204,13 @@ def test_jit_leaves_the_working_directory_clean(tmp_path, monkeypatch):
     arm.use_jit()
     arm.rnea([0.1, 0.2], [0.0, 0.0], [0.0, 0.0])
     assert list(tmp_path.iterdir()) == []
+
+
+def test_sqp_qp_names_mean_what_the_qp_table_says():
+    """One QP name table: 'osqp' is the osqp package (solvers.qp), which CasADi's SQP cannot
+    call, so the SQP refuses it and names the plugin it may have meant."""
+    from solvers.qp import QP_BACKENDS
+
+    with pytest.raises(UnknownNameError, match="casadi_osqp"):
+        NLPSolver(hs071(), "sqp", qp_solver="osqp")
+    assert set(QP_SOLVERS) <= set(QP_BACKENDS)

@@ -37,7 +37,7 @@ import scipy.stats
 from models.model import Model
 from ocp.errors import DimensionError, InvalidInputError, SolverError
 from ocp.estimation.measurement import Measurement
-from solvers.buffers import FastFunction
+from solvers.buffers import BoundBuffers, FastFunction
 from solvers.checks import numeric_vector, time_major
 
 Experiment = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -124,14 +124,10 @@ class _Problem:
         # numeric calls through a buffer: nonzeros straight into numpy arrays, the sparse
         # Jacobians as scipy matrices over them (converting CasADi's DM costs more than
         # evaluating the Function)
-        buf: Any
-        buf, self._eval = self.fn.buffer()
-        self._buf = buf
-        self._z = np.zeros(self.nz)
-        buf.set_arg(0, self._z.data)
-        self._out = [np.zeros(self.fn.nnz_out(i)) for i in range(4)]
-        for i, arr in enumerate(self._out):
-            buf.set_res(i, arr.data)
+        self._buf = BoundBuffers(self.fn)
+        self._eval = self._buf.evaluate
+        self._z = self._buf.args[0]
+        self._out = self._buf.results[:4]
         self._patterns = [(np.array(self.fn.sparsity_out(i).row()),
                            np.array(self.fn.sparsity_out(i).colind()),
                            (self.fn.size1_out(i), self.fn.size2_out(i))) for i in (2, 3)]

@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from ocp.ik.tasks import JointLimitTask, JointVelocityTask, Task
+from solvers.buffers import BoundBuffers
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError
 from solvers.hqp import HQP, Level
 
@@ -64,12 +65,10 @@ class _Kinematics:
                 outs.append(p)
             layout.append((key, entry))
         self.function = ca.Function("ik_kinematics", [q], outs, {"cse": True})
-        self._buf, self._eval = self.function.buffer()
-        self._q = np.zeros(n)
-        self._buf.set_arg(0, memoryview(self._q))
-        self._flat = [np.zeros(o.numel()) for o in outs]
-        for i, f in enumerate(self._flat):
-            self._buf.set_res(i, memoryview(f))
+        self._buf = BoundBuffers(self.function)
+        self._eval = self._buf.evaluate
+        (self._q,) = self._buf.args
+        self._flat = self._buf.results
         views = []
         for f, o in zip(self._flat, outs):
             r, c = o.size1(), o.size2()

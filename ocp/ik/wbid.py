@@ -42,6 +42,7 @@ from ocp.ik.motion_tasks import (
     _gain,
     _vec,
 )
+from solvers.buffers import BoundBuffers
 from solvers.errors import DimensionError, InvalidInputError, UnknownNameError
 from solvers.hqp import HQP, HQPResult, Level
 
@@ -92,13 +93,10 @@ class _Kinematics:
         outs = [ca.densify(o) for o in outs]
         self.function = ca.Function("wbid_kinematics", [q, u], outs, ["q", "u"],
                                     [f"o{i}" for i in range(len(outs))], {"cse": True})
-        self._buf, self._eval = self.function.buffer()
-        self._q, self._u = np.zeros(nq), np.zeros(nu)
-        self._buf.set_arg(0, memoryview(self._q))
-        self._buf.set_arg(1, memoryview(self._u))
-        flat = [np.zeros(o.numel()) for o in outs]
-        for i, buf in enumerate(flat):
-            self._buf.set_res(i, memoryview(buf))
+        self._buf = BoundBuffers(self.function)
+        self._eval = self._buf.evaluate
+        self._q, self._u = self._buf.args
+        flat = self._buf.results
         views = [buf if o.size2() == 1 else buf.reshape((o.size1(), o.size2()), order="F")
                  for buf, o in zip(flat, outs)]
         self.mass, self.h0 = views[0], views[1]

@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ocp.mpc.stages import Stages
+from solvers.buffers import BoundBuffers
 from solvers.checks import merge_options
 from solvers.jit import compile_function
 from solvers.qp import ConicQP
@@ -65,18 +66,16 @@ class GaussNewtonEngine:
         fallback = qp_fallback if qp_fallback != qp_solver else None
         self.conic_fb = conic(h_sp, a_sp, fallback, {}) if fallback else None
         fn = compile_function(prep, ("-O1",)) if jit else prep
-        self.buf, self.eval = fn.buffer()
         N, nxa, nu, nP = st.N, st.nxa, st.nu, st.nP
         self.Xf = np.zeros(nxa * (N + 1))
         self.Uf = np.zeros(nu * N)
         self.Pf = np.zeros(nP * (N + 1))
         self.x0 = np.zeros(nxa)
-        for i, arr in enumerate((self.Xf, self.Uf, self.Pf, self.x0)):
-            self.buf.set_arg(i, memoryview(arr))
         a = self.conic.args
         outs = [a["h"], a["g"], a["a"], a["lba"], a["uba"], a["lbx"], a["ubx"]]
-        for i, arr in enumerate(outs + list(extra_outputs or [])):
-            self.buf.set_res(i, memoryview(arr))
+        self.buf = BoundBuffers(fn, [self.Xf, self.Uf, self.Pf, self.x0],
+                                outs + list(extra_outputs or []))
+        self.eval = self.buf.evaluate
         self.X = self.Xf.reshape((nxa, N + 1), order="F")
         self.U = self.Uf.reshape((nu, N), order="F")
         self.P = self.Pf.reshape((nP, N + 1), order="F")
