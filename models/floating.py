@@ -1,9 +1,9 @@
-"""Floating-base robots with point contacts (seeds 001 and 002): a legged robot's dynamics.
+"""Floating-base robots with point contacts (Hutter 2017, Hutter 2018): a legged robot's dynamics.
 
 A :class:`FloatingBase` wraps a :class:`models.tree.KinematicTree` whose root body (the
 URDF root link) is the floating base: 6 unactuated base DoFs plus the tree's n joints.
 
-Coordinates (the ETH "Robot Dynamics" convention of seeds 001/002):
+Coordinates (the ETH "Robot Dynamics" convention of Hutter 2017 and 2018):
 
 - configuration q = (ᴵr_B (3), quaternion (w, x, y, z) of C_IB (4), q_j (n)), nq = n + 7:
   the base frame origin in the world (inertial) frame I, the base orientation (C_IB maps base
@@ -436,7 +436,7 @@ class FloatingBase:
 
     def controllability(self, q: Any, contacts: Sequence[str] | None = None,
                         tol: float = 1e-9) -> dict[str, int]:
-        """Seed 001's counts at q for the contact set: ``total`` = rank(J_c), ``base`` =
+        """Hutter 2017's counts at q for the contact set: ``total`` = rank(J_c), ``base`` =
         rank(J_c,b), ``internal`` = total - base, ``uncontrollable`` = 6 - base."""
         names = self._contact_set(contacts)
         if not names:

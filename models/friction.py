@@ -86,7 +86,7 @@ class JointFriction:
 
     @classmethod
     def from_gammas(cls, gammas: Sequence[float]) -> JointFriction:
-        """The seed-000 / Makkar model from its six coefficients (g1, ..., g6)."""
+        """The Makkar (as in Mustafa 2015) model from its six coefficients (g1, ..., g6)."""
         g = [float(v) for v in gammas]
         if len(g) != 6:
             raise DimensionError(f"JointFriction.from_gammas: expected 6 coefficients, "
@@ -96,7 +96,7 @@ class JointFriction:
 
     @property
     def gammas(self) -> tuple[float, float, float, float, float, float]:
-        """The six coefficients (g1, ..., g6) of the seed-000 form."""
+        """The six coefficients (g1, ..., g6) of the Makkar form (Mustafa 2015)."""
         return (self.stribeck, self.stribeck_rise, self.stribeck_decay, self.coulomb,
                 self.coulomb_sharpness, self.viscous)
 

@@ -343,7 +343,7 @@ def hover_power(thrust: Any, rotor_radius: Any, rho: float = 1.225) -> Any:
     """Ideal (momentum-theory) power to hover, P = T^{3/2} / sqrt(2 ρ A), W, per rotor.
 
     ``thrust``: rotor thrust T, N; ``rotor_radius``: R, m (A = π R²); ``rho``: air density,
-    kg/m³ (1.225 at sea level, ISA). Seed 002, "Propeller aerodynamics".
+    kg/m³ (1.225 at sea level, ISA). Hutter 2018, "Propeller aerodynamics".
     """
     if not is_symbolic(thrust, rotor_radius):
         t = np.asarray(numeric_vector(thrust, np.size(thrust), "hover_power: thrust")

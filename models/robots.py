@@ -285,7 +285,7 @@ def stanford_arm() -> SerialChain:
         5      0  +pi/2    0                          q5
         6      0  0        10.35 in = 0.26289 m       q6
 
-    The tool frame is frame 6, between the finger tips (no tool offset). (Seed 000's slide
+    The tool frame is frame 6, between the finger tips (no tool offset). (Mustafa 2015's slide
     titled "Forward Kinematics Stanford" tabulates an all-revolute PUMA-type arm; this
     constructor follows the AIM-177 RRPRRR arm that the name refers to.)
 

@@ -222,7 +222,7 @@ def angle_axis_to_matrix(angle: Any, axis: Any) -> Any:
 def matrix_to_angle_axis(c: Any) -> tuple[Any, Any]:
     """(angle in [0, π] rad, unit axis (3,)) of a rotation matrix; axis (1, 0, 0) at angle 0.
 
-    Seed 002's θ = acos((tr C - 1)/2), n = vee(C - Cᵀ)/(2 sin θ), evaluated robustly
+    Hutter 2018's θ = acos((tr C - 1)/2), n = vee(C - Cᵀ)/(2 sin θ), evaluated robustly
     through ``matrix_to_rotvec``.
     """
     phi = matrix_to_rotvec(c)

@@ -98,7 +98,7 @@ def _fd_jacobian(pose_of_q, q):
 
 # ---------------------------------------------------------------------------- kinematics
 def test_seed001_planar_three_link_closed_form():
-    """Seed 001: planar arm rotating about y, x = Σ l sin, z = l0 + Σ l cos, φ = q1+q2+q3."""
+    """Hutter 2017: planar arm rotating about y, x = Σ l sin, z = l0 + Σ l cos, φ = q1+q2+q3."""
     l0, l1, l2, l3 = 0.3, 0.5, 0.4, 0.2
 
     def tz(d):
@@ -284,7 +284,7 @@ def test_lagrange_equations_agree(chain):
 
 
 def test_projected_newton_euler_agrees(plain):
-    """Seed 002: M = Σ J_Sᵀ m J_S + J_Rᵀ Θ J_R, b = Σ J_Sᵀ m J̇_S q̇ + J_Rᵀ(Θ J̇_R q̇ + ω×Θω),
+    """Hutter 2018: M = Σ J_Sᵀ m J_S + J_Rᵀ Θ J_R, b = Σ J_Sᵀ m J̇_S q̇ + J_Rᵀ(Θ J̇_R q̇ + ω×Θω),
     g = -Σ J_Sᵀ m g, with J_S = ∂r_S/∂q from the link poses and J_R from jacobian(link)."""
     chain, (masses, coms, inertias) = plain
     n = chain.n

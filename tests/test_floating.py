@@ -162,7 +162,7 @@ def standing(fb: FloatingBase) -> np.ndarray:
 
 
 def test_seed_quadruped_table_of_uncontrollable_base_dofs():
-    """Seed 001: 0..4 feet in contact -> total constraints 0, 3, 6, 9, 12; internal 0, 0, 1,
+    """Hutter 2017: 0..4 feet in contact -> total constraints 0, 3, 6, 9, 12; internal 0, 0, 1,
     3, 6; uncontrollable base DoFs 6, 3, 1, 0, 0 (for every choice of the feet)."""
     fb = robot("solo12")[0]
     q = standing(fb)

@@ -1,4 +1,4 @@
-"""Joint friction: the seed-000 / Makkar tanh model term by term, its derivative against
+"""Joint friction: the Makkar tanh model (Mustafa 2015) term by term, its derivative against
 finite differences, its limits, symbolic use, and its place in the chain's dynamics."""
 
 from __future__ import annotations

@@ -49,7 +49,7 @@ def test_equality_stack_matches_nullspace_lstsq_reference(seed):
     ref = _reference_equality_stack(tasks)
     res = solve_hqp([Level.equality(A, b) for A, b in tasks])
     np.testing.assert_allclose(res.x, ref, atol=1e-10)
-    # the two closed-form methods of the seed give the same answer
+    # the two closed-form methods of Hutter 2018 give the same answer
     np.testing.assert_allclose(nullspace_projection(tasks), ref, atol=1e-10)
     assert res.satisfied == [True, True, False]
     assert res.ranks == [4, 2, 0]

@@ -108,7 +108,7 @@ def test_no_import_cycles() -> None:
 
 
 def test_nothing_refers_outside_the_repository() -> None:
-    pattern = re.compile(r"/work/|/home/\w+|shared/benchmarks|\bseed 00\d")
+    pattern = re.compile(r"/work/|/home/\w+|shared/benchmarks|\bseeds? ?-?00\d|seeds 00\d", re.I)
     offenders = []
     for path in ROOT.rglob("*"):
         if path.suffix not in (".py", ".md", ".toml", ".rst", ".txt", ".cfg") or any(
