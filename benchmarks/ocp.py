@@ -315,15 +315,20 @@ def _ours(solver: str, jit: bool) -> Tool:
     box: dict[str, Any] = {}
 
     def step() -> tuple[float, int, str]:
-        traj = _timed(solver_obj.solve, res)  # from the OCP's guess every time
+        # from the OCP's guess every time; validation (on by default in solve) is timed
+        # separately in finish(): the peers' solve calls do not validate
+        traj = _timed(lambda: solver_obj.solve(validate=False), res)
         box["traj"] = traj
         st = traj.stats
         return float(st["solve_time"]), int(st["iterations"]), str(st["status"])
 
     def finish() -> tuple[float, np.ndarray, np.ndarray]:
         traj = box["traj"]
+        t_val = time.perf_counter()
         rep = traj.validate()
-        res.note = (f"validate(): {'PASSED' if rep.ok else 'FAILED'}, max rel state deviation "
+        t_val = time.perf_counter() - t_val
+        res.note = (f"validate() {1e3 * t_val:.1f} ms (not in the solve call): "
+                    f"{'PASSED' if rep.ok else 'FAILED'}, max rel state deviation "
                     f"{np.nanmax(rep.max_rel_deviation):.1e}, worst violation "
                     f"{rep.worst_violation:.1e}")
         return float(traj.cost), np.array(traj.x), np.array(traj.u).reshape(-1)
