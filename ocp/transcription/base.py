@@ -17,7 +17,7 @@ Function and mapped over the N intervals, which keeps expansion and JIT compilat
     MultipleShooting(integrator="rk4", substeps=1)   u piecewise constant, x by RK (or "cvodes")
     Trapezoidal()                                     u piecewise linear, x piecewise quadratic
     HermiteSimpson()                                  u piecewise linear (default), x cubic Hermite
-    Collocation(degree=3, scheme="legendre"|"radau")  u piecewise linear (default), x Lagrange polynomial
+    Collocation(degree=3, scheme="legendre"|"radau")  u piecewise linear (default), x Lagrange
 """
 
 
