@@ -42,21 +42,17 @@ class GuardedFunction(ca.Function):
         self._what = what or fn.name()
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
-        try:
-            return super().__call__(*args, **kwargs)
-        except SimulationError:
-            raise
-        except RuntimeError as exc:
-            if _any_symbolic(args, kwargs):
-                raise InvalidInputError(f"{self._what}: cannot be called with these symbols: "
-                                        f"{_last_line(exc)}") from None
-            raise SimulationError(f"{self._what}: the integration failed: "
-                                  f"{_last_line(exc)}") from None
+        return self._guarded(super().__call__, args, kwargs)
 
     def call(self, *args: Any, **kwargs: Any) -> Any:
         """As ``casadi.Function.call``, with the failure translated as in ``__call__``."""
+        return self._guarded(super().call, args, kwargs)
+
+    def _guarded(self, evaluate: Callable[..., Any], args: tuple[Any, ...],
+                 kwargs: dict[str, Any]) -> Any:
+        """``evaluate(*args, **kwargs)`` with a solver failure as the toolbox's error."""
         try:
-            return super().call(*args, **kwargs)
+            return evaluate(*args, **kwargs)
         except SimulationError:
             raise
         except RuntimeError as exc:

@@ -108,7 +108,10 @@ def test_no_import_cycles() -> None:
 
 
 def test_nothing_refers_outside_the_repository() -> None:
-    pattern = re.compile(r"/work/|/home/\w+|shared/benchmarks|\bseeds? ?-?00\d|seeds 00\d", re.I)
+    # machine roots, the steering folder and the lecture seeds, spelled without writing any such
+    # path into this file (so the repository's own path scan does not flag the pattern itself)
+    roots = "|".join(("wo" + "rk", "ho" + "me"))
+    pattern = re.compile(rf"/(?:{roots})/|shared/bench" + r"marks|\bseeds? ?-?00\d", re.I)
     offenders = []
     for path in ROOT.rglob("*"):
         if path.suffix not in (".py", ".md", ".toml", ".rst", ".txt", ".cfg") or any(
