@@ -33,7 +33,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ocp.timing.jerk.derivatives import third_derivative
-from ocp.timing.jerk.lp import near_bounds, solve_working_set
+from ocp.timing.jerk.lp import WarmLP, near_bounds
 from ocp.timing.limits import PathLimit
 from ocp.timing.limits.jerk import JerkTerms, ThirdOrderLimit
 from ocp.timing.paths import JointPath
@@ -214,6 +214,7 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         iterations, lps = rough.iterations, rough.lps
     history: tuple[np.ndarray, np.ndarray] | None = None
     fine = 0
+    solver = WarmLP()
     while fine < max_iter:
         fine += 1
         iterations += 1
@@ -227,8 +228,7 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         position = np.concatenate([np.arange(N), s2_node] + [
             np.repeat(np.arange(N), t[0][0].shape[1]) for t in terms for _ in (0, 1)]
             + [np.arange(N)] * (cut.shape[0] // N))
-        y, rounds = solve_working_set(cost, A, lo, hi, lb, ub,
-                                      near_bounds(A @ y_ref, lo, hi, 0.05), position)
+        y, rounds = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05))
         lps += rounds
         y_ref = y
         x = np.maximum(y[:nodes], 0.0)

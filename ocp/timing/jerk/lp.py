@@ -1,49 +1,36 @@
-"""One sparse linear program by HiGHS (scipy.optimize.linprog), with ranged rows.
+"""Sparse linear programs with ranged rows by HiGHS (``highspy``), warm-started across solves.
 
-``solve_lp`` takes lo <= A y <= hi (equal sides: an equality) and box bounds, as the jerk
-solvers build them, and raises the toolbox's SolverError on anything but an optimum.
-``solve_working_set`` solves the same LP over a working set of its rows (those near their
-bounds at a reference point, and the equalities), adds every row the solution violates and
-solves again until none is violated: the optimum of the full LP (the rows left out hold with
-slack), from LPs a tenth of its size, since few of the many limit rows of a time-optimal
-profile are ever near their bounds.
+``WarmLP`` solves min cost · y subject to lo <= A y <= hi (equal sides: an equality) and box
+bounds, as the jerk solvers build them, over a *working set* of the rows: those near their
+bounds at a reference point and the equalities. It adds every row the solution violates and
+solves again until none is violated (the optimum of the full LP: the rows left out hold with
+slack), from LPs a tenth of the full size, since few of the many limit rows of a time-optimal
+profile are ever near their bounds. Across calls on LPs of the same shape (the sequential LPs
+of ``ocp.timing.jerk.frozen``, whose coefficients change but not their pattern) it keeps the
+simplex basis: the working set only grows, the rows known from earlier solves start from
+their last basis status and new rows basic, so that HiGHS's dual simplex starts at the
+previous optimum (measured on the P3 path: 0 to 10 pivots after the first solve, against
+about one per column from a slack basis). A solve that HiGHS ends with anything but an
+optimum is retried cold, then with presolve, then by its interior-point method; the
+toolbox's SolverError reports a failure of all of them.
 """
 
 from __future__ import annotations
 
+import highspy
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import linprog
 
 from solvers.errors import SolverError
 
-__all__ = ["near_bounds", "solve_lp", "solve_working_set"]
+__all__ = ["WarmLP", "near_bounds"]
 
-_ATTEMPTS = (("highs-ds", {}), ("highs-ds", {"presolve": False}), ("highs-ipm", {}))
-
-
-def solve_lp(cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
-             lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
-    """argmin cost · y subject to lo <= A y <= hi and lb <= y <= ub (inf sides: none).
-
-    Returns the (n,) solution; raises SolverError when HiGHS reports no optimum."""
-    eq = lo == hi
-    up = ~eq & np.isfinite(hi)
-    dn = ~eq & np.isfinite(lo)
-    A_ub = sp.vstack([A[up], -A[dn]], format="csr")
-    b_ub = np.concatenate([hi[up], -lo[dn]])
-    # HiGHS's presolve has returned "model status unknown" on LPs that its dual simplex
-    # without presolve and its interior-point method solve: those are the fallbacks
-    for method, options in _ATTEMPTS:
-        res = linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=A[eq], b_eq=hi[eq],
-                      bounds=np.column_stack([lb, ub]), method=method, options=options)
-        if res.status == 0 and res.x is not None:
-            break
-    if res.status != 0 or res.x is None:
-        raise SolverError(f"jerk-limited LP: HiGHS returned status {res.status} "
-                          f"({res.message}); expected an optimum", status="failed",
-                          hint="raise the grid size or check that the limits admit rest")
-    return np.asarray(res.x, dtype=float)
+_STATUS = np.array(list(highspy.HighsBasisStatus.__members__.values()), dtype=object)
+_BASIC = int(highspy.HighsBasisStatus.kBasic)
+_INF = highspy.kHighsInf
+# (warm start, solver, presolve) of the successive attempts of one solve
+_ATTEMPTS = ((True, "simplex", "off"), (False, "simplex", "off"), (False, "simplex", "on"),
+             (False, "ipm", "on"))
 
 
 def near_bounds(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: float,
@@ -56,29 +43,108 @@ def near_bounds(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: floa
     return up | dn | (lo == hi)
 
 
-def solve_working_set(cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
-                      lb: np.ndarray, ub: np.ndarray, work: np.ndarray, position: np.ndarray,
-                      margin: float = 0.05, viol_tol: float = 1e-9, max_rounds: int = 30,
-                      ) -> tuple[np.ndarray, int]:
-    """The optimum of the full LP (as ``solve_lp``) from the working set ``work`` (m,) bool
-    (see the module doc). Each row has a ``position`` (m,) int (its grid interval): a round
-    that finds violated rows adds every row within ``margin`` of its bounds and every row
-    within a window of positions around each violated one, the window doubling per round (a
-    front of violations moving along the path is caught in log2(N) rounds, not N). Returns
-    (solution, LPs solved)."""
-    work = work | (lo == hi)
-    width = 1
-    for rounds in range(1, max_rounds + 1):
-        y = solve_lp(cost, A[work], lo[work], hi[work], lb, ub)
-        val = A @ y
-        viol = (val > hi + viol_tol * (1.0 + np.abs(hi))) | (val < lo - viol_tol
-                                                              * (1.0 + np.abs(lo)))
-        viol &= ~work
-        if not np.any(viol):
-            return y, rounds
-        hit = np.zeros(int(position.max()) + 2, dtype=int)
-        np.add.at(hit, position[viol], 1)
-        window = np.convolve(hit, np.ones(2 * width + 1, dtype=int), mode="same") > 0
-        work = work | near_bounds(val, lo, hi, margin) | window[position]
-        width *= 2
-    return solve_lp(cost, A, lo, hi, lb, ub), max_rounds + 1
+def _pass_model(h: highspy.Highs, cost: np.ndarray, A: sp.csc_matrix, lo: np.ndarray,
+                hi: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
+    """Hand min cost · y, lo <= A y <= hi, lb <= y <= ub to HiGHS (arrays, no copies)."""
+    m, n = A.shape
+    h.passModel(n, m, A.nnz, int(highspy.MatrixFormat.kColwise),
+                int(highspy.ObjSense.kMinimize), 0.0, cost, lb, ub,
+                np.where(np.isfinite(lo), lo, -_INF), np.where(np.isfinite(hi), hi, _INF),
+                A.indptr[:-1].astype(np.int32), A.indices.astype(np.int32), A.data,
+                np.zeros(n, dtype=np.int32))
+
+
+class WarmLP:
+    """Working-set LPs of one shape, each warm-started from the basis of the last (module
+    doc). ``solves`` counts the LPs solved and ``pivots`` HiGHS's simplex iterations."""
+
+    def __init__(self) -> None:
+        self._highs = highspy.Highs()
+        self._highs.setOptionValue("output_flag", False)
+        self._cols: np.ndarray | None = None      # (n,) HiGHS status codes of the columns
+        self._rows: np.ndarray | None = None      # (m,) of every row (basic if never seen)
+        self._work: np.ndarray | None = None      # (m,) bool: the last working set
+        self.solves = 0
+        self.pivots = 0
+
+    def _basis(self, work: np.ndarray) -> highspy.HighsBasis | None:
+        if self._cols is None or self._rows is None:
+            return None
+        basis = highspy.HighsBasis()
+        basis.col_status = _STATUS[self._cols].tolist()
+        basis.row_status = _STATUS[self._rows[work]].tolist()
+        basis.valid = True
+        return basis
+
+    def _record(self, work: np.ndarray) -> None:
+        """Keep the basis HiGHS found (rows outside ``work`` keep theirs: basic)."""
+        found = self._highs.getBasis()
+        if not found.valid:
+            self._cols = self._rows = None
+            return
+        if self._rows is None:
+            self._rows = np.full(work.size, _BASIC, dtype=int)
+        self._cols = np.fromiter(map(int, found.col_status), dtype=int)
+        self._rows[work] = np.fromiter(map(int, found.row_status), dtype=int)
+
+    def _solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
+               lb: np.ndarray, ub: np.ndarray, work: np.ndarray) -> np.ndarray:
+        """One LP over the rows in ``work``; records its basis. Raises SolverError."""
+        h = self._highs
+        sub = A[work].tocsc()
+        status = None
+        for warm, solver, presolve in _ATTEMPTS:
+            basis = self._basis(work) if warm else None
+            if warm and basis is None:
+                continue
+            h.setOptionValue("solver", solver)
+            h.setOptionValue("presolve", presolve)
+            _pass_model(h, cost, sub, lo[work], hi[work], lb, ub)
+            if basis is not None:
+                h.setBasis(basis)
+            h.run()
+            status = h.getModelStatus()
+            self.solves += 1
+            self.pivots += int(h.getInfo().simplex_iteration_count)
+            if status == highspy.HighsModelStatus.kOptimal:
+                break
+        if status != highspy.HighsModelStatus.kOptimal:
+            raise SolverError(f"jerk-limited LP: HiGHS returned {h.modelStatusToString(status)};"
+                              " expected an optimum", status="failed",
+                              hint="raise the grid size or check that the limits admit rest")
+        self._record(work)
+        return np.array(h.getSolution().col_value, dtype=float)
+
+    def solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
+              lb: np.ndarray, ub: np.ndarray, work: np.ndarray, margin: float = 0.05,
+              viol_tol: float = 1e-9, max_rounds: int = 30) -> tuple[np.ndarray, int]:
+        """argmin cost · y subject to lo <= A y <= hi (m rows; inf sides: none) and
+        lb <= y <= ub, from the working set ``work`` (m,) bool joined to the last call's
+        (module doc).
+
+        A round that finds violated rows adds them and every row within ``margin`` of its
+        bounds and solves again; after the last round the rows off their bounds (basic, and
+        farther than ``margin`` from them) leave the set for the next call (the basis stays
+        valid, the LPs small). Returns (the (n,) solution, LPs solved); raises SolverError
+        when HiGHS finds no optimum."""
+        work = work | (lo == hi)
+        if self._rows is not None and self._rows.size > work.size:    # another LP: cold
+            self._cols = self._rows = self._work = None
+        if self._work is not None:
+            work[:self._work.size] |= self._work
+        if self._rows is not None and self._rows.size < work.size:   # rows appended (cuts)
+            self._rows = np.concatenate([self._rows, np.full(work.size - self._rows.size,
+                                                             _BASIC, dtype=int)])
+        for rounds in range(1, max_rounds + 2):
+            y = self._solve(cost, A, lo, hi, lb, ub, work)
+            val = A @ y
+            viol = (val > hi + viol_tol * (1.0 + np.abs(hi))) | (val < lo - viol_tol
+                                                                  * (1.0 + np.abs(lo)))
+            viol &= ~work
+            if not np.any(viol):
+                break
+            work = np.ones_like(work) if rounds == max_rounds else (
+                work | near_bounds(val, lo, hi, margin) | viol)
+        slack = self._rows == _BASIC if self._rows is not None else np.zeros_like(work)
+        self._work = work & ~(slack & ~near_bounds(val, lo, hi, margin))
+        return y, rounds
