@@ -43,6 +43,7 @@ from ocp.timing.samples import PathSamples
 __all__ = ["COARSE", "FrozenResult", "end_terms", "frozen_speed_lp"]
 
 COARSE = 400
+STRIDE = 4
 """Grids of more points start from the solution on every 4th point (``frozen_speed_lp``)."""
 
 
@@ -75,9 +76,10 @@ def end_terms(path: JointPath, grid: np.ndarray, jerk: Sequence[ThirdOrderLimit]
 
 def _second_order(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
                   x_estimate: np.ndarray | None,
-                  ) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
-    """The second-order node rows A a_i + B x_i <= -C as (matrix over (x, a), upper side, node),
-    keeping of the rows without an a term (speed limits) only the tightest per node."""
+                  ) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray, np.ndarray]:
+    """The second-order node rows A a_i + B x_i <= -C as (matrix over (x, a), upper side, node,
+    row kind), keeping of the rows without an a term (speed limits) only the tightest per
+    node."""
     nodes = grid.size
     rows, _ = build_rows(path, grid, limits, np.zeros(1), x_estimate)
     R = rows.a.shape[-1]
@@ -96,7 +98,7 @@ def _second_order(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit]
     M = sp.csr_matrix((np.concatenate([B[i, k], A[i, k]]),
                        (np.concatenate([r, r]), np.concatenate([i, nodes + i]))),
                       shape=(n_rows, 2 * nodes))
-    return M, -C[i, k], i
+    return M, -C[i, k], i, k
 
 
 def _dynamics(d: np.ndarray, f: np.ndarray) -> sp.csr_matrix:
@@ -150,6 +152,26 @@ def _jerk_rows(d: np.ndarray, terms: list[tuple[JerkTerms, JerkTerms]],
     return sp.vstack(blocks, format="csr"), sp.vstack(cuts, format="csr")
 
 
+def _row_labels(N: int, s2_node: np.ndarray, s2_kind: np.ndarray,
+                terms: list[tuple[JerkTerms, JerkTerms]], cuts: int,
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Per row of the LP (dynamics, second-order rows, jerk rows, cuts): its position (grid
+    interval or node) and its kind (the same limit component: one kind per column of
+    a block), for the working set's windows (``WarmLP.solve``)."""
+    pos, kinds = [np.arange(N), s2_node], [np.zeros(N, dtype=int), 1 + s2_kind]
+    base = 1 + (int(s2_kind.max()) + 1 if s2_kind.size else 0)
+    for ends in terms:
+        for d1, _, _ in ends:
+            r = d1.shape[1]
+            pos.append(np.repeat(np.arange(N), r))
+            kinds.append(base + np.tile(np.arange(r), N))
+            base += r
+    for c in range(cuts):
+        pos.append(np.arange(N))
+        kinds.append(np.full(N, base + c))
+    return np.concatenate(pos), np.concatenate(kinds)
+
+
 def _next_speed(frozen: np.ndarray, speed: np.ndarray,
                 history: tuple[np.ndarray, np.ndarray] | None,
                 ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
@@ -179,14 +201,14 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
     N = grid.size - 1
     start = None
     if grid.size > coarse:
-        pick = np.unique(np.append(np.arange(0, grid.size, 4), grid.size - 1))
+        pick = np.unique(np.append(np.arange(0, grid.size, STRIDE), grid.size - 1))
         est = None if x_estimate is None else x_estimate[pick]
         rough = frozen_speed_lp(path, grid[pick], limits, jerk, x_top[pick], est, max_iter,
                                 tol, coarse)
         start = (np.minimum(np.interp(grid, grid[pick], rough.x), x_top),
                  np.interp(grid, grid[pick], rough.a))
     d = np.diff(grid)
-    S2, s2_hi, s2_node = _second_order(path, grid, limits, x_estimate)
+    S2, s2_hi, s2_node, s2_kind = _second_order(path, grid, limits, x_estimate)
     terms = end_terms(path, grid, jerk)
     nodes = N + 1
     a_top = np.concatenate([[0.0], np.diff(x_top) / (2 * d)])   # TOPP-RA's s̈, per interval
@@ -225,10 +247,9 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         hi = np.concatenate([np.zeros(N), s2_hi, np.ones(J.shape[0] + cut.shape[0])])
         xs = np.maximum(x, 1e-6 * np.max(x))
         cost = np.concatenate([-0.25 * span * xs ** -1.5, np.zeros(nodes)])
-        position = np.concatenate([np.arange(N), s2_node] + [
-            np.repeat(np.arange(N), t[0][0].shape[1]) for t in terms for _ in (0, 1)]
-            + [np.arange(N)] * (cut.shape[0] // N))
-        y, rounds = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05))
+        position, kind = _row_labels(N, s2_node, s2_kind, terms, cut.shape[0] // N)
+        y, rounds = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05),
+                                 position, kind)
         lps += rounds
         y_ref = y
         x = np.maximum(y[:nodes], 0.0)

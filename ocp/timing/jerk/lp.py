@@ -54,6 +54,18 @@ def _pass_model(h: highspy.Highs, cost: np.ndarray, A: sp.csc_matrix, lo: np.nda
                 np.zeros(n, dtype=np.int32))
 
 
+def _window(rows: np.ndarray, position: np.ndarray, kind: np.ndarray, width: int,
+            ) -> np.ndarray:
+    """(m,) bool: the rows of the same kind as one of ``rows`` (m,) bool within ``width``
+    positions of it."""
+    span = int(position.max()) + 1
+    hit = np.zeros((int(kind.max()) + 1, span + 2 * width + 1))
+    np.add.at(hit, (kind[rows], position[rows] + width + 1), 1.0)
+    total = np.cumsum(hit, axis=1)
+    near = total[:, 2 * width + 1:] - total[:, :span]     # hits in [p - width, p + width]
+    return near[kind, position] > 0
+
+
 class WarmLP:
     """Working-set LPs of one shape, each warm-started from the basis of the last (module
     doc). ``solves`` counts the LPs solved and ``pivots`` HiGHS's simplex iterations."""
@@ -116,14 +128,18 @@ class WarmLP:
         return np.array(h.getSolution().col_value, dtype=float)
 
     def solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
-              lb: np.ndarray, ub: np.ndarray, work: np.ndarray, margin: float = 0.05,
-              viol_tol: float = 1e-9, max_rounds: int = 30) -> tuple[np.ndarray, int]:
+              lb: np.ndarray, ub: np.ndarray, work: np.ndarray, position: np.ndarray,
+              kind: np.ndarray, margin: float = 0.05, viol_tol: float = 1e-9,
+              max_rounds: int = 30) -> tuple[np.ndarray, int]:
         """argmin cost · y subject to lo <= A y <= hi (m rows; inf sides: none) and
         lb <= y <= ub, from the working set ``work`` (m,) bool joined to the last call's
         (module doc).
 
-        A round that finds violated rows adds them and every row within ``margin`` of its
-        bounds and solves again; after the last round the rows off their bounds (basic, and
+        A round that finds violated rows adds them, every row within ``margin`` of its
+        bounds and the rows of the same ``kind`` (m,) int (one limit component) within a
+        window of ``position`` (m,) int (grid interval) around each violated one, the window
+        doubling per round (a front of violations moving along the path is caught in log2(N)
+        rounds, not N), and solves again; after the last round the rows off their bounds (basic, and
         farther than ``margin`` from them) leave the set for the next call (the basis stays
         valid, the LPs small). Returns (the (n,) solution, LPs solved); raises SolverError
         when HiGHS finds no optimum."""
@@ -135,6 +151,7 @@ class WarmLP:
         if self._rows is not None and self._rows.size < work.size:   # rows appended (cuts)
             self._rows = np.concatenate([self._rows, np.full(work.size - self._rows.size,
                                                              _BASIC, dtype=int)])
+        width = 1
         for rounds in range(1, max_rounds + 2):
             y = self._solve(cost, A, lo, hi, lb, ub, work)
             val = A @ y
@@ -144,7 +161,8 @@ class WarmLP:
             if not np.any(viol):
                 break
             work = np.ones_like(work) if rounds == max_rounds else (
-                work | near_bounds(val, lo, hi, margin) | viol)
+                work | near_bounds(val, lo, hi, margin) | _window(viol, position, kind, width))
+            width *= 2
         slack = self._rows == _BASIC if self._rows is not None else np.zeros_like(work)
         self._work = work & ~(slack & ~near_bounds(val, lo, hi, margin))
         return y, rounds
