@@ -8,7 +8,9 @@ time h_i of each interval; it is exact when, on every interval,
 
 (3N equations in the 4N + 2 unknowns; rest at both ends fixes four). The path-domain values
 give the start (v = √x, h from the mean speed, j from the s̈ difference), and Gauss-Newton
-minimum-norm steps, each one sparse banded solve, move it onto these equations with the least
+minimum-norm steps, each one banded Cholesky solve (the normal matrix J D² Jᵀ couples
+only neighbouring intervals: with the equations ordered by interval its half-bandwidth is 5),
+move it onto these equations with the least
 relative change, the jerk j changed least (quadratic convergence; a few steps to 1e-13).
 """
 
@@ -16,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
+from scipy.linalg import solveh_banded
 
 from ocp.timing.jerk.problem import JerkProfile
 from solvers.errors import SolverError
@@ -61,6 +63,25 @@ WEIGHTS = (1.0, 1.0, 1.0, 1.0)
 KEEP_JERK = 1e-3
 
 
+BAND = 5
+"""Half-bandwidth of the normal matrix with the equations ordered by interval."""
+
+
+def _normal_solve(J: sp.csc_matrix, scale: np.ndarray, r: np.ndarray, order: np.ndarray,
+                  ) -> np.ndarray:
+    """y with (J D² Jᵀ) y = r, D = diag(scale), by banded Cholesky in the interval order
+    ``order`` of the equations."""
+    Jo = J[order]
+    M = (Jo @ sp.diags(scale ** 2) @ Jo.T).tocsr()
+    size = r.size
+    ab = np.zeros((BAND + 1, size))
+    for k in range(BAND + 1):
+        ab[BAND - k, k:] = M.diagonal(k)
+    y = np.empty(size)
+    y[order] = solveh_banded(ab, r[order], check_finite=False)
+    return y
+
+
 def _relative(values: np.ndarray) -> np.ndarray:
     """|values| with a floor of 1e-3 of their largest: the scale of a relative change."""
     mag = np.abs(values)
@@ -86,6 +107,7 @@ def exact_profile(grid: np.ndarray, x: np.ndarray, a: np.ndarray,
     jerk_weight = np.full(N, WEIGHTS[2])
     if keep_jerk is not None:
         jerk_weight[keep_jerk] = KEEP_JERK
+    order = (np.arange(3)[None, :] * N + np.arange(N)[:, None]).ravel()   # by interval
     steps = 0
     while steps < max_iter:
         steps += 1
@@ -93,11 +115,9 @@ def exact_profile(grid: np.ndarray, x: np.ndarray, a: np.ndarray,
                                 _relative(z[N + 1:2 * N + 2]) * WEIGHTS[1],
                                 _relative(z[2 * N + 2:3 * N + 2]) * jerk_weight,
                                 z[3 * N + 2:] * WEIGHTS[3]]) * free
-        r = _residual(z, d)
         J = _jacobian(z, d)
-        JD = J @ sp.diags(scale ** 2)
-        y = splu((JD @ J.T).tocsc()).solve(r)
-        z = z - JD.T @ y
+        y = _normal_solve(J, scale, _residual(z, d), order)
+        z = z - (J.T @ y) * scale ** 2
         if np.max(np.abs(_residual(z, d))) <= 1e-13 * max(np.max(d), 1.0):
             break
     if np.any(z[3 * N + 2:] <= 0) or np.max(np.abs(_residual(z, d))) > 1e-9 * np.max(d):

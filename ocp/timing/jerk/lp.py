@@ -27,6 +27,8 @@ __all__ = ["WarmLP", "near_bounds"]
 
 _STATUS = np.array(list(highspy.HighsBasisStatus.__members__.values()), dtype=object)
 _BASIC = int(highspy.HighsBasisStatus.kBasic)
+_LOWER = int(highspy.HighsBasisStatus.kLower)
+_UPPER = int(highspy.HighsBasisStatus.kUpper)
 _INF = highspy.kHighsInf
 # (warm start, solver, presolve) of the successive attempts of one solve
 _ATTEMPTS = ((True, "simplex", "off"), (False, "simplex", "off"), (False, "simplex", "on"),
@@ -88,16 +90,25 @@ class WarmLP:
         basis.valid = True
         return basis
 
-    def _record(self, work: np.ndarray) -> None:
-        """Keep the basis HiGHS found (rows outside ``work`` keep theirs: basic)."""
-        found = self._highs.getBasis()
-        if not found.valid:
+    def _record(self, work: np.ndarray, y: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+                lo: np.ndarray, hi: np.ndarray) -> None:
+        """Keep the basis HiGHS found (rows outside ``work`` keep theirs: basic): its basic
+        variables, the others nonbasic at the bound nearer to their value."""
+        ok, basic = self._highs.getBasicVariables()
+        if ok != highspy.HighsStatus.kOk:
             self._cols = self._rows = None
             return
+        n = y.size
+        values = np.concatenate([y, np.array(self._highs.getSolution().row_value)])
+        lower, upper = np.concatenate([lb, lo]), np.concatenate([ub, hi])
+        with np.errstate(invalid="ignore"):
+            status = np.where(np.abs(upper - values) < np.abs(values - lower), _UPPER, _LOWER)
+        basic = np.asarray(basic, dtype=np.int64)
+        status[np.where(basic >= 0, basic, n - 1 - basic)] = _BASIC
         if self._rows is None:
             self._rows = np.full(work.size, _BASIC, dtype=int)
-        self._cols = np.fromiter(map(int, found.col_status), dtype=int)
-        self._rows[work] = np.fromiter(map(int, found.row_status), dtype=int)
+        self._cols = status[:n]
+        self._rows[work] = status[n:]
 
     def _solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
                lb: np.ndarray, ub: np.ndarray, work: np.ndarray) -> np.ndarray:
@@ -124,8 +135,9 @@ class WarmLP:
             raise SolverError(f"jerk-limited LP: HiGHS returned {h.modelStatusToString(status)};"
                               " expected an optimum", status="failed",
                               hint="raise the grid size or check that the limits admit rest")
-        self._record(work)
-        return np.array(h.getSolution().col_value, dtype=float)
+        y = np.array(h.getSolution().col_value, dtype=float)
+        self._record(work, y, lb, ub, lo[work], hi[work])
+        return y
 
     def solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
               lb: np.ndarray, ub: np.ndarray, work: np.ndarray, position: np.ndarray,
