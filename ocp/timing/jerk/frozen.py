@@ -33,7 +33,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ocp.timing.jerk.derivatives import third_derivative
-from ocp.timing.jerk.lp import WarmLP, near_bounds
+from ocp.timing.jerk.lp import BASIC, LOWER, UPPER, WarmLP, near_bounds
 from ocp.timing.limits import PathLimit
 from ocp.timing.limits.jerk import JerkTerms, ThirdOrderLimit
 from ocp.timing.paths import JointPath
@@ -172,6 +172,20 @@ def _row_labels(N: int, s2_node: np.ndarray, s2_kind: np.ndarray,
     return np.concatenate(pos), np.concatenate(kinds)
 
 
+def _crash_basis(N: int, rows: int) -> tuple[np.ndarray, np.ndarray]:
+    """A dual-feasible start for the first LP (column and row status codes): every x_i on
+    its upper bound (the second-order optimum; the cost of x is negative, of a zero), the
+    dynamics rows on their bound, so that a_1 .. a_{N-1} and x_N are basic (a bidiagonal,
+    regular basis matrix) and so are the slacks of the limit rows (violated: the dual
+    simplex moves them onto their bounds)."""
+    cols = np.concatenate([np.full(N + 1, UPPER), np.full(N + 1, BASIC)])
+    cols[N] = BASIC
+    cols[[N + 1, 2 * N + 1]] = LOWER
+    status = np.full(rows, BASIC)
+    status[:N] = LOWER
+    return cols, status
+
+
 def _next_speed(frozen: np.ndarray, speed: np.ndarray,
                 history: tuple[np.ndarray, np.ndarray] | None,
                 ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
@@ -248,6 +262,8 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         xs = np.maximum(x, 1e-6 * np.max(x))
         cost = np.concatenate([-0.25 * span * xs ** -1.5, np.zeros(nodes)])
         position, kind = _row_labels(N, s2_node, s2_kind, terms, cut.shape[0] // N)
+        if fine == 1:
+            solver.seed(*_crash_basis(N, A.shape[0]))
         y, rounds = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05),
                                  position, kind)
         lps += rounds

@@ -23,12 +23,12 @@ import scipy.sparse as sp
 
 from solvers.errors import SolverError
 
-__all__ = ["WarmLP", "near_bounds"]
+__all__ = ["BASIC", "LOWER", "UPPER", "WarmLP", "near_bounds"]
 
 _STATUS = np.array(list(highspy.HighsBasisStatus.__members__.values()), dtype=object)
-_BASIC = int(highspy.HighsBasisStatus.kBasic)
-_LOWER = int(highspy.HighsBasisStatus.kLower)
-_UPPER = int(highspy.HighsBasisStatus.kUpper)
+_BASIC = BASIC = int(highspy.HighsBasisStatus.kBasic)
+_LOWER = LOWER = int(highspy.HighsBasisStatus.kLower)
+_UPPER = UPPER = int(highspy.HighsBasisStatus.kUpper)
 _INF = highspy.kHighsInf
 # (warm start, solver, presolve) of the successive attempts of one solve
 _ATTEMPTS = ((True, "simplex", "off"), (False, "simplex", "off"), (False, "simplex", "on"),
@@ -80,6 +80,12 @@ class WarmLP:
         self._work: np.ndarray | None = None      # (m,) bool: the last working set
         self.solves = 0
         self.pivots = 0
+
+    def seed(self, cols: np.ndarray, rows: np.ndarray) -> None:
+        """Start the next solve from a given basis: HiGHS status codes (``BASIC``, ``LOWER``,
+        ``UPPER``) of the n columns and of the m rows (as many basic as rows in every
+        working set: the caller's guarantee)."""
+        self._cols, self._rows = cols.astype(int), rows.astype(int)
 
     def _basis(self, work: np.ndarray) -> highspy.HighsBasis | None:
         if self._cols is None or self._rows is None:
