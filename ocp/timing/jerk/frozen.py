@@ -14,11 +14,13 @@ planning under jerk constraints", arXiv:2105.15095, 2021, exploits for vehicles;
 step is one sparse LP over a robot path, and the step is a damped fixed-point update, not a
 line search). The second-order limits are the node rows of ``ocp.timing.rows`` (linear in
 (a, x)). Each iteration solves the LP that maximises the linearised time gain Σ w_i x_i
-(HiGHS, over a working set of its rows: ``ocp.timing.jerk.lp``), then moves ṡ̄ toward √x
+(HiGHS, over a working set of its rows, warm-started from the last LP's basis:
+``ocp.timing.jerk.lp``; the first LP of a grid from the dual-feasible basis at the
+second-order optimum, ``_crash_basis``), then moves ṡ̄ toward √x
 by a per-node secant step to the fixed point ṡ̄ = √x (the plain substitution oscillates
 where the jerk limits act, the frozen problem answering a rise with a fall; measured on the
 P3 path: 6 to 7 iterations to 1e-5, superlinear at the end). Grids of more than ``COARSE``
-points start from the solution on every 4th point. The first ṡ̄ is the second-order
+points start from the solution on every ``STRIDE``-th point. The first ṡ̄ is the second-order
 optimum, above every jerk-limited speed, so the first LP is conservative. A norm limit
 (tool jerk) adds to its per-axis box, at each sample, the cut along the direction of its
 value at the previous iterate.
@@ -43,21 +45,25 @@ from ocp.timing.samples import PathSamples
 __all__ = ["COARSE", "FrozenResult", "end_terms", "frozen_speed_lp"]
 
 COARSE = 400
+"""Grids of more points start from the solution on a coarser grid (``frozen_speed_lp``)."""
 STRIDE = 4
-"""Grids of more points start from the solution on every 4th point (``frozen_speed_lp``)."""
+"""The coarser grid: every STRIDE-th point (measured on the 1,000-point P3 grid: 2 and 3 were
+no faster)."""
 
 
 @dataclass
 class FrozenResult:
     """The path-domain solution: x = ṡ² (N+1,) in 1/s², a = s̈ (N+1,) in 1/s², the number of
-    frozen-speed iterations and of LPs solved (working-set rounds; coarse grids included),
-    and per interval (N,) whether a third-order limit is on its bound there."""
+    frozen-speed iterations, of LPs solved (working-set rounds) and of simplex pivots
+    (coarse grids included), and per interval (N,) whether a third-order limit is on its
+    bound there."""
 
     x: np.ndarray
     a: np.ndarray
     iterations: int
     lps: int
     jerk_active: np.ndarray
+    pivots: int = 0
 
 
 def end_terms(path: JointPath, grid: np.ndarray, jerk: Sequence[ThirdOrderLimit],
@@ -278,4 +284,5 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
     active = np.zeros(N, bool)
     on_bound = near_bounds(A[third] @ y, lo[third], hi[third], 1e-6)
     active[position[third][on_bound]] = True
-    return FrozenResult(x, y[nodes:], iterations, lps, active)
+    pivots = solver.pivots + (rough.pivots if start is not None else 0)
+    return FrozenResult(x, y[nodes:], iterations, lps, active, pivots)

@@ -88,7 +88,8 @@ def _solve(method: str, path: JointPath, g: np.ndarray, lims: list[PathLimit],
     sol = frozen_speed_lp(path, g, lims, jerk, second.sd ** 2, x_est)
     t1 = time.perf_counter()
     prof, steps = exact_profile(g, sol.x, sol.a, sol.jerk_active)
-    return prof, {"lp_iterations": sol.iterations, "lps": sol.lps, "lp_s": t1 - t0,
+    return prof, {"lp_iterations": sol.iterations, "lps": sol.lps, "lp_pivots": sol.pivots,
+                  "lp_s": t1 - t0,
                   "exact_steps": steps, "exact_s": time.perf_counter() - t1}
 
 

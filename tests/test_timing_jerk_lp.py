@@ -1,0 +1,131 @@
+"""The jerk solver's linear algebra against independent solvers: the warm-started working-set
+LPs (``ocp.timing.jerk.lp``) against scipy's interior-point LP on the full problem, the
+crash basis of the first frozen-speed LP, and the banded normal-equation solve of the exact
+profile against a dense solve."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.optimize import linprog
+
+from ocp.timing.jerk import exact
+from ocp.timing.jerk.frozen import _crash_basis, _dynamics
+from ocp.timing.jerk.lp import WarmLP, near_bounds
+
+
+def _random_lp(rng, m=300, n=80, eq=20):
+    """A feasible, bounded LP lo <= A y <= hi, lb <= y <= ub with ``eq`` equalities."""
+    A = sp.random(m, n, density=0.05, format="csr", random_state=rng) - sp.random(
+        m, n, density=0.05, format="csr", random_state=rng)
+    A = A.tocsr()
+    y0 = rng.uniform(-0.5, 1.5, n)
+    val = A @ y0
+    lo, hi = val - rng.uniform(0.01, 1.0, m), val + rng.uniform(0.01, 1.0, m)
+    lo[:eq] = hi[:eq] = val[:eq]
+    hi[eq:eq + 40] = np.inf                           # one-sided rows too
+    lb, ub = np.full(n, -1.0), np.full(n, 2.0)
+    return A, lo, hi, lb, ub, y0
+
+
+def _reference(cost, A, lo, hi, lb, ub):
+    """The full LP by scipy's interior-point HiGHS (another method, all rows)."""
+    eq = lo == hi
+    up, dn = ~eq & np.isfinite(hi), ~eq & np.isfinite(lo)
+    res = linprog(cost, A_ub=sp.vstack([A[up], -A[dn]]), b_ub=np.concatenate([hi[up], -lo[dn]]),
+                  A_eq=A[eq], b_eq=hi[eq], bounds=np.column_stack([lb, ub]), method="highs-ipm")
+    assert res.status == 0
+    return res.fun
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_warm_working_set_lps_match_the_full_lp(seed):
+    """A sequence of LPs with the same pattern and changing coefficients (as the sequential
+    LPs): every warm-started working-set optimum has the full LP's optimal value and meets
+    every row, also those never in the working set."""
+    rng = np.random.default_rng(seed)
+    A, lo, hi, lb, ub, y0 = _random_lp(rng)
+    cost = rng.normal(size=A.shape[1])
+    position = np.arange(A.shape[0]) % 50
+    kind = np.arange(A.shape[0]) // 50
+    solver = WarmLP()
+    point = y0
+    for step in range(4):
+        B = A.copy()
+        B.data = B.data * (1.0 + 0.05 * step * rng.uniform(-1, 1, B.data.size))
+        y, rounds = solver.solve(cost, B, lo, hi, lb, ub, near_bounds(B @ point, lo, hi, 0.05),
+                                 position, kind)
+        # HiGHS's tolerances are 1e-7 (primal and dual feasibility), the IPM's optimum 1e-8
+        assert cost @ y == pytest.approx(_reference(cost, B, lo, hi, lb, ub), rel=1e-6,
+                                         abs=1e-6)
+        val = B @ y
+        assert np.all(val <= hi + 1e-7) and np.all(val >= lo - 1e-7)
+        assert np.all(y <= ub + 1e-9) and np.all(y >= lb - 1e-9)
+        assert rounds >= 1
+        point = y
+
+
+def test_same_lp_again_needs_no_pivot_and_cold_restart_agrees():
+    """The kept basis is the optimum's: solving the same LP again takes no simplex pivot; a
+    fresh solver (cold) finds the same value."""
+    rng = np.random.default_rng(5)
+    A, lo, hi, lb, ub, y0 = _random_lp(rng)
+    cost = rng.normal(size=A.shape[1])
+    pos, kind = np.arange(A.shape[0]) % 50, np.zeros(A.shape[0], dtype=int)
+    warm = WarmLP()
+    y1, _ = warm.solve(cost, A, lo, hi, lb, ub, np.ones(A.shape[0], bool), pos, kind)
+    before = warm.pivots
+    y2, rounds = warm.solve(cost, A, lo, hi, lb, ub, np.ones(A.shape[0], bool), pos, kind)
+    assert warm.pivots == before and rounds == 1
+    cold = WarmLP()
+    y3, _ = cold.solve(cost, A, lo, hi, lb, ub, np.ones(A.shape[0], bool), pos, kind)
+    assert cost @ y2 == pytest.approx(cost @ y3, rel=1e-9, abs=1e-9)
+    assert cost @ y1 == pytest.approx(cost @ y3, rel=1e-9, abs=1e-9)
+
+
+def test_crash_basis_start_reaches_the_full_optimum():
+    """The first frozen-speed LP's shape (dynamics x_{i+1} - x_i = Δ (a_i + a_{i+1}), x <= a
+    speed cap, |a_{i+1} - a_i| <= a jerk-like bound, rest at both ends) started from the
+    crash basis (x on its caps, dynamics active) has the interior-point optimum."""
+    N = 40
+    d = np.full(N, 1.0 / N)
+    f = np.ones(N)
+    f[0] = f[-1] = 1.5
+    dyn = _dynamics(d, f)
+    k = np.arange(N)
+    jerk = sp.csr_matrix((np.concatenate([np.ones(N), -np.ones(N)]),
+                          (np.tile(k, 2), np.concatenate([N + 2 + k, N + 1 + k]))),
+                         shape=(N, 2 * N + 2))
+    A = sp.vstack([dyn, jerk], format="csr")
+    lo = np.concatenate([np.zeros(N), np.full(N, -0.05)])
+    hi = np.concatenate([np.zeros(N), np.full(N, 0.05)])
+    x_cap = 1.0 + 0.5 * np.sin(np.linspace(0, 3, N + 1))
+    lb = np.concatenate([np.zeros(N + 1), np.full(N + 1, -10.0)])
+    ub = np.concatenate([x_cap, np.full(N + 1, 10.0)])
+    ub[[0, N]] = 0.0
+    lb[[N + 1, 2 * N + 1]] = ub[[N + 1, 2 * N + 1]] = 0.0
+    cost = np.concatenate([-np.ones(N + 1), np.zeros(N + 1)])
+    solver = WarmLP()
+    solver.seed(*_crash_basis(N, A.shape[0]))
+    y, _ = solver.solve(cost, A, lo, hi, lb, ub, np.ones(A.shape[0], bool),
+                        np.concatenate([k, k]), np.repeat([0, 1], N))
+    assert cost @ y == pytest.approx(_reference(cost, A, lo, hi, lb, ub), rel=1e-7)
+    # the crash basis is dual feasible: no phase 1, far fewer pivots than rows + columns
+    assert solver.pivots < A.shape[0]
+
+
+def test_banded_normal_solve_matches_dense_solve():
+    """(J D² Jᵀ) y = r by the banded Cholesky in interval order equals numpy's dense solve,
+    on the exact-profile Jacobian of a random profile (well conditioned: relative 1e-10)."""
+    rng = np.random.default_rng(3)
+    N = 30
+    d = rng.uniform(0.01, 0.05, N)
+    z = np.concatenate([rng.uniform(0.5, 1.5, N + 1), rng.normal(size=N + 1),
+                        rng.normal(size=N), rng.uniform(0.05, 0.2, N)])
+    J = exact._jacobian(z, d)
+    scale = rng.uniform(0.5, 2.0, z.size)
+    r = rng.normal(size=3 * N)
+    order = (np.arange(3)[None, :] * N + np.arange(N)[:, None]).ravel()
+    y = exact._normal_solve(J, scale, r, order)
+    Jd = J.toarray()
+    dense = np.linalg.solve(Jd @ np.diag(scale ** 2) @ Jd.T, r)
+    assert np.allclose(y, dense, rtol=1e-10, atol=1e-10 * np.max(np.abs(dense)))
