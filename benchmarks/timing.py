@@ -33,8 +33,9 @@ Jerk section (``--jerk``, or ``--jerk-only``): ``ocp.timing.parametrize_jerk`` a
 (``ocp.timing.online``; rest-to-rest straight lines: ratio of durations and of compute times)
 and against an independent uniform-time-grid NLP (CasADi Opti, IPOPT) on the P3 waypoints
 with "not-a-knot" spline ends and jerk limits (50, 50, 50, 80, 80, 80) rad/s³, both methods
-("slp", the default, median of 3 runs; "nlp", IPOPT, one run) with their time split; the goal
-is a 6-DOF 1,000-point path in <= 50 ms (``--jerk-grid``, default 300 and 1000).
+("slp", the default: warm-started HiGHS LPs, median of 3 runs; "nlp", IPOPT, one run) with
+their time split, iterations, LPs and simplex pivots; the goal is a 6-DOF 1,000-point path
+in <= 50 ms (``--jerk-grid``, default 300 and 1000).
 
 Run: .venv/bin/python benchmarks/timing.py [--repeat 7] [--json out.json] [--jerk]
 """
@@ -319,7 +320,8 @@ def jerk_section(grids: list[int], no_nlp: bool, repeat: int = 3) -> None:
         for method in ("slp", "nlp"):
             res, st = _jerk_run(path, n_points, method, repeat if method == "slp" else 1)
             iters = (f"{res.stats['lp_iterations']} frozen-speed iterations, "
-                     f"{res.stats['lps']} LPs" if method == "slp"
+                     f"{res.stats['lps']} LPs, {res.stats['lp_pivots']} simplex pivots"
+                     if method == "slp"
                      else f"{res.stats['ocp_iterations']} IPOPT iterations")
             vs_ref = "" if ref is None else f", ours / NLP {res.duration / ref:.5f}"
             print(f"  N={n_points} {method}: T {res.duration:.5f} s (before slow-down "
