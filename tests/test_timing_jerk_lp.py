@@ -9,7 +9,7 @@ import scipy.sparse as sp
 from scipy.optimize import linprog
 
 from ocp.timing.jerk import exact
-from ocp.timing.jerk.frozen import _crash_basis, _dynamics
+from ocp.timing.jerk.frozen import _crash_basis, _dynamics, _Pattern
 from ocp.timing.jerk.lp import WarmLP, near_bounds
 
 
@@ -129,3 +129,16 @@ def test_banded_normal_solve_matches_dense_solve():
     Jd = J.toarray()
     dense = np.linalg.solve(Jd @ np.diag(scale ** 2) @ Jd.T, r)
     assert np.allclose(y, dense, rtol=1e-10, atol=1e-10 * np.max(np.abs(dense)))
+
+
+def test_fixed_pattern_assembly_equals_scipy_coo():
+    """The per-iteration CSR assembly (duplicates summed) equals scipy's COO -> CSR, for two
+    sets of values on one pattern."""
+    rng = np.random.default_rng(11)
+    rows, cols = rng.integers(0, 40, 500), rng.integers(0, 25, 500)
+    pattern = _Pattern(rows, cols, (45, 25))
+    for _ in range(2):
+        vals = rng.normal(size=500)
+        ours = pattern.matrix(vals).toarray()
+        ref = sp.coo_matrix((vals, (rows, cols)), shape=(45, 25)).toarray()
+        assert np.allclose(ours, ref, rtol=1e-14, atol=1e-14)

@@ -124,38 +124,60 @@ def _mean_speed(sd_bar: np.ndarray) -> np.ndarray:
     return f * (sd_bar[:-1] + sd_bar[1:])
 
 
-def _jerk_rows(d: np.ndarray, terms: list[tuple[JerkTerms, JerkTerms]],
-               jerk: Sequence[ThirdOrderLimit], sd_bar: np.ndarray, mean: np.ndarray,
-               y_prev: np.ndarray | None) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+def _jerk_entries(d: np.ndarray, terms: list[tuple[JerkTerms, JerkTerms]],
+                  jerk: Sequence[ThirdOrderLimit], sd_bar: np.ndarray, mean: np.ndarray,
+                  y_prev: np.ndarray | None,
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
     """The frozen rows D1 j_i + ṡ̄_e (3 D2 a_e + D3 x_e) of every limit at both ends e of
     every interval, j_i = (Δ_i / h_i) (a_{i+1} - a_i) / Δ_i the interval's s⃛ (rows in
-    [-1, 1]), and the cut rows of the norm limits (in [-inf, 1]), each over y = (x, a)."""
+    [-1, 1]), then the cut rows of the norm limits (in [-inf, 1]), over y = (x, a): as
+    (row, column, value) entries (duplicates add up), the number of jerk and of cut rows."""
     N = d.size
     k = np.arange(N)
     slope_of = mean / d
-    blocks, cuts = [], [sp.csr_matrix((0, 2 * N + 2))]
+    rows, cols, vals = [], [], []
+    n_jerk = sum(2 * ends[0][0].shape[1] * N for ends in terms)
+    n_cut = 0
+    base = 0
     for lim, ends in zip(jerk, terms):
         for side, (d1, d2, d3) in enumerate(ends):
             e = k + side
             se = sd_bar[e][:, None]
             r = d1.shape[1]
             slope = d1 * slope_of[:, None]
-            cols = [N + 2 + k, N + 1 + k, N + 1 + e, e]
-            vals = [slope, -slope, 3 * se * d2, se * d3]
-            idx = np.arange(N * r).reshape(N, r)
-            M = sp.csr_matrix((np.concatenate([v.ravel() for v in vals]),
-                               (np.tile(idx.ravel(), 4),
-                                np.concatenate([np.repeat(c, r) for c in cols]))),
-                              shape=(N * r, 2 * N + 2))
-            blocks.append(M)
+            idx = np.tile(base + np.arange(N * r), 4)
+            col = np.concatenate([np.repeat(c, r) for c in (N + 2 + k, N + 1 + k, N + 1 + e, e)])
+            val = np.concatenate([v.ravel() for v in (slope, -slope, 3 * se * d2, se * d3)])
+            rows.append(idx)
+            cols.append(col)
+            vals.append(val)
             if lim.norm and y_prev is not None:
-                v = (M @ y_prev).reshape(N, r)
+                v = np.bincount(idx - base, val * y_prev[col], N * r).reshape(N, r)
                 size = np.linalg.norm(v, axis=1, keepdims=True)
-                direction = np.where(size > 1e-9, v / np.maximum(size, 1e-300), 0.0)
-                G = sp.csr_matrix((direction.ravel(), (np.repeat(k, r), idx.ravel())),
-                                  shape=(N, N * r))
-                cuts.append(G @ M)
-    return sp.vstack(blocks, format="csr"), sp.vstack(cuts, format="csr")
+                direction = np.where(size > 1e-9, v / np.maximum(size, 1e-300), 0.0).ravel()
+                rows.append(n_jerk + n_cut * N + (idx - base) // r)
+                cols.append(col)
+                vals.append(val * direction[idx - base])
+                n_cut += 1
+            base += N * r
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), n_jerk, n_cut * N
+
+
+class _Pattern:
+    """CSR assembly of (row, column, value) entries of a fixed pattern: the sorted distinct
+    positions once, then every matrix by one sum of the values per position."""
+
+    def __init__(self, rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> None:
+        key = rows.astype(np.int64) * shape[1] + cols
+        unique, self.inverse = np.unique(key, return_inverse=True)
+        self.indices = (unique % shape[1]).astype(np.int32)
+        self.indptr = np.searchsorted(unique // shape[1], np.arange(shape[0] + 1)).astype(
+            np.int32)
+        self.entries, self.shape = rows.size, shape
+
+    def matrix(self, vals: np.ndarray) -> sp.csr_matrix:
+        data = np.bincount(self.inverse, vals, self.indices.size)
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
 
 
 def _row_labels(N: int, s2_node: np.ndarray, s2_kind: np.ndarray,
@@ -257,17 +279,23 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
     history: tuple[np.ndarray, np.ndarray] | None = None
     fine = 0
     solver = WarmLP()
+    fixed = sp.vstack([_dynamics(d, factor), S2]).tocoo()      # the rows that do not change
+    pattern = None
     while fine < max_iter:
         fine += 1
         iterations += 1
-        J, cut = _jerk_rows(d, terms, jerk, sd_bar, mean, y)
-        A = sp.vstack([_dynamics(d, factor), S2, J, cut], format="csr")
-        lo = np.concatenate([np.zeros(N), np.full(S2.shape[0], -np.inf), -np.ones(J.shape[0]),
-                             np.full(cut.shape[0], -np.inf)])
-        hi = np.concatenate([np.zeros(N), s2_hi, np.ones(J.shape[0] + cut.shape[0])])
+        j_rows, j_cols, j_vals, n_jerk, n_cut = _jerk_entries(d, terms, jerk, sd_bar, mean, y)
+        if pattern is None or pattern.entries != fixed.nnz + j_rows.size:
+            pattern = _Pattern(np.concatenate([fixed.row, fixed.shape[0] + j_rows]),
+                               np.concatenate([fixed.col, j_cols]),
+                               (fixed.shape[0] + n_jerk + n_cut, 2 * nodes))
+        A = pattern.matrix(np.concatenate([fixed.data, j_vals]))
+        lo = np.concatenate([np.zeros(N), np.full(S2.shape[0], -np.inf), -np.ones(n_jerk),
+                             np.full(n_cut, -np.inf)])
+        hi = np.concatenate([np.zeros(N), s2_hi, np.ones(n_jerk + n_cut)])
         xs = np.maximum(x, 1e-6 * np.max(x))
         cost = np.concatenate([-0.25 * span * xs ** -1.5, np.zeros(nodes)])
-        position, kind = _row_labels(N, s2_node, s2_kind, terms, cut.shape[0] // N)
+        position, kind = _row_labels(N, s2_node, s2_kind, terms, n_cut // N)
         if fine == 1:
             solver.seed(*_crash_basis(N, A.shape[0]))
         y, rounds = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05),
