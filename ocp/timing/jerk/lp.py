@@ -75,6 +75,9 @@ class WarmLP:
     def __init__(self) -> None:
         self._highs = highspy.Highs()
         self._highs.setOptionValue("output_flag", False)
+        # Devex pricing: dual steepest edge computes exact weights for a basis handed in
+        # (one solve per row), measured 40 of the 43 ms of a warm 3-pivot LP on 2,777 rows
+        self._highs.setOptionValue("simplex_dual_edge_weight_strategy", 1)
         self._cols: np.ndarray | None = None      # (n,) HiGHS status codes of the columns
         self._rows: np.ndarray | None = None      # (m,) of every row (basic if never seen)
         self._work: np.ndarray | None = None      # (m,) bool: the last working set
