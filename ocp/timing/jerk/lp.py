@@ -2,16 +2,20 @@
 
 ``WarmLP`` solves min cost · y subject to lo <= A y <= hi (equal sides: an equality) and box
 bounds, as the jerk solvers build them, over a *working set* of the rows: those near their
-bounds at a reference point and the equalities. It adds every row the solution violates and
-solves again until none is violated (the optimum of the full LP: the rows left out hold with
-slack), from LPs a tenth of the full size, since few of the many limit rows of a time-optimal
-profile are ever near their bounds. Across calls on LPs of the same shape (the sequential LPs
-of ``ocp.timing.jerk.frozen``, whose coefficients change but not their pattern) it keeps the
-simplex basis: the working set only grows, the rows known from earlier solves start from
-their last basis status and new rows basic, so that HiGHS's dual simplex starts at the
-previous optimum (measured on the P3 path: 0 to 10 pivots after the first solve, against
-about one per column from a slack basis). A solve that HiGHS ends with anything but an
-optimum is retried cold, then with presolve, then by its interior-point method; the
+bounds at a reference point and the equalities. It adds every row the solution violates (and
+the same limit component's rows in a window around it) and solves again until none is
+violated (the optimum of the full LP: the rows left out hold with slack), from LPs a tenth
+of the full size, since few of the many limit rows of a time-optimal profile are ever near
+their bounds. Across calls on LPs of the same shape (the sequential LPs of
+``ocp.timing.jerk.frozen``, whose coefficients change but not their pattern) it keeps the
+simplex basis: the rows known from earlier solves start from their last basis status, new
+rows basic, and rows that are basic and away from their bounds leave the set (the basis
+stays valid), so that HiGHS's dual simplex starts at the previous optimum (measured on the
+1,000-point P3 grid: 0 to 80 pivots per LP after the first, against about one per column
+from a slack basis); ``seed`` hands in a start basis for the first solve (the crash basis
+of ``frozen``). HiGHS prices by Devex: its dual steepest edge recomputes the weights of every
+basis handed in, which cost most of a warm solve. A solve that HiGHS ends with anything but
+an optimum is retried cold, then with presolve, then by its interior-point method; the
 toolbox's SolverError reports a failure of all of them.
 """
 
