@@ -21,6 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ocp.timing import kernel
 from ocp.timing.limits import PathLimit
 from ocp.timing.polygons import stage_lines, x_range
 from ocp.timing.rows import StageRows
@@ -46,9 +47,17 @@ class ReachabilityPasses:
         two_d = 2.0 * np.diff(grid)
         # stage N has no interval: its x range is that of any w > 0
         w = np.append(two_d, two_d[-1])
-        lines = stage_lines(rows.a, rows.b, rows.c, w, 1e7 / length, 1e6 / length ** 2)
-        self.x_min, self.x_max, (fp_top, fm_top, fp_bot, fm_bot) = x_range(lines)
+        caps = (1e7 / length, 1e6 / length ** 2)
         self.K: np.ndarray | None = None
+        lib = kernel.library()
+        if lib is not None:                      # the compiled kernel (same arithmetic)
+            self.x_min, self.x_max, ends = kernel.stage_ranges(lib, rows.a, rows.b, rows.c, w,
+                                                               *caps)
+            self._kernel = (lib, rows, w, caps, ends)
+            return
+        self._kernel = None
+        lines = stage_lines(rows.a, rows.b, rows.c, w, *caps)
+        self.x_min, self.x_max, (fp_top, fm_top, fp_bot, fm_bot) = x_range(lines)
         self._lines = lines.subset(slice(0, n))
         self._fp_top, self._fm_top = fp_top[:n], fm_top[:n]       # F± at x_max
         self._fp_bot, self._fm_bot = fp_bot[:n], fm_bot[:n]       # F± at x_min
@@ -131,6 +140,11 @@ class ReachabilityPasses:
 
     def solve(self, sd_start: float, sd_end: float) -> tuple[np.ndarray | None, int]:
         """(sd (N+1,), -1) or (None, failing stage)."""
+        if self._kernel is not None:
+            lib, rows, w, caps, ends = self._kernel
+            self.K, xs, fail = kernel.solve(lib, rows.a, rows.b, rows.c, w, *caps, self.x_min,
+                                            self.x_max, ends, sd_start ** 2, sd_end ** 2)
+            return (None, fail) if xs is None else (np.sqrt(np.maximum(xs, 0.0)), -1)
         K, fail = self._backward(sd_end)
         self.K = K
         if fail >= 0:
