@@ -32,6 +32,7 @@ class CheckSamples:
     u: np.ndarray           # (M,)
     smp: PathSamples
     n_int: int
+    ratios1: dict[str, np.ndarray] | None = None   # name -> (M, r) ratios of the profile itself
 
 
 def _point_ratios(limits: Sequence[PathLimit], smp: PathSamples, x: np.ndarray, u: np.ndarray,
@@ -65,13 +66,15 @@ def check_samples(path: JointPath, grid: np.ndarray, sd: np.ndarray,
     # parabolic vertex per near-active (interval, limit row) of the uniform samples
     idx0, X0, smp0 = groups[0]
     r = _point_ratios(limits, smp0, X0, u[idx0])
+    parts = [r] + [_point_ratios(limits, g[2], g[1], u[g[0]]) for g in groups[1:]]
     allr = np.concatenate(list(r.values()), axis=-1).reshape(n_int, points + 1, -1)
-    kmax = np.argmax(allr, axis=1)                                           # (N, R)
-    ymax = np.take_along_axis(allr, kmax[:, None, :], 1)[:, 0, :]
-    sel = (ymax >= 1.0 - near) & (kmax >= 1) & (kmax <= points - 1)
-    if np.any(sel):
-        ii, rr = np.nonzero(sel)
-        kk = kmax[ii, rr]
+    # the largest sample of every near-active (interval, row): argmax over the few candidates
+    # only (an argmax along the middle axis of the whole array is slow)
+    ii, rr = np.nonzero(np.max(allr, axis=1) >= 1.0 - near)
+    kk = np.argmax(allr[ii, :, rr], axis=1)
+    keep = (kk >= 1) & (kk <= points - 1)
+    ii, rr, kk = ii[keep], rr[keep], kk[keep]
+    if ii.size:
         ym, y0, yp = allr[ii, kk - 1, rr], allr[ii, kk, rr], allr[ii, kk + 1, rr]
         curv = ym - 2 * y0 + yp
         h = 1.0 / points
@@ -79,21 +82,45 @@ def check_samples(path: JointPath, grid: np.ndarray, sd: np.ndarray,
             shift = np.where(curv < 0, 0.5 * h * (ym - yp) / curv, 0.0)
         theta_v = th[kk] + np.clip(shift, -h, h)
         groups.append(group(ii, theta_v))
+        parts.append(_point_ratios(limits, groups[-1][2], groups[-1][1], u[ii]))
     idx = np.concatenate([g[0] for g in groups])
     X = np.concatenate([g[1] for g in groups])
-    return CheckSamples(idx, X, u[idx], PathSamples.concatenate([g[2] for g in groups]), n_int)
+    ratios1 = {lim.name: np.concatenate([part[lim.name] for part in parts], axis=0)
+               for lim in limits}
+    return CheckSamples(idx, X, u[idx], PathSamples.concatenate([g[2] for g in groups]), n_int,
+                        ratios1)
+
+
+def _sample_ratios(chk: CheckSamples, limits: Sequence[PathLimit], k: float = 1.0,
+                   ) -> dict[str, np.ndarray]:
+    """Per-sample ratios (M, r) of the profile slowed down by k: those of the profile itself
+    (kept by ``check_samples``) where k = 1, else evaluated at x / k², u / k²."""
+    if k == 1.0 and chk.ratios1 is not None and all(lim.name in chk.ratios1 for lim in limits):
+        return {lim.name: chk.ratios1[lim.name] for lim in limits}
+    return _point_ratios(limits, chk.smp, chk.x / k ** 2, chk.u / k ** 2)
 
 
 def ratios(chk: CheckSamples, limits: Sequence[PathLimit], k: float = 1.0) -> dict[str, float]:
-    """Worst ratio |value| / limit per limit for the profile slowed down by k (t -> k t)."""
-    r = _point_ratios(limits, chk.smp, chk.x / k ** 2, chk.u / k ** 2)
-    return {name: float(np.max(v)) for name, v in r.items()}
+    """Worst ratio |value| / limit per limit for the profile slowed down by k (t -> k t).
+    A homogeneous limit's ratios scale by 1 / k^order exactly: the worst of the profile's own
+    (kept by ``check_samples``) divided by k^order; the others are evaluated at k."""
+    out = {}
+    rest = []
+    for lim in limits:
+        if lim.homogeneous and chk.ratios1 is not None and lim.name in chk.ratios1:
+            out[lim.name] = float(np.max(chk.ratios1[lim.name])) / k ** lim.order
+        else:
+            rest.append(lim)
+    if rest:
+        for name, v in _sample_ratios(chk, rest, k).items():
+            out[name] = float(np.max(v))
+    return {lim.name: out[lim.name] for lim in limits}
 
 
 def interval_ratios(chk: CheckSamples, limits: Sequence[PathLimit]) -> dict[str, np.ndarray]:
     """Worst ratio per limit on every interval, name -> (N,)."""
     out = {}
-    for name, v in _point_ratios(limits, chk.smp, chk.x, chk.u).items():
+    for name, v in _sample_ratios(chk, limits).items():
         acc = np.full(chk.n_int, -np.inf)
         np.maximum.at(acc, chk.idx, np.max(v, axis=-1))
         out[name] = acc
