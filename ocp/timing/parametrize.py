@@ -111,9 +111,9 @@ def _toppra(path: JointPath, g: np.ndarray, limits: list[PathLimit], theta: np.n
     while True:
         rows, smp = build_rows(path, g, limits, theta, x_hat)
         solver = ReachabilityPasses(rows, g, limits)
-        if static_overload(rows):
-            raise diagnose(rows, g, limits, smp, solver, 0)
         sd, fail = solver.solve(sd_start, sd_end)
+        if solver.static if solver.static is not None else static_overload(rows):
+            raise diagnose(rows, g, limits, smp, solver, 0)
         passes += 1
         if sd is None:
             raise diagnose(rows, g, limits, smp, solver, fail)

@@ -49,15 +49,16 @@ class ReachabilityPasses:
         w = np.append(two_d, two_d[-1])
         caps = (1e7 / length, 1e6 / length ** 2)
         self.K: np.ndarray | None = None
+        self._static: bool | None = None
         lib = kernel.library()
         if lib is not None:                      # the compiled kernel (same arithmetic)
-            self.x_min, self.x_max, ends = kernel.stage_ranges(lib, rows.a, rows.b, rows.c, w,
-                                                               *caps)
-            self._kernel = (lib, rows, w, caps, ends)
+            self._kernel = (lib, kernel.PackedRows(rows), w, caps)
+            self._x_range: tuple[np.ndarray, np.ndarray] | None = None
             return
         self._kernel = None
         lines = stage_lines(rows.a, rows.b, rows.c, w, *caps)
-        self.x_min, self.x_max, (fp_top, fm_top, fp_bot, fm_bot) = x_range(lines)
+        x_min, x_max, (fp_top, fm_top, fp_bot, fm_bot) = x_range(lines)
+        self._x_range = (x_min, x_max)
         self._lines = lines.subset(slice(0, n))
         self._fp_top, self._fm_top = fp_top[:n], fm_top[:n]       # F± at x_max
         self._fp_bot, self._fm_bot = fp_bot[:n], fm_bot[:n]       # F± at x_min
@@ -68,6 +69,31 @@ class ReachabilityPasses:
             self._invp = np.reciprocal(np.abs(p))
         # stages where a line of F⁻ does not rise (slope <= 0): the general formula there
         self._slow = np.any((p <= 0.0) & (qm > -np.inf), axis=1)
+
+    def _ranges(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._x_range is None:                # the kernel, before solve
+            lib, packed, w, caps = self._kernel
+            x_min, x_max, _, self._static = kernel.stage_ranges(lib, packed, w, *caps)
+            self._x_range = (x_min, x_max)
+        return self._x_range
+
+    @property
+    def x_min(self) -> np.ndarray:
+        """(N+1,) the smallest x of every stage's polygon (NaN: empty)."""
+        return self._ranges()[0]
+
+    @property
+    def x_max(self) -> np.ndarray:
+        """(N+1,) the largest x of every stage's polygon (NaN: empty)."""
+        return self._ranges()[1]
+
+    @property
+    def static(self) -> bool | None:
+        """Whether some row no (u, x) satisfies (a = b = 0 < c), as the kernel finds it; None
+        with the numpy passes (``diagnose.static_overload`` tells)."""
+        if self._kernel is not None:
+            self._ranges()
+        return self._static
 
     def _general(self, i: int, h: float, l_next: float) -> tuple[float, float]:
         """(lo, hi) of K_i for any signs of the line slopes (degenerate stages)."""
@@ -141,10 +167,12 @@ class ReachabilityPasses:
     def solve(self, sd_start: float, sd_end: float) -> tuple[np.ndarray | None, int]:
         """(sd (N+1,), -1) or (None, failing stage)."""
         if self._kernel is not None:
-            lib, rows, w, caps, ends = self._kernel
-            self.K, xs, fail = kernel.solve(lib, rows.a, rows.b, rows.c, w, *caps, self.x_min,
-                                            self.x_max, ends, sd_start ** 2, sd_end ** 2)
-            return (None, fail) if xs is None else (np.sqrt(np.maximum(xs, 0.0)), -1)
+            lib, packed, w, caps = self._kernel
+            out = kernel.solve(lib, packed, w, *caps, sd_start ** 2, sd_end ** 2)
+            self.K, self._x_range, self._static = out["K"], (out["x_min"], out["x_max"]), \
+                out["static"]
+            xs = out["x"]
+            return (None, out["fail"]) if xs is None else (np.sqrt(np.maximum(xs, 0.0)), -1)
         K, fail = self._backward(sd_end)
         self.K = K
         if fail >= 0:

@@ -1,0 +1,160 @@
+"""The compiled TOPP-RA stage kernel: polygons' x ranges and both reachability passes in C.
+
+The C source (``ocp.timing.kernel_source``) does per stage what ``ocp.timing.polygons`` and
+``ocp.timing.passes`` do with numpy over all stages, operation for operation, so both give the
+same numbers (to rounding of the order 1e-16). It is compiled once by
+``solvers.jit.compile_library`` (cached on disk across processes) and loaded with ctypes.
+``library()`` is None when ``solvers.jit.find_compiler()`` finds no compiler (or compilation
+fails, with a one-time warning): the callers then run their numpy code.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import threading
+import warnings
+from typing import Any
+
+import numpy as np
+
+from ocp.timing.kernel_source import SOURCE
+from ocp.timing.rows import StageRows
+from solvers import jit
+from solvers.errors import SolverError, ToolboxError
+
+__all__ = ["KernelUnavailableWarning", "PackedRows", "library", "solve", "stage_ranges"]
+
+_FLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math")
+_LIB: list[ctypes.CDLL] = []
+_FAILED: list[bool] = []
+_DBL = ctypes.POINTER(ctypes.c_double)
+_INT = ctypes.POINTER(ctypes.c_int)
+
+
+class KernelUnavailableWarning(UserWarning):
+    """The TOPP kernel did not compile: the numpy passes run instead (same results, slower)."""
+
+
+class _Rows(ctypes.Structure):
+    """The C ``rows_t``: the stage rows as the limits' blocks (``ocp.timing.rows``)."""
+
+    _fields_ = [("K", ctypes.c_int), ("R", ctypes.c_int), ("M1", ctypes.c_int),
+                ("nb", ctypes.c_int), ("ba", ctypes.POINTER(_DBL)), ("bb", ctypes.POINTER(_DBL)),
+                ("bc", ctypes.POINTER(_DBL)), ("br", _INT), ("cb", _INT), ("cth", _INT),
+                ("csrc", _INT), ("cscale", _DBL), ("csign", _DBL), ("wsub", _DBL),
+                ("cdense", _DBL)]
+
+
+def _bind(lib: ctypes.CDLL) -> ctypes.CDLL:
+    cd, rows = ctypes.c_double, ctypes.POINTER(_Rows)
+    lib.topp_ranges.restype = ctypes.c_int
+    lib.topp_ranges.argtypes = [rows, _DBL, cd, cd, _DBL, _DBL, _DBL, _DBL]
+    lib.topp_solve.restype = ctypes.c_int
+    lib.topp_solve.argtypes = [rows, _DBL, cd, cd, _DBL, _DBL, _DBL, cd, cd, _DBL, _DBL, _INT,
+                               _INT, _DBL]
+    return lib
+
+
+def library() -> ctypes.CDLL | None:
+    """The loaded kernel, or None without a C compiler (or after a failed compilation)."""
+    if jit.find_compiler() is None or _FAILED:
+        return None
+    if not _LIB:
+        try:
+            _LIB.append(_bind(ctypes.CDLL(jit.compile_library(SOURCE, "topp_kernel", _FLAGS))))
+        except (ToolboxError, OSError) as exc:
+            _FAILED.append(True)
+            warnings.warn(f"ocp-toolbox: the TOPP kernel did not compile ({exc}); using the "
+                          "numpy passes", KernelUnavailableWarning, stacklevel=3)
+            return None
+    return _LIB[0]
+
+
+def _ptr(arr: np.ndarray) -> ctypes._Pointer:
+    return arr.ctypes.data_as(_DBL)
+
+
+class PackedRows:
+    """``StageRows`` as the kernel reads them (the arrays kept alive with the struct)."""
+
+    def __init__(self, rows: StageRows) -> None:
+        k, r = rows.shape
+        m1 = rows.w.shape[1]
+        blocks = [tuple(np.ascontiguousarray(m, dtype=float) for m in (blk.a, blk.b, blk.c))
+                  for blk in rows.blocks]
+        col_b, col_t, col_s, col_scale, col_sign = [], [], [], [], []
+        for j, blk in enumerate(rows.blocks):
+            nc = blk.comp.size
+            col_b.append(np.full(m1 * nc, j))
+            col_t.append(np.repeat(np.arange(m1), nc))
+            col_s.append(np.tile(blk.comp, m1))
+            col_scale.append(np.tile(np.asarray(blk.scale, dtype=float), m1))
+            col_sign.append(np.tile(np.asarray(blk.sign, dtype=float), m1))
+        ints = [np.ascontiguousarray(np.concatenate(v), dtype=np.intc)
+                for v in (col_b, col_t, col_s)]
+        dbls = [np.ascontiguousarray(np.concatenate(v)) for v in (col_scale, col_sign)]
+        width = np.array([blk[0].shape[-1] for blk in blocks], dtype=np.intc)
+        for blk in blocks:
+            if blk[0].shape[:2] != (k, m1) or any(m.shape != blk[0].shape for m in blk):
+                raise SolverError(f"TOPP kernel: a limit's rows have shape {blk[0].shape}, "
+                                  f"expected ({k}, {m1}, r)", status="failed")
+        if ints[0].size != r:
+            raise SolverError(f"TOPP kernel: {ints[0].size} columns, expected {r}",
+                              status="failed")
+        wsub = np.ascontiguousarray(rows.w, dtype=float)
+        cdense = (None if rows.c_dense is None
+                  else np.ascontiguousarray(rows.c_dense, dtype=float))
+        ptrs = [(_DBL * len(blocks))(*[_ptr(blk[i]) for blk in blocks]) for i in range(3)]
+        self._keep = (blocks, ints, dbls, width, wsub, cdense, ptrs)
+        ip = [v.ctypes.data_as(_INT) for v in ints]
+        self.struct = _Rows(k, r, m1, len(blocks), *ptrs, width.ctypes.data_as(_INT), *ip,
+                            _ptr(dbls[0]), _ptr(dbls[1]), _ptr(wsub),
+                            _ptr(cdense) if cdense is not None else _DBL())
+
+
+_WORK = threading.local()
+
+
+def _work(size: int) -> np.ndarray:
+    """This thread's scratch array of at least ``size`` doubles, kept across calls (a fresh
+    one per call would page-fault on every call: 3 MB at 1,000 points)."""
+    buf = getattr(_WORK, "buf", None)
+    if buf is None or buf.size < size:
+        buf = _WORK.buf = np.empty(max(size, 1))
+    return buf
+
+
+def stage_ranges(lib: ctypes.CDLL, rows: PackedRows, w: np.ndarray, u_cap: float,
+                 x_cap: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """(x_min (K,), x_max (K,), ends (4, K): F⁺, F⁻ at x_max, F⁺, F⁻ at x_min, static) of the
+    rows a u + b x + c <= 0 with y = x + w u (w (K,) > 0) and the caps |u| <= u_cap (1/s²),
+    0 <= x <= x_cap (1/s²): ``polygons.x_range(polygons.stage_lines(...))``; static: some row
+    no (u, x) satisfies (``diagnose.static_overload``)."""
+    k, r = rows.struct.K, rows.struct.R
+    w = np.ascontiguousarray(w, dtype=float)
+    x_min, x_max, ends = np.empty(k), np.empty(k), np.empty((4, k))
+    static = lib.topp_ranges(ctypes.byref(rows.struct), _ptr(w), float(u_cap), float(x_cap),
+                             _ptr(x_min), _ptr(x_max), _ptr(ends), _ptr(_work(3 * k * r)))
+    if static < 0:
+        raise SolverError("TOPP kernel: out of memory", status="failed")
+    return x_min, x_max, ends, bool(static)
+
+
+def solve(lib: ctypes.CDLL, rows: PackedRows, w: np.ndarray, u_cap: float, x_cap: float,
+          x_start: float, x_end: float) -> dict[str, Any]:
+    """``stage_ranges`` and both passes from x = ṡ² = x_start to x_end (1/s²), in one call.
+    Returns {"x_min", "x_max", "static" as ``stage_ranges``, "K": (K, 2) controllable sets,
+    "x": (K,) the profile's x or None, "fail": the failing stage or -1}."""
+    k, r = rows.struct.K, rows.struct.R
+    w = np.ascontiguousarray(w, dtype=float)
+    x_min, x_max, ends = np.empty(k), np.empty(k), np.empty((4, k))
+    kset, xs = np.empty((k, 2)), np.empty(k)
+    fail, static = ctypes.c_int(-1), ctypes.c_int(0)
+    status = lib.topp_solve(ctypes.byref(rows.struct), _ptr(w), float(u_cap), float(x_cap),
+                            _ptr(x_min), _ptr(x_max), _ptr(ends), float(x_start),
+                            float(x_end), _ptr(kset), _ptr(xs), ctypes.byref(fail),
+                            ctypes.byref(static), _ptr(_work(3 * k * r)))
+    if status < 0:
+        raise SolverError("TOPP kernel: out of memory", status="failed")
+    return {"x_min": x_min, "x_max": x_max, "static": bool(static.value), "K": kset,
+            "x": xs if status == 0 else None, "fail": int(fail.value)}

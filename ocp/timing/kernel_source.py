@@ -1,0 +1,288 @@
+"""C source of the TOPP-RA stage kernel (``ocp.timing.kernel``): the polygons' x ranges and the
+two reachability passes, the same arithmetic as ``ocp.timing.polygons`` and
+``ocp.timing.passes`` (their numpy code is the fallback without a C compiler).
+
+Arrays are row-major doubles. The stage rows (K = N + 1 stages, R rows) are not stored: every
+stage's rows are made from the limits' blocks (``ocp.timing.rows.RowBlock``: the limit's a, b,
+c at the sub-points, each row's scale and sign) as ``RowBlock.dense`` makes them, and its lines
+from its rows, on the fly, whenever a pass visits the stage (y = x + w u, w = 2 Δ: a > 0 gives
+y <= p x + qp, a < 0 gives y >= p x + qm, p = 1 - w b / a), as ``polygons.stage_lines`` does,
+with NaN propagated by min / max as numpy's ``minimum`` / ``maximum`` do.
+"""
+
+from __future__ import annotations
+
+__all__ = ["SOURCE"]
+
+SOURCE = r"""
+#include <math.h>
+#include <stdlib.h>
+
+/* numpy's minimum / maximum: NaN if either is NaN */
+static double nmin(double a, double b) { return (a != a || b != b) ? a + b : (b < a ? b : a); }
+static double nmax(double a, double b) { return (a != a || b != b) ? a + b : (b > a ? b : a); }
+/* Python's min(a, b) / max(a, b): a unless b < a (b > a) */
+static double pmin(double a, double b) { return (b < a) ? b : a; }
+static double pmax(double a, double b) { return (b > a) ? b : a; }
+
+/* the stage rows, held as the limits' blocks (ocp.timing.rows.RowBlock) */
+typedef struct {
+    int K, R, M1, nb;
+    const double *const *ba, *const *bb, *const *bc;  /* per block: (K, M1, r) */
+    const int *br;                                      /* per block: r */
+    const int *cb, *cth, *csrc;       /* per column: block, sub-point, component */
+    const double *cscale, *csign;     /* per column */
+    const double *wsub;               /* (K, M1): 2 theta Delta */
+    const double *cdense;             /* (K, R) tightened c, or NULL */
+} rows_t;
+
+/* row j of stage i: B = b scale, A = a scale + w B, C = c scale - sign (RowBlock.dense) */
+static void stage_rows(const rows_t *rt, int i, double *a, double *b, double *c) {
+    int R = rt->R, M1 = rt->M1;
+    for (int j = 0; j < R; ++j) {
+        int k = rt->cb[j], t = rt->cth[j];
+        size_t idx = ((size_t)i * M1 + t) * rt->br[k] + rt->csrc[j];
+        double sc = rt->cscale[j];
+        double bj = rt->bb[k][idx] * sc;
+        double wb = rt->wsub[(size_t)i * M1 + t] * bj;
+        double aj = rt->ba[k][idx] * sc;
+        b[j] = bj;
+        a[j] = aj + wb;
+        c[j] = rt->cdense ? rt->cdense[(size_t)i * R + j] : rt->bc[k][idx] * sc - rt->csign[j];
+    }
+}
+
+/* the lines of stage i: p, qp (+inf: none), qm (-inf: none); x bounds of the a = 0 rows */
+static void lines(int R, const double *a, const double *b, const double *c, double w,
+                  double x_cap, double *p, double *qp, double *qm, double *x_lo,
+                  double *x_hi) {
+    double lo = 0.0, hi = x_cap;
+    int nan_lo = 0;
+    for (int j = 0; j < R; ++j) {
+        double aj = a[j];
+        double q = -w / aj;
+        double pj = b[j] * q;
+        double cq = c[j] * q;
+        pj += 1.0;
+        if (aj > 0) { p[j] = pj; qp[j] = cq; qm[j] = -INFINITY; }
+        else if (aj < 0) { p[j] = pj; qp[j] = INFINITY; qm[j] = cq; }
+        else if (aj == 0) {
+            p[j] = 1.0; qp[j] = INFINITY; qm[j] = -INFINITY;
+            double bj = b[j], bound = -c[j] / bj;
+            if (bj > 0) hi = nmin(hi, bound);
+            else if (bj < 0) lo = nmax(lo, bound);
+            else if (c[j] > 0) nan_lo = 1;
+        } else { p[j] = pj; qp[j] = INFINITY; qm[j] = cq; }       /* a NaN */
+    }
+    *x_lo = nan_lo ? NAN : lo;
+    *x_hi = hi;
+}
+
+/* (F+(x), F-(x)) of one stage */
+static void reach(int R, const double *p, const double *qp, const double *qm, double cap,
+                  double x, double *fp, double *fm) {
+    double vp = INFINITY, vm = -INFINITY;
+    for (int j = 0; j < R; ++j) {
+        double px = p[j] * x;
+        vp = nmin(vp, px + qp[j]);
+        vm = nmax(vm, px + qm[j]);
+    }
+    *fp = nmin(vp, x + cap);
+    *fm = nmax(vm, x - cap);
+}
+
+/* (phi(x), a supergradient of phi at x) of one stage (polygons.StageLines.reach_slopes) */
+static void reach_slopes(int R, const double *p, const double *qp, const double *qm,
+                         double cap, double x, double *phi, double *slope) {
+    int kp = 0, km = 0;
+    double fp = p[0] * x + qp[0], fm = p[0] * x + qm[0];
+    for (int j = 1; j < R; ++j) {
+        double px = p[j] * x;
+        double vp = px + qp[j], vm = px + qm[j];
+        if (vp < fp) { fp = vp; kp = j; }
+        if (vm > fm) { fm = vm; km = j; }
+    }
+    double sp = p[kp], sm = p[km];
+    double cap_p = x + cap, cap_m = x - cap;
+    if (cap_p < fp) sp = 1.0;
+    if (cap_m > fm) sm = 1.0;
+    *phi = nmin(fp, cap_p) - nmax(fm, cap_m);
+    *slope = sp - sm;
+}
+
+/* polygons._newton for one stage */
+static double newton(int R, const double *p, const double *qp, const double *qm, double cap,
+                     double start, double toward, double limit) {
+    double x = start;
+    for (int it = 0; it < 60; ++it) {
+        double phi, slope;
+        reach_slopes(R, p, qp, qm, cap, x, &phi, &slope);
+        int done = phi >= -1e-13 * (1.0 + fabs(x));
+        double step = -phi / slope;
+        double x_new = x + step;
+        int moving = !done && (toward * slope > 0) && isfinite(x_new);
+        double margin = 1e-12 * (1.0 + fabs(x));
+        int inside = toward < 0 ? (x_new >= limit - margin) : (x_new <= limit + margin);
+        int stalled = moving && (fabs(step) <= 1e-15 * (1.0 + fabs(x)));
+        if (done || stalled) return x;
+        if (!(moving && inside)) return NAN;
+        x = x_new;
+    }
+    return x;
+}
+
+/* polygons._end for one stage: x and (F+, F-) there */
+static void end(int R, const double *p, const double *qp, const double *qm, double cap,
+                double start, double toward, double limit, double *x, double *fp,
+                double *fm) {
+    reach(R, p, qp, qm, cap, start, fp, fm);
+    *x = start;
+    if (*fp - *fm < -1e-13 * (1.0 + fabs(start))) {
+        *x = newton(R, p, qp, qm, cap, start, toward, limit);
+        if (isfinite(*x)) reach(R, p, qp, qm, cap, *x, fp, fm);
+    }
+}
+
+/* every stage's lines into work (K, 3, R): p, qp, qm; x_min, x_max (K,), ends (4, K): F+, F-
+   at x_max, F+, F- at x_min (polygons.x_range); returns 1 when some row no (u, x) satisfies
+   (|a|, |b| < 1e-12 < c: diagnose.static_overload), else 0; -1: out of memory */
+static int ranges(const rows_t *rt, const double *w, double u_cap, double x_cap,
+                  double *x_min, double *x_max, double *ends, double *work) {
+    int K = rt->K, R = rt->R, statik = 0;
+    double *buf = (double *)malloc(sizeof(double) * 3 * (size_t)(R > 0 ? R : 1));
+    if (!buf) return -1;
+    double *ra = buf, *rb = buf + R, *rc = buf + 2 * R;
+    for (int i = 0; i < K; ++i) {
+        double lo, hi, cap = w[i] * u_cap;
+        double *p = work + (size_t)i * 3 * R, *qp = p + R, *qm = p + 2 * R;
+        stage_rows(rt, i, ra, rb, rc);
+        for (int j = 0; j < R && !statik; ++j)
+            if (fabs(ra[j]) < 1e-12 && fabs(rb[j]) < 1e-12 && rc[j] > 1e-12) statik = 1;
+        lines(R, ra, rb, rc, w[i], x_cap, p, qp, qm, &lo, &hi);
+        int ok = lo <= hi;
+        double top = ok ? hi : 0.0, bottom = ok ? lo : 0.0, xmax, xmin;
+        end(R, p, qp, qm, cap, top, -1.0, bottom, &xmax, ends + i, ends + K + i);
+        end(R, p, qp, qm, cap, bottom, 1.0, top, &xmin, ends + 2 * K + i, ends + 3 * K + i);
+        if (!ok || !(xmin <= xmax)) { xmin = NAN; xmax = NAN; }
+        x_min[i] = xmin;
+        x_max[i] = xmax;
+    }
+    free(buf);
+    return statik;
+}
+
+int topp_ranges(const rows_t *rt, const double *w, double u_cap, double x_cap, double *x_min,
+                double *x_max, double *ends, double *work) {
+    return ranges(rt, w, u_cap, x_cap, x_min, x_max, ends, work);
+}
+
+/* passes.ReachabilityPasses._general: (lo, hi) of K_i for any signs of the slopes */
+static void general(int R, const double *p, const double *qp, const double *qm, double cap,
+                    double x_lo, double x_hi, double h, double l_next, double *dn_out,
+                    double *up_out) {
+    double up = x_hi, dn = x_lo;
+    for (int side = 0; side < 2; ++side) {
+        double upm = INFINITY, dnm = -INFINITY;
+        for (int j = 0; j <= R; ++j) {
+            double pj = j < R ? p[j] : 1.0;
+            double al, be;
+            if (side == 0) { al = pj; be = h - (j < R ? qm[j] : -cap); }
+            else { al = -pj; be = (j < R ? qp[j] : cap) - l_next; }
+            if (!isfinite(be)) continue;
+            if (al > 0) upm = nmin(upm, be / al);
+            else if (al < 0) dnm = nmax(dnm, be / al);
+            else if (be < -1e-12 * (1.0 + fabs(h))) { *dn_out = NAN; *up_out = NAN; return; }
+        }
+        up = pmin(up, upm);
+        dn = pmax(dn, dnm);
+    }
+    *dn_out = dn;
+    *up_out = up;
+}
+
+/* backward pass: controllable sets Kset (K, 2); returns -1 or the failing stage */
+static int backward(const rows_t *rt, const double *w, double u_cap, const double *x_min,
+                    const double *x_max, const double *ends, double x_end, double *Kset,
+                    const double *work) {
+    int K = rt->K, R = rt->R, n = K - 1;
+    const double *fp_top = ends, *fm_top = ends + K, *fp_bot = ends + 2 * K,
+                 *fm_bot = ends + 3 * K;
+    for (int i = 0; i < 2 * K; ++i) Kset[i] = 0.0;
+    double h = x_end, l_next = x_end;
+    Kset[2 * n] = h;
+    Kset[2 * n + 1] = h;
+    for (int i = n - 1; i >= 0; --i) {
+        double cap = w[i] * u_cap, up, dn = 0.0;
+        const double *p = work + (size_t)i * 3 * R, *qp = p + R, *qm = p + 2 * R;
+        int top_in = fp_top[i] >= l_next;
+        int slow = 0;
+        for (int j = 0; j < R; ++j) if (p[j] <= 0.0 && qm[j] > -INFINITY) { slow = 1; break; }
+        if (fm_top[i] <= h && top_in) up = x_max[i];
+        else if (top_in && !slow) {
+            double m = INFINITY;
+            for (int j = 0; j < R; ++j) m = nmin(m, (h - qm[j]) * (1.0 / fabs(p[j])));
+            up = pmin(pmin(x_max[i], m), h + cap);
+        } else general(R, p, qp, qm, cap, x_min[i], x_max[i], h, l_next, &dn, &up);
+        if (fm_bot[i] <= h && fp_bot[i] >= l_next) dn = x_min[i];
+        else general(R, p, qp, qm, cap, x_min[i], x_max[i], h, l_next, &dn, &up);
+        if (!(dn <= up + 1e-12 * (1.0 + fabs(up)))) return i;
+        h = up;
+        l_next = pmin(dn, up);
+        Kset[2 * i] = l_next;
+        Kset[2 * i + 1] = h;
+    }
+    return -1;
+}
+
+/* forward pass from x0: xs (K,) = x along the profile; returns -1 or the failing stage */
+static int forward(const rows_t *rt, const double *w, double u_cap, const double *Kset,
+                   double x0, double *xs, const double *work) {
+    int K = rt->K, R = rt->R, n = K - 1;
+    double x = x0;
+    xs[0] = x;
+    for (int i = 0; i < n; ++i) {
+        double cap = w[i] * u_cap, fp, fm, y;
+        const double *p = work + (size_t)i * 3 * R, *qp = p + R, *qm = p + 2 * R;
+        if (x == Kset[2 * i + 1]) {
+            reach(R, p, qp, qm, cap, x, &fp, &fm);
+            y = fp;
+        } else {
+            double m = INFINITY;
+            for (int j = 0; j < R; ++j) m = nmin(m, p[j] * x + qp[j]);
+            y = pmin(m, x + cap);
+        }
+        double hi1 = Kset[2 * (i + 1) + 1], lo1 = Kset[2 * (i + 1)];
+        if (y > hi1) y = hi1;
+        else if (!(y >= lo1)) {
+            if (!(y >= lo1 - 1e-9 * (1.0 + lo1))) return i;
+            y = lo1;
+        }
+        x = y;
+        xs[i + 1] = x;
+    }
+    return -1;
+}
+
+/* the stage ranges (topp_ranges) and both passes; status: 0 ok (xs filled), 1 backward
+   failed at *fail, 2 start speed outside K_0, 3 forward failed at *fail, -1 out of memory;
+   *statik as topp_ranges returns it */
+int topp_solve(const rows_t *rt, const double *w, double u_cap, double x_cap, double *x_min,
+               double *x_max, double *ends, double x_start, double x_end, double *Kset,
+               double *xs, int *fail, int *statik, double *work) {
+    *statik = ranges(rt, w, u_cap, x_cap, x_min, x_max, ends, work);
+    if (*statik < 0) return -1;
+    int status = 0;
+    *fail = backward(rt, w, u_cap, x_min, x_max, ends, x_end, Kset, work);
+    if (*fail >= 0) status = 1;
+    else {
+        double x = x_start, k0 = Kset[0], k1 = Kset[1];
+        if (x > k1 * (1 + 1e-9) + 1e-12 || x < k0 * (1 - 1e-9) - 1e-12) { status = 2; *fail = 0; }
+        else {
+            x = pmin(pmax(x, k0), k1);
+            *fail = forward(rt, w, u_cap, Kset, x, xs, work);
+            if (*fail >= 0) status = 3;
+        }
+    }
+    return status;
+}
+"""
