@@ -25,14 +25,24 @@ __all__ = ["CheckSamples", "check_samples", "ratios", "tightening", "uniform_sca
 
 @dataclass
 class CheckSamples:
-    """Samples of a profile: per sample its interval, x = ṡ², u = s̈ and the path terms."""
+    """Samples of a profile: per sample its interval, x = ṡ², u = s̈ and the path terms
+    (``smp``: the parts' samples joined on first use)."""
 
     idx: np.ndarray         # (M,) interval of each sample
     x: np.ndarray           # (M,)
     u: np.ndarray           # (M,)
-    smp: PathSamples
+    parts: list[PathSamples]
     n_int: int
     ratios1: dict[str, np.ndarray] | None = None   # name -> (M, r) ratios of the profile itself
+    _smp: PathSamples | None = None
+
+    @property
+    def smp(self) -> PathSamples:
+        """The path terms at all M samples."""
+        if self._smp is None:
+            self._smp = (self.parts[0] if len(self.parts) == 1
+                         else PathSamples.concatenate(self.parts))
+        return self._smp
 
 
 def _point_ratios(limits: Sequence[PathLimit], smp: PathSamples, x: np.ndarray, u: np.ndarray,
@@ -40,55 +50,102 @@ def _point_ratios(limits: Sequence[PathLimit], smp: PathSamples, x: np.ndarray, 
     return {lim.name: lim.ratio(smp, x, u) for lim in limits}
 
 
+def _uniform_samples(path: JointPath, s: np.ndarray, theta: np.ndarray,
+                     rows_samples: PathSamples | None, rows_theta: np.ndarray | None,
+                     ) -> PathSamples:
+    """Path terms at s (N, P+1) = the points θ (P+1,) of every interval; q', q'' taken from
+    the rows' samples (N+1, m+1) at their sub-points θ_rows where those are the same path
+    coordinates (the default θ_rows = every other θ), evaluated at the others."""
+    if rows_samples is None or rows_theta is None:
+        return PathSamples(path, s.reshape(-1))
+    n_int, cols = s.shape
+    same = [(j, int(np.flatnonzero(rows_theta == t)[0])) for j, t in enumerate(theta)
+            if np.any(rows_theta == t)]
+    same = [(j, jr) for j, jr in same
+            if np.array_equal(rows_samples.s[:n_int, jr], s[:, j])]
+    if not same:
+        return PathSamples(path, s.reshape(-1))
+    n = path.n
+    dq, ddq = np.empty((n_int, cols, n)), np.empty((n_int, cols, n))
+    for j, jr in same:
+        dq[:, j], ddq[:, j] = rows_samples.dq[:n_int, jr], rows_samples.ddq[:n_int, jr]
+    other = np.setdiff1d(np.arange(cols), [j for j, _ in same])
+    if other.size:
+        rest = PathSamples(path, s[:, other])
+        dq[:, other], ddq[:, other] = rest.dq, rest.ddq
+    return PathSamples.from_derivatives(path, s.reshape(-1), dq.reshape(-1, n),
+                                        ddq.reshape(-1, n))
+
+
+def _vertices(r: dict[str, np.ndarray], n_int: int, theta: np.ndarray, near: float,
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """(interval, θ) of the parabola's vertex through the largest uniform sample and its
+    neighbours, for every near-active (interval, limit row) of the uniform ratios r."""
+    points = theta.size - 1
+    out_i, out_t = [], []
+    for v in r.values():
+        allr = v.reshape(n_int, points + 1, -1)
+        # the largest sample of every near-active (interval, row): argmax over the candidates
+        # only (an argmax along the middle axis of the whole array is slow)
+        ii, rr = np.nonzero(np.max(allr, axis=1) >= 1.0 - near)
+        kk = np.argmax(allr[ii, :, rr], axis=1)
+        keep = (kk >= 1) & (kk <= points - 1)
+        ii, rr, kk = ii[keep], rr[keep], kk[keep]
+        if not ii.size:
+            continue
+        ym, y0, yp = allr[ii, kk - 1, rr], allr[ii, kk, rr], allr[ii, kk + 1, rr]
+        curv = ym - 2 * y0 + yp
+        h = 1.0 / points
+        with np.errstate(divide="ignore", invalid="ignore"):
+            shift = np.where(curv < 0, 0.5 * h * (ym - yp) / curv, 0.0)
+        out_i.append(ii)
+        out_t.append(theta[kk] + np.clip(shift, -h, h))
+    if not out_i:
+        return np.zeros(0, dtype=int), np.zeros(0)
+    return np.concatenate(out_i), np.concatenate(out_t)
+
+
 def check_samples(path: JointPath, grid: np.ndarray, sd: np.ndarray,
                   limits: Sequence[PathLimit], points: int, near: float = 1e-2,
-                  ) -> CheckSamples:
-    """The check samples of the profile ṡ = sd (N+1,) on ``grid`` (see the module doc)."""
+                  rows_samples: PathSamples | None = None,
+                  rows_theta: np.ndarray | None = None) -> CheckSamples:
+    """The check samples of the profile ṡ = sd (N+1,) on ``grid`` (see the module doc).
+    ``rows_samples`` (N+1, m+1) at the sub-points ``rows_theta`` (m+1,) (``build_rows``'s on
+    the same grid), if given, lend their path derivatives where the samples coincide."""
     th = np.linspace(0.0, 1.0, points + 1)
     d = np.diff(grid)
     x = sd ** 2
     u = (x[1:] - x[:-1]) / (2 * d)
     n_int = d.size
 
-    def group(idx: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, PathSamples]:
+    def group(idx: np.ndarray, theta: np.ndarray, smp: PathSamples | None = None,
+              ) -> tuple[np.ndarray, np.ndarray, PathSamples]:
         s = grid[idx] + theta * d[idx]
         X = np.maximum(x[idx] + 2 * u[idx] * theta * d[idx], 0.0)
-        return idx, X, PathSamples(path, s)
+        return idx, X, (PathSamples(path, s) if smp is None else smp)
 
     idx_u = np.repeat(np.arange(n_int), points + 1)
-    groups = [group(idx_u, np.tile(th, n_int))]
+    s_u = grid[:-1, None] + th[None, :] * d[:, None]         # = group's s, (N, P+1)
+    groups = [group(idx_u, np.tile(th, n_int),
+                    _uniform_samples(path, s_u, th, rows_samples, rows_theta))]
     bps = np.asarray(path.breakpoints, dtype=float)
     if bps.size:
         k = np.clip(np.searchsorted(grid, bps, side="right") - 1, 0, n_int - 1)
         inside = (bps > grid[k]) & (bps < grid[k + 1])
         if np.any(inside):
             groups.append(group(k[inside], (bps[inside] - grid[k[inside]]) / d[k[inside]]))
-    # parabolic vertex per near-active (interval, limit row) of the uniform samples
     idx0, X0, smp0 = groups[0]
     r = _point_ratios(limits, smp0, X0, u[idx0])
     parts = [r] + [_point_ratios(limits, g[2], g[1], u[g[0]]) for g in groups[1:]]
-    allr = np.concatenate(list(r.values()), axis=-1).reshape(n_int, points + 1, -1)
-    # the largest sample of every near-active (interval, row): argmax over the few candidates
-    # only (an argmax along the middle axis of the whole array is slow)
-    ii, rr = np.nonzero(np.max(allr, axis=1) >= 1.0 - near)
-    kk = np.argmax(allr[ii, :, rr], axis=1)
-    keep = (kk >= 1) & (kk <= points - 1)
-    ii, rr, kk = ii[keep], rr[keep], kk[keep]
+    ii, theta_v = _vertices(r, n_int, th, near)         # parabolic vertices
     if ii.size:
-        ym, y0, yp = allr[ii, kk - 1, rr], allr[ii, kk, rr], allr[ii, kk + 1, rr]
-        curv = ym - 2 * y0 + yp
-        h = 1.0 / points
-        with np.errstate(divide="ignore", invalid="ignore"):
-            shift = np.where(curv < 0, 0.5 * h * (ym - yp) / curv, 0.0)
-        theta_v = th[kk] + np.clip(shift, -h, h)
         groups.append(group(ii, theta_v))
         parts.append(_point_ratios(limits, groups[-1][2], groups[-1][1], u[ii]))
     idx = np.concatenate([g[0] for g in groups])
     X = np.concatenate([g[1] for g in groups])
     ratios1 = {lim.name: np.concatenate([part[lim.name] for part in parts], axis=0)
                for lim in limits}
-    return CheckSamples(idx, X, u[idx], PathSamples.concatenate([g[2] for g in groups]), n_int,
-                        ratios1)
+    return CheckSamples(idx, X, u[idx], [g[2] for g in groups], n_int, ratios1)
 
 
 def _sample_ratios(chk: CheckSamples, limits: Sequence[PathLimit], k: float = 1.0,

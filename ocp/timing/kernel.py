@@ -134,7 +134,7 @@ def stage_ranges(lib: ctypes.CDLL, rows: PackedRows, w: np.ndarray, u_cap: float
     w = np.ascontiguousarray(w, dtype=float)
     x_min, x_max, ends = np.empty(k), np.empty(k), np.empty((4, k))
     static = lib.topp_ranges(ctypes.byref(rows.struct), _ptr(w), float(u_cap), float(x_cap),
-                             _ptr(x_min), _ptr(x_max), _ptr(ends), _ptr(_work(3 * k * r)))
+                             _ptr(x_min), _ptr(x_max), _ptr(ends), _ptr(_work(k * (4 * r + 2))))
     if static < 0:
         raise SolverError("TOPP kernel: out of memory", status="failed")
     return x_min, x_max, ends, bool(static)
@@ -153,7 +153,7 @@ def solve(lib: ctypes.CDLL, rows: PackedRows, w: np.ndarray, u_cap: float, x_cap
     status = lib.topp_solve(ctypes.byref(rows.struct), _ptr(w), float(u_cap), float(x_cap),
                             _ptr(x_min), _ptr(x_max), _ptr(ends), float(x_start),
                             float(x_end), _ptr(kset), _ptr(xs), ctypes.byref(fail),
-                            ctypes.byref(static), _ptr(_work(3 * k * r)))
+                            ctypes.byref(static), _ptr(_work(k * (4 * r + 2))))
     if status < 0:
         raise SolverError("TOPP kernel: out of memory", status="failed")
     return {"x_min": x_min, "x_max": x_max, "static": bool(static.value), "K": kset,

@@ -52,58 +52,72 @@ static void stage_rows(const rows_t *rt, int i, double *a, double *b, double *c)
     }
 }
 
-/* the lines of stage i: p, qp (+inf: none), qm (-inf: none); x bounds of the a = 0 rows */
+/* one stage's lines, F+ and F- apart (in row order): F+(x) = min(pp x + qp, x + cap),
+   F-(x) = max(pm x + qm, x - cap) */
+typedef struct {
+    int np, nm;
+    double *pp, *qp, *pm, *qm;
+    double cap;
+} lines_t;
+
+/* the lines of stage i's rows (polygons.stage_lines; the rows with a = 0 bound x alone,
+   x_lo > x_hi or NaN: no x); L's arrays hold R each */
 static void lines(int R, const double *a, const double *b, const double *c, double w,
-                  double x_cap, double *p, double *qp, double *qm, double *x_lo,
-                  double *x_hi) {
+                  double x_cap, lines_t *L, double *x_lo, double *x_hi) {
     double lo = 0.0, hi = x_cap;
-    int nan_lo = 0;
+    int nan_lo = 0, np = 0, nm = 0;
     for (int j = 0; j < R; ++j) {
         double aj = a[j];
         double q = -w / aj;
         double pj = b[j] * q;
         double cq = c[j] * q;
         pj += 1.0;
-        if (aj > 0) { p[j] = pj; qp[j] = cq; qm[j] = -INFINITY; }
-        else if (aj < 0) { p[j] = pj; qp[j] = INFINITY; qm[j] = cq; }
+        if (aj > 0) { L->pp[np] = pj; L->qp[np++] = cq; }
+        else if (aj < 0) { L->pm[nm] = pj; L->qm[nm++] = cq; }
         else if (aj == 0) {
-            p[j] = 1.0; qp[j] = INFINITY; qm[j] = -INFINITY;
             double bj = b[j], bound = -c[j] / bj;
             if (bj > 0) hi = nmin(hi, bound);
             else if (bj < 0) lo = nmax(lo, bound);
             else if (c[j] > 0) nan_lo = 1;
-        } else { p[j] = pj; qp[j] = INFINITY; qm[j] = cq; }       /* a NaN */
+        } else {                                   /* a NaN: NaN in F+ and F- (as numpy) */
+            L->pp[np] = pj; L->qp[np++] = INFINITY;
+            L->pm[nm] = pj; L->qm[nm++] = cq;
+        }
     }
+    L->np = np;
+    L->nm = nm;
     *x_lo = nan_lo ? NAN : lo;
     *x_hi = hi;
 }
 
-/* (F+(x), F-(x)) of one stage */
-static void reach(int R, const double *p, const double *qp, const double *qm, double cap,
-                  double x, double *fp, double *fm) {
-    double vp = INFINITY, vm = -INFINITY;
-    for (int j = 0; j < R; ++j) {
-        double px = p[j] * x;
-        vp = nmin(vp, px + qp[j]);
-        vm = nmax(vm, px + qm[j]);
-    }
-    *fp = nmin(vp, x + cap);
-    *fm = nmax(vm, x - cap);
+/* F+(x) of one stage */
+static double reach_up(const lines_t *L, double x) {
+    double vp = INFINITY;
+    for (int j = 0; j < L->np; ++j) vp = nmin(vp, L->pp[j] * x + L->qp[j]);
+    return nmin(vp, x + L->cap);
 }
 
-/* (phi(x), a supergradient of phi at x) of one stage (polygons.StageLines.reach_slopes) */
-static void reach_slopes(int R, const double *p, const double *qp, const double *qm,
-                         double cap, double x, double *phi, double *slope) {
-    int kp = 0, km = 0;
-    double fp = p[0] * x + qp[0], fm = p[0] * x + qm[0];
-    for (int j = 1; j < R; ++j) {
-        double px = p[j] * x;
-        double vp = px + qp[j], vm = px + qm[j];
-        if (vp < fp) { fp = vp; kp = j; }
-        if (vm > fm) { fm = vm; km = j; }
+/* (F+(x), F-(x)) of one stage */
+static void reach(const lines_t *L, double x, double *fp, double *fm) {
+    double vm = -INFINITY;
+    for (int j = 0; j < L->nm; ++j) vm = nmax(vm, L->pm[j] * x + L->qm[j]);
+    *fp = reach_up(L, x);
+    *fm = nmax(vm, x - L->cap);
+}
+
+/* (phi(x), a supergradient of phi at x) of one stage (polygons.StageLines.reach_slopes:
+   the first line of the minimum / maximum) */
+static void reach_slopes(const lines_t *L, double x, double *phi, double *slope) {
+    double fp = INFINITY, fm = -INFINITY, sp = 1.0, sm = 1.0;
+    for (int j = 0; j < L->np; ++j) {
+        double v = L->pp[j] * x + L->qp[j];
+        if (j == 0 || v < fp) { fp = v; sp = L->pp[j]; }
     }
-    double sp = p[kp], sm = p[km];
-    double cap_p = x + cap, cap_m = x - cap;
+    for (int j = 0; j < L->nm; ++j) {
+        double v = L->pm[j] * x + L->qm[j];
+        if (j == 0 || v > fm) { fm = v; sm = L->pm[j]; }
+    }
+    double cap_p = x + L->cap, cap_m = x - L->cap;
     if (cap_p < fp) sp = 1.0;
     if (cap_m > fm) sm = 1.0;
     *phi = nmin(fp, cap_p) - nmax(fm, cap_m);
@@ -111,12 +125,11 @@ static void reach_slopes(int R, const double *p, const double *qp, const double 
 }
 
 /* polygons._newton for one stage */
-static double newton(int R, const double *p, const double *qp, const double *qm, double cap,
-                     double start, double toward, double limit) {
+static double newton(const lines_t *L, double start, double toward, double limit) {
     double x = start;
     for (int it = 0; it < 60; ++it) {
         double phi, slope;
-        reach_slopes(R, p, qp, qm, cap, x, &phi, &slope);
+        reach_slopes(L, x, &phi, &slope);
         int done = phi >= -1e-13 * (1.0 + fabs(x));
         double step = -phi / slope;
         double x_new = x + step;
@@ -132,18 +145,25 @@ static double newton(int R, const double *p, const double *qp, const double *qm,
 }
 
 /* polygons._end for one stage: x and (F+, F-) there */
-static void end(int R, const double *p, const double *qp, const double *qm, double cap,
-                double start, double toward, double limit, double *x, double *fp,
-                double *fm) {
-    reach(R, p, qp, qm, cap, start, fp, fm);
+static void end(const lines_t *L, double start, double toward, double limit, double *x,
+                double *fp, double *fm) {
+    reach(L, start, fp, fm);
     *x = start;
     if (*fp - *fm < -1e-13 * (1.0 + fabs(start))) {
-        *x = newton(R, p, qp, qm, cap, start, toward, limit);
-        if (isfinite(*x)) reach(R, p, qp, qm, cap, *x, fp, fm);
+        *x = newton(L, start, toward, limit);
+        if (isfinite(*x)) reach(L, *x, fp, fm);
     }
 }
 
-/* every stage's lines into work (K, 3, R): p, qp, qm; x_min, x_max (K,), ends (4, K): F+, F-
+/* stage i's lines in work: (K, 4 R + 2) doubles, [np, nm, pp, qp, pm, qm] */
+static lines_t stage_lines_at(double *work, int R, int i, double cap) {
+    double *blk = work + (size_t)i * (4 * (size_t)R + 2);
+    lines_t L = {(int)blk[0], (int)blk[1], blk + 2, blk + 2 + R, blk + 2 + 2 * R,
+                 blk + 2 + 3 * R, cap};
+    return L;
+}
+
+/* every stage's lines into work (stage_lines_at); x_min, x_max (K,), ends (4, K): F+, F-
    at x_max, F+, F- at x_min (polygons.x_range); returns 1 when some row no (u, x) satisfies
    (|a|, |b| < 1e-12 < c: diagnose.static_overload), else 0; -1: out of memory */
 static int ranges(const rows_t *rt, const double *w, double u_cap, double x_cap,
@@ -153,16 +173,19 @@ static int ranges(const rows_t *rt, const double *w, double u_cap, double x_cap,
     if (!buf) return -1;
     double *ra = buf, *rb = buf + R, *rc = buf + 2 * R;
     for (int i = 0; i < K; ++i) {
-        double lo, hi, cap = w[i] * u_cap;
-        double *p = work + (size_t)i * 3 * R, *qp = p + R, *qm = p + 2 * R;
+        double lo, hi;
+        lines_t L = stage_lines_at(work, R, i, w[i] * u_cap);
         stage_rows(rt, i, ra, rb, rc);
         for (int j = 0; j < R && !statik; ++j)
             if (fabs(ra[j]) < 1e-12 && fabs(rb[j]) < 1e-12 && rc[j] > 1e-12) statik = 1;
-        lines(R, ra, rb, rc, w[i], x_cap, p, qp, qm, &lo, &hi);
+        lines(R, ra, rb, rc, w[i], x_cap, &L, &lo, &hi);
+        double *blk = work + (size_t)i * (4 * (size_t)R + 2);
+        blk[0] = L.np;
+        blk[1] = L.nm;
         int ok = lo <= hi;
         double top = ok ? hi : 0.0, bottom = ok ? lo : 0.0, xmax, xmin;
-        end(R, p, qp, qm, cap, top, -1.0, bottom, &xmax, ends + i, ends + K + i);
-        end(R, p, qp, qm, cap, bottom, 1.0, top, &xmin, ends + 2 * K + i, ends + 3 * K + i);
+        end(&L, top, -1.0, bottom, &xmax, ends + i, ends + K + i);
+        end(&L, bottom, 1.0, top, &xmin, ends + 2 * K + i, ends + 3 * K + i);
         if (!ok || !(xmin <= xmax)) { xmin = NAN; xmax = NAN; }
         x_min[i] = xmin;
         x_max[i] = xmax;
@@ -176,18 +199,19 @@ int topp_ranges(const rows_t *rt, const double *w, double u_cap, double x_cap, d
     return ranges(rt, w, u_cap, x_cap, x_min, x_max, ends, work);
 }
 
-/* passes.ReachabilityPasses._general: (lo, hi) of K_i for any signs of the slopes */
-static void general(int R, const double *p, const double *qp, const double *qm, double cap,
-                    double x_lo, double x_hi, double h, double l_next, double *dn_out,
-                    double *up_out) {
+/* passes.ReachabilityPasses._general: (lo, hi) of K_i for any signs of the slopes (the
+   rows alpha x <= beta: F- <= h, i.e. pm x <= h - qm and x <= h + cap; F+ >= l, i.e.
+   -pp x <= qp - l and -x <= cap - l) */
+static void general(const lines_t *L, double x_lo, double x_hi, double h, double l_next,
+                    double *dn_out, double *up_out) {
     double up = x_hi, dn = x_lo;
     for (int side = 0; side < 2; ++side) {
         double upm = INFINITY, dnm = -INFINITY;
-        for (int j = 0; j <= R; ++j) {
-            double pj = j < R ? p[j] : 1.0;
+        int n = side == 0 ? L->nm : L->np;
+        for (int j = 0; j <= n; ++j) {
             double al, be;
-            if (side == 0) { al = pj; be = h - (j < R ? qm[j] : -cap); }
-            else { al = -pj; be = (j < R ? qp[j] : cap) - l_next; }
+            if (side == 0) { al = j < n ? L->pm[j] : 1.0; be = h - (j < n ? L->qm[j] : -L->cap); }
+            else { al = -(j < n ? L->pp[j] : 1.0); be = (j < n ? L->qp[j] : L->cap) - l_next; }
             if (!isfinite(be)) continue;
             if (al > 0) upm = nmin(upm, be / al);
             else if (al < 0) dnm = nmax(dnm, be / al);
@@ -205,6 +229,7 @@ static int backward(const rows_t *rt, const double *w, double u_cap, const doubl
                     const double *x_max, const double *ends, double x_end, double *Kset,
                     const double *work) {
     int K = rt->K, R = rt->R, n = K - 1;
+    double *wk = (double *)work;
     const double *fp_top = ends, *fm_top = ends + K, *fp_bot = ends + 2 * K,
                  *fm_bot = ends + 3 * K;
     for (int i = 0; i < 2 * K; ++i) Kset[i] = 0.0;
@@ -212,19 +237,20 @@ static int backward(const rows_t *rt, const double *w, double u_cap, const doubl
     Kset[2 * n] = h;
     Kset[2 * n + 1] = h;
     for (int i = n - 1; i >= 0; --i) {
-        double cap = w[i] * u_cap, up, dn = 0.0;
-        const double *p = work + (size_t)i * 3 * R, *qp = p + R, *qm = p + 2 * R;
+        double up, dn = 0.0;
+        lines_t L = stage_lines_at(wk, R, i, w[i] * u_cap);
         int top_in = fp_top[i] >= l_next;
         int slow = 0;
-        for (int j = 0; j < R; ++j) if (p[j] <= 0.0 && qm[j] > -INFINITY) { slow = 1; break; }
+        for (int j = 0; j < L.nm; ++j)
+            if (L.pm[j] <= 0.0 && L.qm[j] > -INFINITY) { slow = 1; break; }
         if (fm_top[i] <= h && top_in) up = x_max[i];
-        else if (top_in && !slow) {
+        else if (top_in && !slow) {          /* every F- line rises: x <= (h - qm) / pm */
             double m = INFINITY;
-            for (int j = 0; j < R; ++j) m = nmin(m, (h - qm[j]) * (1.0 / fabs(p[j])));
-            up = pmin(pmin(x_max[i], m), h + cap);
-        } else general(R, p, qp, qm, cap, x_min[i], x_max[i], h, l_next, &dn, &up);
+            for (int j = 0; j < L.nm; ++j) m = nmin(m, (h - L.qm[j]) * (1.0 / fabs(L.pm[j])));
+            up = pmin(pmin(x_max[i], m), h + L.cap);
+        } else general(&L, x_min[i], x_max[i], h, l_next, &dn, &up);
         if (fm_bot[i] <= h && fp_bot[i] >= l_next) dn = x_min[i];
-        else general(R, p, qp, qm, cap, x_min[i], x_max[i], h, l_next, &dn, &up);
+        else general(&L, x_min[i], x_max[i], h, l_next, &dn, &up);
         if (!(dn <= up + 1e-12 * (1.0 + fabs(up)))) return i;
         h = up;
         l_next = pmin(dn, up);
@@ -238,18 +264,17 @@ static int backward(const rows_t *rt, const double *w, double u_cap, const doubl
 static int forward(const rows_t *rt, const double *w, double u_cap, const double *Kset,
                    double x0, double *xs, const double *work) {
     int K = rt->K, R = rt->R, n = K - 1;
+    double *wk = (double *)work;
     double x = x0;
     xs[0] = x;
     for (int i = 0; i < n; ++i) {
-        double cap = w[i] * u_cap, fp, fm, y;
-        const double *p = work + (size_t)i * 3 * R, *qp = p + R, *qm = p + 2 * R;
-        if (x == Kset[2 * i + 1]) {
-            reach(R, p, qp, qm, cap, x, &fp, &fm);
-            y = fp;
-        } else {
+        lines_t L = stage_lines_at(wk, R, i, w[i] * u_cap);
+        double y;
+        if (x == Kset[2 * i + 1]) y = reach_up(&L, x);
+        else {
             double m = INFINITY;
-            for (int j = 0; j < R; ++j) m = nmin(m, p[j] * x + qp[j]);
-            y = pmin(m, x + cap);
+            for (int j = 0; j < L.np; ++j) m = nmin(m, L.pp[j] * x + L.qp[j]);
+            y = pmin(m, x + L.cap);
         }
         double hi1 = Kset[2 * (i + 1) + 1], lo1 = Kset[2 * (i + 1)];
         if (y > hi1) y = hi1;

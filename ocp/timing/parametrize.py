@@ -41,6 +41,7 @@ from ocp.timing.paths import JointPath
 from ocp.timing.result import TimingResult
 from ocp.timing.robot import ChainDynamics
 from ocp.timing.rows import StageRows, build_rows
+from ocp.timing.samples import PathSamples
 from solvers.errors import DimensionError, InvalidInputError, SolverError
 
 __all__ = ["make_grid", "parametrize", "refined_grid", "resolve_limits", "time_optimal"]
@@ -102,9 +103,10 @@ def _duration(grid: np.ndarray, sd: np.ndarray) -> float:
 
 
 def _toppra(path: JointPath, g: np.ndarray, limits: list[PathLimit], theta: np.ndarray,
-            sd_start: float, sd_end: float) -> tuple[np.ndarray, StageRows, int]:
+            sd_start: float, sd_end: float,
+            ) -> tuple[np.ndarray, StageRows, PathSamples, int]:
     """TOPP-RA with dense rows; friction by fixed-point iteration on the speed profile.
-    Returns (sd (N+1,), the last rows, passes)."""
+    Returns (sd (N+1,), the last rows, their path samples, passes)."""
     use_fr = any(lim.uses_speed_estimate for lim in limits)
     x_hat = np.zeros(g.size) if use_fr else None
     passes, prev = 0, np.inf
@@ -119,7 +121,7 @@ def _toppra(path: JointPath, g: np.ndarray, limits: list[PathLimit], theta: np.n
             raise diagnose(rows, g, limits, smp, solver, fail)
         dur = _duration(g, sd)
         if not use_fr or abs(dur - prev) <= 1e-4 * dur or passes >= 4:
-            return sd, rows, passes
+            return sd, rows, smp, passes
         prev = dur
         x_hat = sd ** 2
 
@@ -138,17 +140,17 @@ def _check_options(subpoints: int, check_points: int, refine: Any, sd_start: flo
 
 def _solve_refined(path: JointPath, g: np.ndarray, limits: list[PathLimit],
                    theta: np.ndarray, sd_ends: tuple[float, float], refine: int,
-                   ) -> tuple[np.ndarray, np.ndarray, StageRows, int, int]:
+                   ) -> tuple[np.ndarray, np.ndarray, StageRows, PathSamples, int, int]:
     """TOPP-RA on g, and with ``refine`` > 0 once more on ``refined_grid``. Returns (grid,
-    sd, rows, passes, points inserted)."""
-    sd, rows, passes = _toppra(path, g, limits, theta, *sd_ends)
+    sd, rows, their samples, passes, points inserted)."""
+    sd, rows, smp, passes = _toppra(path, g, limits, theta, *sd_ends)
     if refine <= 0:
-        return g, sd, rows, passes, 0
+        return g, sd, rows, smp, passes, 0
     g_new = refined_grid(g, sd, refine)
     if g_new.size == g.size:
-        return g, sd, rows, passes, 0
-    sd, rows, more = _toppra(path, g_new, limits, theta, *sd_ends)
-    return g_new, sd, rows, passes + more, g_new.size - g.size
+        return g, sd, rows, smp, passes, 0
+    sd, rows, smp, more = _toppra(path, g_new, limits, theta, *sd_ends)
+    return g_new, sd, rows, smp, passes + more, g_new.size - g.size
 
 
 def refined_grid(grid: np.ndarray, sd: np.ndarray, points: int) -> np.ndarray:
@@ -171,13 +173,16 @@ def refined_grid(grid: np.ndarray, sd: np.ndarray, points: int) -> np.ndarray:
 def _correct(path: JointPath, g: np.ndarray, sd: np.ndarray, rows: StageRows,
              limits: list[PathLimit], sd_ends: tuple[float, float], check_points: int,
              tol: float, max_refine: int, refine_above: float,
+             rows_samples: tuple[PathSamples, np.ndarray] | None = None,
              ) -> tuple[np.ndarray, float, dict[str, float], int]:
     """Check on the fine grid; tighten the offending intervals and re-solve; last, a uniform
-    slow-down. Returns (sd before the slow-down, k, the ratios after it, refinements)."""
+    slow-down. Returns (sd before the slow-down, k, the ratios after it, refinements).
+    ``rows_samples``: (the rows' path samples on g, their sub-points θ), reused by the
+    check where its samples coincide."""
     target = 1.0 + 0.5 * tol
     refines = 0
     while True:
-        chk = check_samples(path, g, sd, limits, check_points)
+        chk = check_samples(path, g, sd, limits, check_points, 1e-2, *(rows_samples or ()))
         k = uniform_scale(chk, limits, target)
         if k - 1.0 <= refine_above or refines >= max_refine:
             break
@@ -258,11 +263,11 @@ def parametrize(
                           tau_max=tau_max, ee_speed_max=ee_speed_max, friction=friction)
     _check_options(subpoints, check_points, refine, sd_start, sd_end)
     theta = np.linspace(0.0, 1.0, subpoints + 1)
-    g, sd, rows, passes, inserted = _solve_refined(path, make_grid(path, grid), lims, theta,
-                                                   (sd_start, sd_end), refine)
+    g, sd, rows, smp, passes, inserted = _solve_refined(path, make_grid(path, grid), lims,
+                                                        theta, (sd_start, sd_end), refine)
     toppra_dur = _duration(g, sd)
     sd, k, worst, refines = _correct(path, g, sd, rows, lims, (sd_start, sd_end),
-                                     check_points, tol, max_refine, refine_above)
+                                     check_points, tol, max_refine, refine_above, (smp, theta))
     sd = sd / k
     x = sd ** 2
     d = np.diff(g)

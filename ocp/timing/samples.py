@@ -117,6 +117,20 @@ class PathSamples:
         return terms
 
     @classmethod
+    def from_derivatives(cls, path: JointPath, s: np.ndarray, dq: np.ndarray,
+                         ddq: np.ndarray) -> PathSamples:
+        """Samples at s (shape S) with q'(s), q''(s) (S + (n,)) already evaluated."""
+        out = cls.__new__(cls)
+        out.path = path
+        out.s = np.asarray(s, dtype=float)
+        out.shape = out.s.shape
+        out.dq, out.ddq = dq, ddq
+        out.x_estimate = None
+        out._q = None
+        out._terms = {}
+        return out
+
+    @classmethod
     def concatenate(cls, parts: list[PathSamples]) -> PathSamples:
         """One set of samples from 1-D sample sets of the same path (the chain terms of the
         first part computed for every part and kept)."""
