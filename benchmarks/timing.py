@@ -27,7 +27,8 @@ reported as its excess over T* (ours).
 
 Also reported: how far toppra's outputs exceed their limits (their limits hold at the grid
 points only; no test asserts this peer behaviour), and the time of the first ``parametrize``
-call in a fresh interpreter (toppra is imported lazily, without matplotlib.pyplot).
+call in a fresh interpreter, with an empty JIT cache (the TOPP kernel compiles) and a warm one
+(it loads).
 
 Jerk section (``--jerk``, or ``--jerk-only``): ``ocp.timing.parametrize_jerk`` against Ruckig
 (``ocp.timing.online``; rest-to-rest straight lines: ratio of durations and of compute times)
@@ -138,18 +139,35 @@ def run_nlp(n_points: int) -> dict:
             "setup_solve_s": solve}
 
 
-def first_call() -> tuple[float, bool]:
+def first_call(cache: str | None = None) -> tuple[float, bool]:
     """(seconds of the first ``parametrize`` call in a fresh interpreter, whether it imported
-    matplotlib.pyplot): the lazy toppra import included, the path set-up not."""
+    matplotlib.pyplot): the TOPP kernel's compilation (empty disk cache) or loading (warm)
+    included, the path set-up not. ``cache``: the JIT cache folder (``OCP_CACHE_DIR``), or
+    None for the user's."""
     code = ("import sys, time, numpy as np; from ocp import SplinePath, parametrize; "
             "w = np.array([[0.0, 0.3], [0.8, -0.2], [1.5, 0.4]]); "
             "p = SplinePath.from_waypoints(w); t = time.perf_counter(); "
             "parametrize(p, qd_max=[2.0, 2.0], qdd_max=[5.0, 5.0], grid=50); "
             "print(time.perf_counter() - t, 'matplotlib.pyplot' in sys.modules)")
     env = dict(os.environ, PYTHONPATH=os.path.dirname(_HERE))
+    if cache is not None:
+        env["OCP_CACHE_DIR"] = cache
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, env=env, cwd=os.path.dirname(_HERE)).stdout.split()
     return float(out[0]), out[1] == "True"
+
+
+def first_calls() -> None:
+    """Print the first call's time with an empty JIT cache (the kernel compiles) and with the
+    cache it leaves (the kernel loads)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="ocp_topp_cache_") as cache:
+        empty, pyplot = first_call(cache)
+        warm, _ = first_call(cache)
+    print(f"first parametrize call in a fresh process: {1e3 * empty:.0f} ms with an empty JIT "
+          f"cache (the TOPP kernel compiles), {1e3 * warm:.0f} ms with a warm one; "
+          f"matplotlib.pyplot imported: {pyplot}")
 
 
 def median_run(fn, repeat: int, *args) -> dict:
@@ -219,9 +237,7 @@ def main() -> None:
               f"{100 * (max(tp['vel'], tp['acc']) - 1):+.3f} % (interpolation), "
               f"{100 * (max(tc['vel'], tc['acc']) - 1):+.3f} % (collocation); ours by "
               f"{100 * (max(ours['vel'], ours['acc']) - 1):+.5f} %")
-    first, pyplot = first_call()
-    print(f"first parametrize call in a fresh process (toppra import included): "
-          f"{1e3 * first:.0f} ms; matplotlib.pyplot imported: {pyplot}")
+    first_calls()
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=1)

@@ -27,8 +27,7 @@ __all__ = ["KernelUnavailableWarning", "PackedRows", "library", "solve", "stage_
 _FLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math")
 _LIB: list[ctypes.CDLL] = []
 _FAILED: list[bool] = []
-_DBL = ctypes.POINTER(ctypes.c_double)
-_INT = ctypes.POINTER(ctypes.c_int)
+_VP = ctypes.c_void_p          # every array goes by its address (``_addr``): fast to pass
 
 
 class KernelUnavailableWarning(UserWarning):
@@ -39,19 +38,18 @@ class _Rows(ctypes.Structure):
     """The C ``rows_t``: the stage rows as the limits' blocks (``ocp.timing.rows``)."""
 
     _fields_ = [("K", ctypes.c_int), ("R", ctypes.c_int), ("M1", ctypes.c_int),
-                ("nb", ctypes.c_int), ("ba", ctypes.POINTER(_DBL)), ("bb", ctypes.POINTER(_DBL)),
-                ("bc", ctypes.POINTER(_DBL)), ("br", _INT), ("cb", _INT), ("cth", _INT),
-                ("csrc", _INT), ("cscale", _DBL), ("csign", _DBL), ("wsub", _DBL),
-                ("cdense", _DBL)]
+                ("nb", ctypes.c_int), ("ba", _VP), ("bb", _VP), ("bc", _VP), ("br", _VP),
+                ("cb", _VP), ("cth", _VP), ("csrc", _VP), ("cscale", _VP), ("csign", _VP),
+                ("wsub", _VP), ("cdense", _VP)]
 
 
 def _bind(lib: ctypes.CDLL) -> ctypes.CDLL:
-    cd, rows = ctypes.c_double, ctypes.POINTER(_Rows)
+    cd, rows, ptr = ctypes.c_double, ctypes.POINTER(_Rows), _VP
     lib.topp_ranges.restype = ctypes.c_int
-    lib.topp_ranges.argtypes = [rows, _DBL, cd, cd, _DBL, _DBL, _DBL, _DBL]
+    lib.topp_ranges.argtypes = [rows, ptr, cd, cd, ptr, ptr, ptr, ptr]
     lib.topp_solve.restype = ctypes.c_int
-    lib.topp_solve.argtypes = [rows, _DBL, cd, cd, _DBL, _DBL, _DBL, cd, cd, _DBL, _DBL, _INT,
-                               _INT, _DBL]
+    lib.topp_solve.argtypes = [rows, ptr, cd, cd, ptr, ptr, ptr, cd, cd, ptr, ptr,
+                               ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int), ptr]
     return lib
 
 
@@ -70,8 +68,9 @@ def library() -> ctypes.CDLL | None:
     return _LIB[0]
 
 
-def _ptr(arr: np.ndarray) -> ctypes._Pointer:
-    return arr.ctypes.data_as(_DBL)
+def _addr(arr: np.ndarray) -> int:
+    """Address of a C-contiguous array's data."""
+    return arr.__array_interface__["data"][0]
 
 
 class PackedRows:
@@ -82,34 +81,32 @@ class PackedRows:
         m1 = rows.w.shape[1]
         blocks = [tuple(np.ascontiguousarray(m, dtype=float) for m in (blk.a, blk.b, blk.c))
                   for blk in rows.blocks]
-        col_b, col_t, col_s, col_scale, col_sign = [], [], [], [], []
-        for j, blk in enumerate(rows.blocks):
-            nc = blk.comp.size
-            col_b.append(np.full(m1 * nc, j))
-            col_t.append(np.repeat(np.arange(m1), nc))
-            col_s.append(np.tile(blk.comp, m1))
-            col_scale.append(np.tile(np.asarray(blk.scale, dtype=float), m1))
-            col_sign.append(np.tile(np.asarray(blk.sign, dtype=float), m1))
-        ints = [np.ascontiguousarray(np.concatenate(v), dtype=np.intc)
-                for v in (col_b, col_t, col_s)]
-        dbls = [np.ascontiguousarray(np.concatenate(v)) for v in (col_scale, col_sign)]
-        width = np.array([blk[0].shape[-1] for blk in blocks], dtype=np.intc)
         for blk in blocks:
             if blk[0].shape[:2] != (k, m1) or any(m.shape != blk[0].shape for m in blk):
                 raise SolverError(f"TOPP kernel: a limit's rows have shape {blk[0].shape}, "
                                   f"expected ({k}, {m1}, r)", status="failed")
-        if ints[0].size != r:
-            raise SolverError(f"TOPP kernel: {ints[0].size} columns, expected {r}",
+        sizes = [blk.comp.size for blk in rows.blocks]
+        if m1 * sum(sizes) != r or rows.component.size != r:
+            raise SolverError(f"TOPP kernel: {m1 * sum(sizes)} block columns, expected {r}",
                               status="failed")
+        cols = np.empty((3, r), dtype=np.intc)                  # block, sub-point, component
+        cols[0] = np.repeat(np.arange(len(sizes)), [m1 * n for n in sizes])
+        cols[1] = np.concatenate([np.repeat(np.arange(m1), n) for n in sizes])
+        cols[2] = rows.component
+        coef = np.empty((2, r))                                  # scale, sign
+        coef[0] = np.concatenate([np.tile(blk.scale, m1) for blk in rows.blocks])
+        coef[1] = np.concatenate([np.tile(blk.sign, m1) for blk in rows.blocks])
+        width = np.array([blk[0].shape[-1] for blk in blocks], dtype=np.intc)
         wsub = np.ascontiguousarray(rows.w, dtype=float)
         cdense = (None if rows.c_dense is None
                   else np.ascontiguousarray(rows.c_dense, dtype=float))
-        ptrs = [(_DBL * len(blocks))(*[_ptr(blk[i]) for blk in blocks]) for i in range(3)]
-        self._keep = (blocks, ints, dbls, width, wsub, cdense, ptrs)
-        ip = [v.ctypes.data_as(_INT) for v in ints]
-        self.struct = _Rows(k, r, m1, len(blocks), *ptrs, width.ctypes.data_as(_INT), *ip,
-                            _ptr(dbls[0]), _ptr(dbls[1]), _ptr(wsub),
-                            _ptr(cdense) if cdense is not None else _DBL())
+        ptrs = [(_VP * len(blocks))(*[_addr(blk[i]) for blk in blocks]) for i in range(3)]
+        self._keep = (blocks, cols, coef, width, wsub, cdense, ptrs)
+        row = cols.strides[0]
+        self.struct = _Rows(k, r, m1, len(blocks), *[ctypes.addressof(p) for p in ptrs],
+                            _addr(width), _addr(cols), _addr(cols) + row,
+                            _addr(cols) + 2 * row, _addr(coef), _addr(coef) + coef.strides[0],
+                            _addr(wsub), None if cdense is None else _addr(cdense))
 
 
 _WORK = threading.local()
@@ -133,8 +130,9 @@ def stage_ranges(lib: ctypes.CDLL, rows: PackedRows, w: np.ndarray, u_cap: float
     k, r = rows.struct.K, rows.struct.R
     w = np.ascontiguousarray(w, dtype=float)
     x_min, x_max, ends = np.empty(k), np.empty(k), np.empty((4, k))
-    static = lib.topp_ranges(ctypes.byref(rows.struct), _ptr(w), float(u_cap), float(x_cap),
-                             _ptr(x_min), _ptr(x_max), _ptr(ends), _ptr(_work(k * (4 * r + 2))))
+    static = lib.topp_ranges(ctypes.byref(rows.struct), _addr(w), float(u_cap), float(x_cap),
+                             _addr(x_min), _addr(x_max), _addr(ends),
+                             _addr(_work(k * (4 * r + 2))))
     if static < 0:
         raise SolverError("TOPP kernel: out of memory", status="failed")
     return x_min, x_max, ends, bool(static)
@@ -150,10 +148,10 @@ def solve(lib: ctypes.CDLL, rows: PackedRows, w: np.ndarray, u_cap: float, x_cap
     x_min, x_max, ends = np.empty(k), np.empty(k), np.empty((4, k))
     kset, xs = np.empty((k, 2)), np.empty(k)
     fail, static = ctypes.c_int(-1), ctypes.c_int(0)
-    status = lib.topp_solve(ctypes.byref(rows.struct), _ptr(w), float(u_cap), float(x_cap),
-                            _ptr(x_min), _ptr(x_max), _ptr(ends), float(x_start),
-                            float(x_end), _ptr(kset), _ptr(xs), ctypes.byref(fail),
-                            ctypes.byref(static), _ptr(_work(k * (4 * r + 2))))
+    status = lib.topp_solve(ctypes.byref(rows.struct), _addr(w), float(u_cap), float(x_cap),
+                            _addr(x_min), _addr(x_max), _addr(ends), float(x_start),
+                            float(x_end), _addr(kset), _addr(xs), ctypes.byref(fail),
+                            ctypes.byref(static), _addr(_work(k * (4 * r + 2))))
     if status < 0:
         raise SolverError("TOPP kernel: out of memory", status="failed")
     return {"x_min": x_min, "x_max": x_max, "static": bool(static.value), "K": kset,
