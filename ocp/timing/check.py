@@ -33,8 +33,21 @@ class CheckSamples:
     u: np.ndarray           # (M,)
     parts: list[PathSamples]
     n_int: int
-    ratios1: dict[str, np.ndarray] | None = None   # name -> (M, r) ratios of the profile itself
+    # per part of ``parts``: name -> its samples' ratios (M_part, r) of the profile itself
+    ratio_parts: list[dict[str, np.ndarray]] | None = None
     _smp: PathSamples | None = None
+
+    def own_ratios(self, name: str) -> np.ndarray | None:
+        """(M, r) the ratios of limit ``name`` at every sample (k = 1), or None if not kept."""
+        if self.ratio_parts is None or any(name not in p for p in self.ratio_parts):
+            return None
+        return np.concatenate([p[name] for p in self.ratio_parts], axis=0)
+
+    def worst_own(self, name: str) -> float | None:
+        """The largest ratio of limit ``name`` over the samples (k = 1), or None."""
+        if self.ratio_parts is None or any(name not in p for p in self.ratio_parts):
+            return None
+        return max(float(np.max(p[name])) for p in self.ratio_parts)
 
     @property
     def smp(self) -> PathSamples:
@@ -85,12 +98,17 @@ def _vertices(r: dict[str, np.ndarray], n_int: int, theta: np.ndarray, near: flo
     out_i, out_t = [], []
     for v in r.values():
         allr = v.reshape(n_int, points + 1, -1)
-        # the largest sample of every near-active (interval, row): argmax over the candidates
-        # only (an argmax along the middle axis of the whole array is slow)
-        ii, rr = np.nonzero(np.max(allr, axis=1) >= 1.0 - near)
-        kk = np.argmax(allr[ii, :, rr], axis=1)
-        keep = (kk >= 1) & (kk <= points - 1)
-        ii, rr, kk = ii[keep], rr[keep], kk[keep]
+        # the first largest sample of every (interval, row), one sub-point at a time (numpy's
+        # argmax along a middle axis is slow); the near-active ones with a sample either side
+        best = allr[:, 0].copy()
+        kmax = np.zeros(best.shape, dtype=int)
+        for j in range(1, points + 1):
+            col = allr[:, j]
+            up = col > best
+            kmax[up] = j
+            np.maximum(best, col, out=best)
+        ii, rr = np.nonzero((best >= 1.0 - near) & (kmax >= 1) & (kmax <= points - 1))
+        kk = kmax[ii, rr]
         if not ii.size:
             continue
         ym, y0, yp = allr[ii, kk - 1, rr], allr[ii, kk, rr], allr[ii, kk + 1, rr]
@@ -118,16 +136,16 @@ def check_samples(path: JointPath, grid: np.ndarray, sd: np.ndarray,
     u = (x[1:] - x[:-1]) / (2 * d)
     n_int = d.size
 
-    def group(idx: np.ndarray, theta: np.ndarray, smp: PathSamples | None = None,
-              ) -> tuple[np.ndarray, np.ndarray, PathSamples]:
+    def group(idx: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, PathSamples]:
         s = grid[idx] + theta * d[idx]
         X = np.maximum(x[idx] + 2 * u[idx] * theta * d[idx], 0.0)
-        return idx, X, (PathSamples(path, s) if smp is None else smp)
+        return idx, X, PathSamples(path, s)
 
-    idx_u = np.repeat(np.arange(n_int), points + 1)
-    s_u = grid[:-1, None] + th[None, :] * d[:, None]         # = group's s, (N, P+1)
-    groups = [group(idx_u, np.tile(th, n_int),
-                    _uniform_samples(path, s_u, th, rows_samples, rows_theta))]
+    # the uniform samples, interval by interval (group's arithmetic, broadcast)
+    s_u = grid[:-1, None] + th[None, :] * d[:, None]                        # (N, P+1)
+    X_u = np.maximum(x[:-1, None] + 2 * u[:, None] * th[None, :] * d[:, None], 0.0)
+    groups = [(np.repeat(np.arange(n_int), points + 1), X_u.reshape(-1),
+               _uniform_samples(path, s_u, th, rows_samples, rows_theta))]
     bps = np.asarray(path.breakpoints, dtype=float)
     if bps.size:
         k = np.clip(np.searchsorted(grid, bps, side="right") - 1, 0, n_int - 1)
@@ -143,17 +161,16 @@ def check_samples(path: JointPath, grid: np.ndarray, sd: np.ndarray,
         parts.append(_point_ratios(limits, groups[-1][2], groups[-1][1], u[ii]))
     idx = np.concatenate([g[0] for g in groups])
     X = np.concatenate([g[1] for g in groups])
-    ratios1 = {lim.name: np.concatenate([part[lim.name] for part in parts], axis=0)
-               for lim in limits}
-    return CheckSamples(idx, X, u[idx], [g[2] for g in groups], n_int, ratios1)
+    return CheckSamples(idx, X, u[idx], [g[2] for g in groups], n_int, parts)
 
 
 def _sample_ratios(chk: CheckSamples, limits: Sequence[PathLimit], k: float = 1.0,
                    ) -> dict[str, np.ndarray]:
     """Per-sample ratios (M, r) of the profile slowed down by k: those of the profile itself
     (kept by ``check_samples``) where k = 1, else evaluated at x / k², u / k²."""
-    if k == 1.0 and chk.ratios1 is not None and all(lim.name in chk.ratios1 for lim in limits):
-        return {lim.name: chk.ratios1[lim.name] for lim in limits}
+    own = {lim.name: chk.own_ratios(lim.name) for lim in limits} if k == 1.0 else {}
+    if k == 1.0 and all(v is not None for v in own.values()):
+        return own
     return _point_ratios(limits, chk.smp, chk.x / k ** 2, chk.u / k ** 2)
 
 
@@ -164,8 +181,9 @@ def ratios(chk: CheckSamples, limits: Sequence[PathLimit], k: float = 1.0) -> di
     out = {}
     rest = []
     for lim in limits:
-        if lim.homogeneous and chk.ratios1 is not None and lim.name in chk.ratios1:
-            out[lim.name] = float(np.max(chk.ratios1[lim.name])) / k ** lim.order
+        worst = chk.worst_own(lim.name) if lim.homogeneous else None
+        if worst is not None:
+            out[lim.name] = worst / k ** lim.order
         else:
             rest.append(lim)
     if rest:
