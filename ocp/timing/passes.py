@@ -13,6 +13,10 @@ a polygon (``ocp.timing.polygons``), so from x_i the reachable x_{i+1} is the in
 Both are one scalar test per stage in the common case, where the bound is the polygon's own
 x_max (x_min) or the profile rides on the upper end of K (numbers precomputed for all stages
 with numpy), and one small numpy expression over the stage's rows otherwise.
+
+Where a C compiler is found, ``ocp.timing.kernel`` does the same (the polygons' x ranges and
+both passes, operation for operation) in one compiled call, stage by stage; the numpy code
+here is its fallback and gives the same numbers.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ocp.timing import kernel
+import ocp.timing.kernel as kernel
 from ocp.timing.limits import PathLimit
 from ocp.timing.polygons import stage_lines, x_range
 from ocp.timing.rows import StageRows
