@@ -13,6 +13,10 @@ a polygon (``ocp.timing.polygons``), so from x_i the reachable x_{i+1} is the in
 Both are one scalar test per stage in the common case, where the bound is the polygon's own
 x_max (x_min) or the profile rides on the upper end of K (numbers precomputed for all stages
 with numpy), and one small numpy expression over the stage's rows otherwise.
+
+Where a C compiler is found, ``ocp.timing.kernel`` does the same (the polygons' x ranges and
+both passes, operation for operation) in one compiled call, stage by stage; the numpy code
+here is its fallback and gives the same numbers.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+import ocp.timing.kernel as kernel
 from ocp.timing.limits import PathLimit
 from ocp.timing.polygons import stage_lines, x_range
 from ocp.timing.rows import StageRows
@@ -46,9 +51,18 @@ class ReachabilityPasses:
         two_d = 2.0 * np.diff(grid)
         # stage N has no interval: its x range is that of any w > 0
         w = np.append(two_d, two_d[-1])
-        lines = stage_lines(rows.a, rows.b, rows.c, w, 1e7 / length, 1e6 / length ** 2)
-        self.x_min, self.x_max, (fp_top, fm_top, fp_bot, fm_bot) = x_range(lines)
+        caps = (1e7 / length, 1e6 / length ** 2)
         self.K: np.ndarray | None = None
+        self._static: bool | None = None
+        lib = kernel.library()
+        if lib is not None:                      # the compiled kernel (same arithmetic)
+            self._kernel = (lib, kernel.PackedRows(rows), w, caps)
+            self._x_range: tuple[np.ndarray, np.ndarray] | None = None
+            return
+        self._kernel = None
+        lines = stage_lines(rows.a, rows.b, rows.c, w, *caps)
+        x_min, x_max, (fp_top, fm_top, fp_bot, fm_bot) = x_range(lines)
+        self._x_range = (x_min, x_max)
         self._lines = lines.subset(slice(0, n))
         self._fp_top, self._fm_top = fp_top[:n], fm_top[:n]       # F± at x_max
         self._fp_bot, self._fm_bot = fp_bot[:n], fm_bot[:n]       # F± at x_min
@@ -59,6 +73,31 @@ class ReachabilityPasses:
             self._invp = np.reciprocal(np.abs(p))
         # stages where a line of F⁻ does not rise (slope <= 0): the general formula there
         self._slow = np.any((p <= 0.0) & (qm > -np.inf), axis=1)
+
+    def _ranges(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._x_range is None:                # the kernel, before solve
+            lib, packed, w, caps = self._kernel
+            x_min, x_max, _, self._static = kernel.stage_ranges(lib, packed, w, *caps)
+            self._x_range = (x_min, x_max)
+        return self._x_range
+
+    @property
+    def x_min(self) -> np.ndarray:
+        """(N+1,) the smallest x of every stage's polygon (NaN: empty)."""
+        return self._ranges()[0]
+
+    @property
+    def x_max(self) -> np.ndarray:
+        """(N+1,) the largest x of every stage's polygon (NaN: empty)."""
+        return self._ranges()[1]
+
+    @property
+    def static(self) -> bool | None:
+        """Whether some row no (u, x) satisfies (a = b = 0 < c), as the kernel finds it; None
+        with the numpy passes (``diagnose.static_overload`` tells)."""
+        if self._kernel is not None:
+            self._ranges()
+        return self._static
 
     def _general(self, i: int, h: float, l_next: float) -> tuple[float, float]:
         """(lo, hi) of K_i for any signs of the line slopes (degenerate stages)."""
@@ -131,6 +170,13 @@ class ReachabilityPasses:
 
     def solve(self, sd_start: float, sd_end: float) -> tuple[np.ndarray | None, int]:
         """(sd (N+1,), -1) or (None, failing stage)."""
+        if self._kernel is not None:
+            lib, packed, w, caps = self._kernel
+            out = kernel.solve(lib, packed, w, *caps, sd_start ** 2, sd_end ** 2)
+            self.K, self._x_range, self._static = out["K"], (out["x_min"], out["x_max"]), \
+                out["static"]
+            xs = out["x"]
+            return (None, out["fail"]) if xs is None else (np.sqrt(np.maximum(xs, 0.0)), -1)
         K, fail = self._backward(sd_end)
         self.K = K
         if fail >= 0:
