@@ -126,6 +126,7 @@ def cache_dir() -> Path:
 
 def clear_cache() -> int:
     """Delete every cached library; returns how many entries were removed."""
+    shutil.rmtree(cache_dir() / "compilers", ignore_errors=True)
     folder = cache_dir() / "jit"
     if not folder.is_dir():
         return 0
@@ -138,15 +139,43 @@ _IDENTITY: dict[str, str] = {}
 
 
 def _compiler_identity(compiler: str) -> str:
-    """The compiler's path and first ``--version`` line (part of the cache key)."""
+    """The compiler's path and first ``--version`` line (part of the cache key).
+
+    Running ``--version`` costs 8-18 ms, paid by the first compiled call of every process, so
+    the line is remembered on disk (``cache_dir()/compilers``) under the resolved binary's
+    path, size and modification time: an upgraded compiler is a new binary and asks again."""
     if compiler not in _IDENTITY:
-        try:
-            out = subprocess.run([compiler, "--version"], capture_output=True, text=True,
-                                 timeout=30, check=False).stdout
-        except (OSError, subprocess.SubprocessError):
-            out = ""
-        _IDENTITY[compiler] = compiler + "|" + (out.splitlines() or [""])[0]
+        _IDENTITY[compiler] = compiler + "|" + _version_line(compiler)
     return _IDENTITY[compiler]
+
+
+def _version_line(compiler: str) -> str:
+    """First line of ``compiler --version``, from the on-disk memo when the binary is unchanged."""
+    try:
+        real = os.path.realpath(compiler)
+        st = os.stat(real)
+        stamp = hashlib.sha256(f"{real}|{st.st_size}|{st.st_mtime_ns}".encode()).hexdigest()
+    except OSError:
+        stamp = ""
+    memo = cache_dir() / "compilers" / f"{stamp}.txt" if stamp else None
+    if memo is not None and memo.is_file():
+        try:
+            return memo.read_text().strip()
+        except OSError:
+            pass
+    try:
+        out = subprocess.run([compiler, "--version"], capture_output=True, text=True,
+                             timeout=30, check=False).stdout
+    except (OSError, subprocess.SubprocessError):
+        out = ""
+    line = (out.splitlines() or [""])[0].strip()
+    if memo is not None and line:
+        try:
+            memo.parent.mkdir(parents=True, exist_ok=True)
+            _write_atomic(memo, line.encode())
+        except OSError:
+            pass
+    return line
 
 
 def cache_key(source: str, flags: Sequence[str], compiler: str | None = None) -> str:

@@ -212,3 +212,24 @@ def test_long_horizons_jit_automatically(monkeypatch):
     assert s.strategy.size >= strategy.JIT_MIN_REPEAT * s.strategy.distinct
     ref = big_mapped_nlp(n=2000, expand=True, jit=False).solve(np.full(4000, 0.1))
     assert np.allclose(s.solve(np.full(4000, 0.1)).x, ref.x, atol=1e-9)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="the fake compiler is a shell script")
+def test_compiler_version_is_asked_once_per_binary(tmp_path, monkeypatch):
+    """The ``--version`` line enters every cache key; it is remembered on disk per binary
+    (path, size, mtime), so a fresh process does not run the compiler to load a library,
+    and a changed binary (an upgrade) is asked again."""
+    monkeypatch.setenv("OCP_CACHE_DIR", str(tmp_path / "cache"))
+    calls = tmp_path / "calls.txt"
+    fake = tmp_path / "fakecc"
+    fake.write_text(f"#!/bin/sh\necho x >> {calls}\necho 'fakecc 1.0 (test)'\n")
+    fake.chmod(0o755)
+    assert jit._version_line(str(fake)) == "fakecc 1.0 (test)"
+    assert jit._version_line(str(fake)) == "fakecc 1.0 (test)"     # from the memo
+    assert calls.read_text().count("x") == 1
+    fake.write_text(f"#!/bin/sh\necho x >> {calls}\necho 'fakecc 2.0 (test)'\n")
+    os.utime(fake, ns=(1, 2_000_000_000))                           # a different binary
+    assert jit._version_line(str(fake)) == "fakecc 2.0 (test)"
+    assert calls.read_text().count("x") == 2
+    jit.clear_cache()
+    assert not (tmp_path / "cache" / "compilers").exists()
