@@ -41,6 +41,7 @@ from solvers.buffers import FastFunction
 from solvers.checks import positive
 from solvers.errors import DimensionError, InvalidInputError
 from solvers.jit import jit_options
+from solvers.riccati_c import c_available, stage_function
 
 BIG = 1e19
 FRACTION = 0.995
@@ -135,11 +136,17 @@ class RiccatiQP:
         N: stages. nx, nu: states and controls per stage. ng, ng_N: general rows per stage
             and at the terminal state. tol: KKT residuals and duality measure at the answer.
         max_iter: interior-point iterations at most.
-        jit: compile the stage Functions with the system C compiler (``solvers.jit``).
+        jit: compile the stage Functions with the system C compiler (``solvers.jit``; the
+            ``"casadi"`` implementation only).
+        implementation: ``"c"`` (the same method in hand-written C, ``solvers.riccati_c``,
+            compiled for these sizes and cached on disk), ``"casadi"`` (CasADi Functions
+            driven from Python), or None: ``"c"`` when a C compiler is found, else
+            ``"casadi"``. Both give the same numbers to rounding.
     """
 
     def __init__(self, N: int, nx: int, nu: int, ng: int = 0, ng_N: int = 0, *,
-                 tol: float = 1e-9, max_iter: int = 60, jit: bool = False) -> None:
+                 tol: float = 1e-9, max_iter: int = 60, jit: bool = False,
+                 implementation: str | None = None) -> None:
         if N < 1 or nx < 1 or nu < 1 or ng < 0 or ng_N < 0:
             raise InvalidInputError(f"RiccatiQP: expected N, nx, nu >= 1 and ng, ng_N >= 0, "
                                     f"got N={N}, nx={nx}, nu={nu}, ng={ng}, ng_N={ng_N}")
@@ -153,7 +160,12 @@ class RiccatiQP:
         self.nw = nx + nu
         self.jit = bool(jit)
         self.ni, self.ni_N = 2 * self.nw + 2 * ng, 2 * nx + 2 * ng_N
-        self._iteration = FastFunction(self._build_iteration())
+        self.implementation = choose_implementation(implementation)
+        if self.implementation == "c":
+            self._c_solver = FastFunction(stage_function(N, nx, nu, ng, ng_N, self.tol,
+                                                         self.max_iter))
+        else:
+            self._iteration = FastFunction(self._build_iteration())
 
     # ------------------------------------------------------------------ the Newton step
     def _build_iteration(self) -> ca.Function:
@@ -270,6 +282,11 @@ class RiccatiQP:
                             for k in range(N)] + [v["ubN"], -v["lbN"], v["ugN"], -v["lgN"]])
         flat = [np.ravel(a, order="F") for a in data]
         finite = np.abs(h) < BIG
+        if self.implementation == "c":
+            W, XN, pi, lam, stats = self._c_solver(*flat)
+            return self._solution(W.reshape((nw, N), order="F"), XN.copy(),
+                                  pi.reshape((nx, N + 1), order="F"), lam.copy(),
+                                  int(stats[0]), bool(stats[1]), float(stats[2]))
         scale = 1.0 + max(np.max(np.abs(v["g"]), initial=0.0), np.max(np.abs(v["gN"])),
                           np.max(np.abs(h[finite]), initial=0.0))
         return self._interior_point(flat, data, finite, h, scale)
@@ -382,6 +399,24 @@ class RiccatiQP:
         X = np.vstack([W[:nx].T, XN])
         return RiccatiSolution(X, W[nx:].T.copy(), pi.T.copy(), up, lo, rows_up, rows_lo,
                                it, success, residual)
+
+
+IMPLEMENTATIONS = ("c", "casadi")
+"""``RiccatiQP(implementation=...)``: hand-written C (``solvers.riccati_c``) or CasADi."""
+
+
+def choose_implementation(implementation: str | None) -> str:
+    """``implementation`` checked (``IMPLEMENTATIONS``); None: ``"c"`` when a C compiler is
+    found, else ``"casadi"``."""
+    if implementation is None:
+        return "c" if c_available() else "casadi"
+    if implementation not in IMPLEMENTATIONS:
+        raise InvalidInputError(f"RiccatiQP implementation: expected one of "
+                                f"{list(IMPLEMENTATIONS)} or None, got {implementation!r}")
+    if implementation == "c" and not c_available():
+        raise InvalidInputError("RiccatiQP implementation='c': no C compiler (gcc, cc, clang "
+                                "or $CC) found; use implementation='casadi'")
+    return implementation
 
 
 def _step_length(t: np.ndarray, dt: np.ndarray, lam: np.ndarray, dl: np.ndarray,

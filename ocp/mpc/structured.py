@@ -19,12 +19,15 @@ from typing import Any
 import numpy as np
 
 from ocp.errors import InvalidInputError, UnknownNameError
+from solvers.buffers import BoundBuffers
 from solvers.riccati import RiccatiQP, RiccatiSolution
+from solvers.riccati_c import conic_function, conic_source
 
 STRUCTURED_QP = "riccati"
 """The ``qp_solver`` name of the MPC that selects this path (``MPC(qp_solver="riccati")``)."""
-RICCATI_OPTIONS = ("tol", "max_iter")
-"""The ``qp_options`` that the Riccati path takes (of ``RiccatiQP``)."""
+RICCATI_OPTIONS = ("tol", "max_iter", "implementation")
+"""The ``qp_options`` that the Riccati path takes (of ``RiccatiQP``; ``implementation``:
+``"c"``, the default when a C compiler is found, or ``"casadi"``)."""
 
 
 def structured_condensing(condensing: bool | None) -> bool:
@@ -49,11 +52,13 @@ class StructuredQP:
 
     Args:
         engine: the MPC's sparse engine (``mpc.engine`` with ``condensing=False``).
-        tol, max_iter, jit: of ``RiccatiQP``.
+        tol, max_iter, jit, implementation: of ``RiccatiQP``. With ``implementation="c"``
+            the QP is also solved straight from the conic buffers by the C solver's conic
+            front-end (``conic_function``; ``RiccatiConic`` uses it).
     """
 
     def __init__(self, engine: Any, *, tol: float = 1e-9, max_iter: int = 60,
-                 jit: bool = False) -> None:
+                 jit: bool = False, implementation: str | None = None) -> None:
         qp, st = engine.qp, engine.st
         if not hasattr(qp, "x_idx") or not hasattr(qp, "u_idx"):
             raise InvalidInputError("StructuredQP: expected the sparse engine of an MPC "
@@ -73,11 +78,42 @@ class StructuredQP:
         self.lin = [r[nx:] for r in stage_rows[:N]] + [stage_rows[N]]
         self.ng = max((len(r) for r in self.lin[:N]), default=0)
         self.solver = RiccatiQP(N, nx, nu, self.ng, len(self.lin[N]), tol=tol,
-                                max_iter=max_iter, jit=jit)
+                                max_iter=max_iter, jit=jit, implementation=implementation)
+        self.implementation = self.solver.implementation
         fn = engine.conic.fn
         self._h_map = _nonzero_map(fn.sparsity_in("h"))
         self._a_map = _nonzero_map(fn.sparsity_in("a"))
         self._build_maps()
+        self.c_function = self.conic_function("riccati_conic") \
+            if self.implementation == "c" else None
+        """The C solver on the conic buffers (``CONIC_INPUTS`` -> ``CONIC_OUTPUTS`` of
+        ``solvers.riccati_c``), or None for the CasADi implementation."""
+
+    def conic_maps(self) -> dict[str, np.ndarray]:
+        """The index maps of ``solvers.riccati_c.CONIC_MAPS`` for this QP (column-major
+        stage blocks, -1: a structural zero)."""
+        N, nx = self.N, self.nx
+        lin = np.full((N + 1, max(self.ng, len(self.lin[N]), 1)), -1)
+        for k, rows in enumerate(self.lin):
+            lin[k, :len(rows)] = rows
+
+        def blocks(m: np.ndarray) -> np.ndarray:           # (N, r, c) -> column-major blocks
+            return np.asarray(m).transpose(0, 2, 1).ravel()
+        return {"XI": self.xi.ravel(), "UI": self.ui.ravel(), "HMAP": blocks(self._H),
+                "HNMAP": self._HN.T.ravel(), "DMAP": self._D.ravel(), "AMAP": blocks(self._Ab),
+                "BMAP": blocks(self._Bb), "GAP": np.array(self.gap).reshape(N, nx).ravel(),
+                "LIN": lin.ravel(), "CMAP": blocks(self._C), "CNMAP": self._CN.T.ravel()}
+
+    def conic_source(self, name: str) -> str:
+        """The C source of the solver's conic front-end for this QP, named ``name``."""
+        a, s = self.engine.conic.args, self.solver
+        return conic_source(name, self.N, self.nx, self.nu, self.ng, len(self.lin[self.N]),
+                            s.tol, s.max_iter, self.conic_maps(), int(a["h"].size),
+                            int(a["g"].size), int(a["a"].size), int(a["lba"].size))
+
+    def conic_function(self, name: str) -> Any:
+        """The compiled conic front-end named ``name`` (``casadi.external``)."""
+        return conic_function(name, self.conic_source(name))
 
     def _build_maps(self) -> None:
         """Index arrays from the nonzeros of H and A to the stage arrays (-1: a zero)."""
@@ -158,12 +194,24 @@ class RiccatiConic:
         self.structured = structured
         self.res = {key: np.zeros_like(value) for key, value in conic.res.items()}
         self.residuals = (float("nan"), float("nan"))
+        self.stats = np.zeros(3)
+        fn = structured.c_function
+        self._c = None if fn is None else BoundBuffers(
+            fn, [self.args[key] for key in fn.name_in()],
+            [self.stats if key == "stats" else self.res[key] for key in fn.name_out()])
 
     def solve(self) -> tuple[bool, str, int]:
         """Solve the QP in ``args``; (success, status, iterations), ``res`` filled, and
         ``residuals`` = (primal, stationarity) relative as ``solvers.qp.ConicQP``'s."""
-        z, lam_x, lam_a, sol = self.structured.solve()
-        self.res["x"][:], self.res["lam_x"][:], self.res["lam_a"][:] = z, lam_x, lam_a
+        if self._c is not None:           # C: straight from and into the buffers
+            self._c.evaluate()
+            z, lam_x, lam_a = self.res["x"], self.res["lam_x"], self.res["lam_a"]
+            success, iterations, residual = bool(self.stats[1]), int(self.stats[0]), \
+                float(self.stats[2])
+        else:
+            z, lam_x, lam_a, sol = self.structured.solve()
+            self.res["x"][:], self.res["lam_x"][:], self.res["lam_a"][:] = z, lam_x, lam_a
+            success, iterations, residual = sol.success, sol.iterations, sol.residual
         a = self.args
         Hz, Az = self.H @ z, self.A @ z
         if "cost" in self.res:
@@ -174,10 +222,10 @@ class RiccatiConic:
         size = 1.0 + max(np.abs(z).max(initial=0.0), np.abs(Az).max(initial=0.0))
         self.residuals = (float(primal / size),
                           float(dual / (1.0 + np.abs(a["g"]).max(initial=0.0))))
-        if sol.success:
-            return True, "ok", sol.iterations
-        return False, f"riccati: KKT residual {sol.residual:.2e} after {sol.iterations} " \
-            "iterations", sol.iterations
+        if success:
+            return True, "ok", iterations
+        return False, f"riccati: KKT residual {residual:.2e} after {iterations} " \
+            "iterations", iterations
 
     def reset(self) -> None:
         """Nothing to forget: the interior point starts cold every solve."""

@@ -1,0 +1,512 @@
+/* The structured QP solver of solvers/riccati.py in C (ocp-toolbox's own code): a primal-dual
+ * interior point method (Mehrotra predictor-corrector, wide neighbourhood of the central path,
+ * the best iterate kept, a final Newton step on the active set) whose Newton systems are solved
+ * by a Riccati recursion over the stages. It is RiccatiQP._interior_point step for step, so
+ * both give the same numbers to rounding.
+ *
+ * solvers/riccati_c.py prepends the sizes (RQ_N, RQ_NX, RQ_NU, RQ_NG, RQ_NGN), the settings
+ * (RQ_TOL, RQ_MAX_ITER), the function name RQ_NAME and one front-end: RQ_STAGE (the stage
+ * arrays of RiccatiQP.solve in) or RQ_CONIC (the sparse MPC QP of ocp.mpc.structured in
+ * casadi.conic's buffers, with its index maps RQ_XI, RQ_UI, ...). Matrices are column-major,
+ * stage by stage: M_k[i + rows * j]. The entry points have CasADi's external ABI
+ * (name(arg, res, iw, w, mem), name_work, name_sparsity_in, ...): casadi.external loads the
+ * library and generated code (MPC.export_c) calls it alike. All memory is the caller's w. */
+#include <math.h>
+#include <string.h>
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+#define NX RQ_NX
+#define NU RQ_NU
+#define NW (RQ_NX + RQ_NU)
+#define NI (2 * NW + 2 * RQ_NG)
+#define NIN (2 * RQ_NX + 2 * RQ_NGN)
+#define NT (RQ_N * NI + NIN)
+#define NIMAX (NI > NIN ? NI : NIN)
+#define RQ_BIG 1e19
+#define RQ_FRACTION 0.995
+#define RQ_KEEP_MU 1e-2
+#define RQ_STALL 6
+#define RQ_GAMMA 1e-3
+#define RQ_POLISH_SLACK 1e-10
+#define RQ_CAT2(a, b) a##b
+#define RQ_CAT(a, b) RQ_CAT2(a, b)
+#define RQ_FN(suffix) RQ_CAT(RQ_NAME, suffix)
+
+typedef struct {            /* the QP in stage form */
+    double H[NW * NW * RQ_N], g[NW * RQ_N], A[NX * NX * RQ_N], B[NX * NU * RQ_N];
+    double c[NX * RQ_N], x0[NX], HN[NX * NX], gN[NX];
+    double C[RQ_NG * NW * RQ_N + 1], CN[RQ_NGN * NX + 1];
+    double h[NT];           /* [ub; -lb; ug; -lg] per stage, then the terminal stage */
+    unsigned char mask[NT]; /* finite rows (|h| < RQ_BIG) */
+    double scale;
+    int n_act;
+} rq_problem;
+
+typedef struct {            /* an iterate */
+    double W[NW * RQ_N], XN[NX], lam[NT], t[NT], pi[NX * (RQ_N + 1)];
+} rq_point;
+
+typedef struct {            /* a Newton direction (pi: the new multipliers) */
+    double dW[NW * RQ_N], dXN[NX], dl[NT], dt[NT], pi[NX * (RQ_N + 1)];
+} rq_step;
+
+typedef struct {            /* the Riccati factors and stage scratch */
+    double P[NX * NX * (RQ_N + 1)], p[NX * (RQ_N + 1)];
+    double K[NU * NX * RQ_N], k[NU * RQ_N];
+    double d[NX * RQ_N], rt[NT], rc[NT], gw[NT];
+    double Ht[NW * NW], gh[NW], F[NW * NW], f[NW], PAB[NX * NW], tmp[NX];
+    double lu[NU * NU], rhs[NU * (NX + 1)];
+    int piv[NU];
+} rq_work;
+
+typedef struct {
+    rq_problem pb;
+    rq_point cur, best, trial;
+    rq_step st;
+    rq_work wk;
+    double D[NX * RQ_N];    /* RQ_CONIC: the diagonal of the gap rows' next-state entries */
+    int iterations;
+    double residual;
+} rq_memory;
+
+/* ------------------------------------------------------------------ small helpers */
+/* y = G x for one stage's rows [x; -x; C x; -C x] (n entries of x, ng rows of C). */
+static void rq_gx(const double *x, const double *C, int n, int ng, double *y) {
+    int i, j;
+    for (i = 0; i < n; ++i) { y[i] = x[i]; y[n + i] = -x[i]; }
+    for (i = 0; i < ng; ++i) {
+        double s = 0.0;
+        for (j = 0; j < n; ++j) s += C[i + ng * j] * x[j];
+        y[2 * n + i] = s;
+        y[2 * n + ng + i] = -s;
+    }
+}
+
+/* y += G^T v for one stage. */
+static void rq_gtv(const double *v, const double *C, int n, int ng, double *y) {
+    int i, j;
+    for (i = 0; i < n; ++i) y[i] += v[i] - v[n + i];
+    for (i = 0; i < ng; ++i) {
+        double s = v[2 * n + i] - v[2 * n + ng + i];
+        if (s != 0.0)
+            for (j = 0; j < n; ++j) y[j] += C[i + ng * j] * s;
+    }
+}
+
+/* y = M x (y += M x when add); M rows x cols. */
+static void rq_mv(const double *M, const double *x, int rows, int cols, double *y, int add) {
+    int i, j;
+    if (!add) for (i = 0; i < rows; ++i) y[i] = 0.0;
+    for (j = 0; j < cols; ++j) {
+        double xj = x[j];
+        if (xj != 0.0) for (i = 0; i < rows; ++i) y[i] += M[i + rows * j] * xj;
+    }
+}
+
+/* y += M^T x; M rows x cols. */
+static void rq_mtv(const double *M, const double *x, int rows, int cols, double *y) {
+    int i, j;
+    for (j = 0; j < cols; ++j) {
+        double s = 0.0;
+        for (i = 0; i < rows; ++i) s += M[i + rows * j] * x[i];
+        y[j] += s;
+    }
+}
+
+/* Entry (i, j) of [A_k B_k]. */
+static double rq_ab(const double *A, const double *B, int i, int j) {
+    return j < NX ? A[i + NX * j] : B[i + NX * (j - NX)];
+}
+
+static const double *rq_x(const rq_point *z, int k) { return k < RQ_N ? z->W + NW * k : z->XN; }
+
+/* G w of every stage into out (NT). */
+static void rq_gw_all(const rq_problem *pb, const double *W, const double *XN, double *out) {
+    int k;
+    for (k = 0; k < RQ_N; ++k)
+        rq_gx(W + NW * k, pb->C + RQ_NG * NW * k, NW, RQ_NG, out + NI * k);
+    rq_gx(XN, pb->CN, NX, RQ_NGN, out + NI * RQ_N);
+}
+
+/* d_k = A_k x_k + B_k u_k + c_k - x_{k+1} of the iterate z. */
+static void rq_gaps(const rq_problem *pb, const rq_point *z, double *d) {
+    int k, i;
+    for (k = 0; k < RQ_N; ++k) {
+        double *dk = d + NX * k;
+        const double *xn = rq_x(z, k + 1);
+        rq_mv(pb->A + NX * NX * k, z->W + NW * k, NX, NX, dk, 0);
+        rq_mv(pb->B + NX * NU * k, z->W + NW * k + NX, NX, NU, dk, 1);
+        for (i = 0; i < NX; ++i) dk[i] += pb->c[NX * k + i] - xn[i];
+    }
+}
+
+/* ------------------------------------------------------------------ the Newton step */
+/* The inequality terms of one stage (n entries, ng rows; offset o into the NT vectors):
+ * Ht = H + G^T diag(lam/t) G and gh = H w + g + G^T (lam + (rc - lam rt)/t), with
+ * rt = h - G w - t and rc = smu - t lam - corr on the finite rows (0 on the others). */
+static void rq_ineq(const rq_problem *pb, const rq_point *z, rq_work *wk, const double *H,
+                    const double *g, const double *C, const double *w, int n, int ng, int o,
+                    double smu, const double *corr) {
+    int i, a, b, ni = 2 * n + 2 * ng;
+    double v[NIMAX], sig[NIMAX];
+    const double *gw = wk->gw + o;
+    for (i = 0; i < ni; ++i) {
+        int q = o + i;
+        if (pb->mask[q]) {
+            double lam = z->lam[q], t = z->t[q];
+            double rt = pb->h[q] - gw[i] - t;
+            double rc = smu - t * lam - (corr ? corr[q] : 0.0);
+            wk->rt[q] = rt;
+            wk->rc[q] = rc;
+            sig[i] = lam / t;
+            v[i] = lam + (rc - lam * rt) / t;
+        } else {
+            wk->rt[q] = wk->rc[q] = sig[i] = v[i] = 0.0;
+        }
+    }
+    memcpy(wk->Ht, H, sizeof(double) * n * n);
+    for (i = 0; i < n; ++i) wk->Ht[i + n * i] += sig[i] + sig[n + i];
+    for (i = 0; i < ng; ++i) {
+        double s = sig[2 * n + i] + sig[2 * n + ng + i];
+        if (s == 0.0) continue;
+        for (b = 0; b < n; ++b) {
+            double cb = C[i + ng * b] * s;
+            if (cb != 0.0)
+                for (a = 0; a < n; ++a) wk->Ht[a + n * b] += C[i + ng * a] * cb;
+        }
+    }
+    rq_mv(H, w, n, n, wk->gh, 0);
+    for (i = 0; i < n; ++i) wk->gh[i] += g[i];
+    rq_gtv(v, C, n, ng, wk->gh);
+}
+
+/* M X = R in place (M n x n, R n x m) by LU with partial pivoting; -1 on a zero pivot. */
+static int rq_solve_small(double *M, double *R, int n, int m, int *piv) {
+    int i, j, c, r;
+    for (c = 0; c < n; ++c) {
+        int best = c;
+        double big = fabs(M[c + n * c]);
+        for (r = c + 1; r < n; ++r)
+            if (fabs(M[r + n * c]) > big) { big = fabs(M[r + n * c]); best = r; }
+        piv[c] = best;
+        if (!(big > 0.0)) return -1;
+        if (best != c) {
+            for (j = 0; j < n; ++j) {
+                double s = M[c + n * j]; M[c + n * j] = M[best + n * j]; M[best + n * j] = s;
+            }
+            for (j = 0; j < m; ++j) {
+                double s = R[c + n * j]; R[c + n * j] = R[best + n * j]; R[best + n * j] = s;
+            }
+        }
+        for (r = c + 1; r < n; ++r) {
+            double f = M[r + n * c] / M[c + n * c];
+            if (f == 0.0) continue;
+            for (j = c + 1; j < n; ++j) M[r + n * j] -= f * M[c + n * j];
+            for (j = 0; j < m; ++j) R[r + n * j] -= f * R[c + n * j];
+        }
+    }
+    for (j = 0; j < m; ++j)
+        for (i = n - 1; i >= 0; --i) {
+            double s = R[i + n * j];
+            for (c = i + 1; c < n; ++c) s -= M[i + n * c] * R[c + n * j];
+            R[i + n * j] = s / M[i + n * i];
+        }
+    return 0;
+}
+
+/* One backward step: P_{k+1}, p_{k+1} and the stage's Ht, gh -> P_k, p_k, K_k, k_k. */
+static int rq_backward(const rq_problem *pb, rq_work *wk, int k) {
+    const double *A = pb->A + NX * NX * k, *B = pb->B + NX * NU * k, *d = wk->d + NX * k;
+    const double *Pn = wk->P + NX * NX * (k + 1), *pn = wk->p + NX * (k + 1);
+    double *P = wk->P + NX * NX * k, *p = wk->p + NX * k;
+    double *K = wk->K + NU * NX * k, *kk = wk->k + NU * k;
+    int i, j, a;
+    for (j = 0; j < NW; ++j)            /* PAB = P_{k+1} [A B] */
+        for (i = 0; i < NX; ++i) {
+            double s = 0.0;
+            for (a = 0; a < NX; ++a) s += Pn[i + NX * a] * rq_ab(A, B, a, j);
+            wk->PAB[i + NX * j] = s;
+        }
+    for (j = 0; j < NW; ++j)            /* F = Ht + [A B]^T PAB */
+        for (i = 0; i < NW; ++i) {
+            double s = wk->Ht[i + NW * j];
+            for (a = 0; a < NX; ++a) s += rq_ab(A, B, a, i) * wk->PAB[a + NX * j];
+            wk->F[i + NW * j] = s;
+        }
+    rq_mv(Pn, d, NX, NX, wk->tmp, 0);   /* f = gh + [A B]^T (P_{k+1} d + p_{k+1}) */
+    for (i = 0; i < NX; ++i) wk->tmp[i] += pn[i];
+    for (i = 0; i < NW; ++i) {
+        double s = wk->gh[i];
+        for (a = 0; a < NX; ++a) s += rq_ab(A, B, a, i) * wk->tmp[a];
+        wk->f[i] = s;
+    }
+    for (j = 0; j < NU; ++j) {          /* Fuu [K k] = -[Fux f_u] */
+        for (i = 0; i < NU; ++i) wk->lu[i + NU * j] = wk->F[NX + i + NW * (NX + j)];
+    }
+    for (j = 0; j < NX; ++j)
+        for (i = 0; i < NU; ++i) wk->rhs[i + NU * j] = -wk->F[NX + i + NW * j];
+    for (i = 0; i < NU; ++i) wk->rhs[i + NU * NX] = -wk->f[NX + i];
+    if (rq_solve_small(wk->lu, wk->rhs, NU, NX + 1, wk->piv)) return -1;
+    memcpy(K, wk->rhs, sizeof(double) * NU * NX);
+    memcpy(kk, wk->rhs + NU * NX, sizeof(double) * NU);
+    for (j = 0; j < NX; ++j)            /* P = Fxx + Fux^T K, p = f_x + Fux^T k */
+        for (i = 0; i < NX; ++i) {
+            double s = wk->F[i + NW * j];
+            for (a = 0; a < NU; ++a) s += wk->F[NX + a + NW * i] * K[a + NU * j];
+            P[i + NX * j] = s;
+        }
+    for (j = 0; j < NX; ++j)
+        for (i = 0; i < j; ++i) {
+            double s = 0.5 * (P[i + NX * j] + P[j + NX * i]);
+            P[i + NX * j] = P[j + NX * i] = s;
+        }
+    for (i = 0; i < NX; ++i) {
+        double s = wk->f[i];
+        for (a = 0; a < NU; ++a) s += wk->F[NX + a + NW * i] * kk[a];
+        p[i] = s;
+    }
+    return 0;
+}
+
+/* The Newton direction at z for the complementarity target smu and corrector corr (NULL: 0)
+ * into st. Returns -1 when a stage's control Hessian is singular. */
+static int rq_newton(const rq_problem *pb, const rq_point *z, rq_work *wk, rq_step *st,
+                     double smu, const double *corr) {
+    int k, i, o;
+    double dx[NX], gdw[NIMAX];
+    rq_gaps(pb, z, wk->d);
+    rq_gw_all(pb, z->W, z->XN, wk->gw);
+    rq_ineq(pb, z, wk, pb->HN, pb->gN, pb->CN, z->XN, NX, RQ_NGN, NI * RQ_N, smu, corr);
+    memcpy(wk->P + NX * NX * RQ_N, wk->Ht, sizeof(double) * NX * NX);
+    memcpy(wk->p + NX * RQ_N, wk->gh, sizeof(double) * NX);
+    for (k = RQ_N - 1; k >= 0; --k) {
+        rq_ineq(pb, z, wk, pb->H + NW * NW * k, pb->g + NW * k, pb->C + RQ_NG * NW * k,
+                z->W + NW * k, NW, RQ_NG, NI * k, smu, corr);
+        if (rq_backward(pb, wk, k)) return -1;
+    }
+    for (i = 0; i < NX; ++i) dx[i] = pb->x0[i] - z->W[i];
+    for (k = 0; k <= RQ_N; ++k) {
+        double *pik = st->pi + NX * k, *dw = k < RQ_N ? st->dW + NW * k : st->dXN;
+        rq_mv(wk->P + NX * NX * k, dx, NX, NX, pik, 0);
+        for (i = 0; i < NX; ++i) pik[i] += wk->p[NX * k + i];
+        memcpy(dw, dx, sizeof dx);
+        if (k == RQ_N) break;
+        rq_mv(wk->K + NU * NX * k, dx, NU, NX, dw + NX, 0);
+        for (i = 0; i < NU; ++i) dw[NX + i] += wk->k[NU * k + i];
+        rq_mv(pb->A + NX * NX * k, dw, NX, NX, dx, 0);
+        rq_mv(pb->B + NX * NU * k, dw + NX, NX, NU, dx, 1);
+        for (i = 0; i < NX; ++i) dx[i] += wk->d[NX * k + i];
+    }
+    for (k = 0; k <= RQ_N; ++k) {       /* slack and multiplier steps */
+        int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, ni = 2 * n + 2 * ng;
+        o = NI * k;
+        rq_gx(k < RQ_N ? st->dW + NW * k : st->dXN, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN,
+              n, ng, gdw);
+        for (i = 0; i < ni; ++i) {
+            int q = o + i;
+            if (pb->mask[q]) {
+                st->dt[q] = wk->rt[q] - gdw[i];
+                st->dl[q] = (z->lam[q] * gdw[i] + wk->rc[q] - z->lam[q] * wk->rt[q]) / z->t[q];
+            } else {
+                st->dt[q] = st->dl[q] = 0.0;
+            }
+        }
+    }
+    return 0;
+}
+
+static double rq_absmax(const double *v, int n, double m) {
+    int i;
+    for (i = 0; i < n; ++i) {
+        double a = fabs(v[i]);
+        if (a > m || a != a) m = a != a ? NAN : a;
+        if (m != m) return m;
+    }
+    return m;
+}
+
+/* max |stationarity|, |dynamics|, |x_0 - x0|, |h - G w - t| at z (NaN propagates). */
+static double rq_residual(const rq_problem *pb, const rq_point *z, rq_work *wk) {
+    int k, i;
+    double m = 0.0, grad[NW], v[NIMAX];
+    rq_gaps(pb, z, wk->d);
+    rq_gw_all(pb, z->W, z->XN, wk->gw);
+    for (k = 0; k <= RQ_N; ++k) {
+        int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, ni = 2 * n + 2 * ng;
+        int o = NI * k;
+        const double *w = k < RQ_N ? z->W + NW * k : z->XN;
+        rq_mv(k < RQ_N ? pb->H + NW * NW * k : pb->HN, w, n, n, grad, 0);
+        for (i = 0; i < n; ++i) grad[i] += k < RQ_N ? pb->g[NW * k + i] : pb->gN[i];
+        for (i = 0; i < ni; ++i) {
+            int q = o + i;
+            v[i] = pb->mask[q] ? z->lam[q] : 0.0;
+            wk->rt[q] = pb->mask[q] ? pb->h[q] - wk->gw[q] - z->t[q] : 0.0;
+        }
+        rq_gtv(v, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN, n, ng, grad);
+        if (k < RQ_N) {
+            double ab[NX * NW];
+            for (i = 0; i < NX * NX; ++i) ab[i] = pb->A[NX * NX * k + i];
+            for (i = 0; i < NX * NU; ++i) ab[NX * NX + i] = pb->B[NX * NU * k + i];
+            rq_mtv(ab, z->pi + NX * (k + 1), NX, NW, grad);
+        }
+        for (i = 0; i < NX; ++i) grad[i] -= z->pi[NX * k + i];
+        m = rq_absmax(grad, n, m);
+        m = rq_absmax(wk->rt + o, ni, m);
+        if (k < RQ_N) m = rq_absmax(wk->d + NX * k, NX, m);
+    }
+    for (i = 0; i < NX; ++i) v[i] = pb->x0[i] - z->W[i];
+    return rq_absmax(v, NX, m);
+}
+
+/* ------------------------------------------------------------------ the interior point */
+static double rq_mu(const rq_problem *pb, const double *t, const double *lam) {
+    int q;
+    double s = 0.0;
+    if (!pb->n_act) return 0.0;
+    for (q = 0; q < NT; ++q) if (pb->mask[q]) s += t[q] * lam[q];
+    return s / pb->n_act;
+}
+
+/* The largest step in (0, 1] keeping t and lam positive, times fraction. */
+static double rq_step_length(const double *t, const double *dt, const double *lam,
+                             const double *dl, double fraction) {
+    int q;
+    double rt = INFINITY, rl = INFINITY, alpha = 1.0;
+    for (q = 0; q < NT; ++q) {
+        if (dt[q] < 0 && -t[q] / dt[q] < rt) rt = -t[q] / dt[q];
+        if (dl[q] < 0 && -lam[q] / dl[q] < rl) rl = -lam[q] / dl[q];
+    }
+    if (rt < INFINITY && fraction * rt < alpha) alpha = fraction * rt;
+    if (rl < INFINITY && fraction * rl < alpha) alpha = fraction * rl;
+    return alpha;
+}
+
+/* alpha shortened (by 0.8, at most 30 times) until t lam >= RQ_GAMMA mean(t lam). */
+static double rq_neighbourhood(const rq_problem *pb, const double *t, const double *dt,
+                               const double *lam, const double *dl, double alpha) {
+    int it, q;
+    if (!pb->n_act) return alpha;
+    for (it = 0; it < 30; ++it) {
+        double lo = INFINITY, sum = 0.0;
+        for (q = 0; q < NT; ++q) if (pb->mask[q]) {
+            double prod = (t[q] + alpha * dt[q]) * (lam[q] + alpha * dl[q]);
+            sum += prod;
+            if (prod < lo) lo = prod;
+        }
+        if (lo >= RQ_GAMMA * (sum / pb->n_act)) break;
+        alpha *= 0.8;
+    }
+    return alpha;
+}
+
+/* One Newton step on the active set of m->best (see RiccatiQP._polish); kept in m->best
+ * when its multipliers keep their signs, every row holds and the residual is no worse. */
+static void rq_polish(rq_memory *m) {
+    rq_problem *pb = &m->pb;
+    rq_point *b = &m->best, *z = &m->trial;
+    int q, any = 0, i;
+    double tol = RQ_TOL * pb->scale, mu, res;
+    *z = *b;
+    for (q = 0; q < NT; ++q) {
+        int active = pb->mask[q] && b->lam[q] > b->t[q];
+        any |= active;
+        z->lam[q] = active ? (b->lam[q] > pb->scale ? b->lam[q] : pb->scale) : 0.0;
+        z->t[q] = active ? RQ_POLISH_SLACK : b->t[q];
+    }
+    if (!any || rq_newton(pb, z, &m->wk, &m->st, 0.0, NULL)) return;
+    for (i = 0; i < NW * RQ_N; ++i) z->W[i] += m->st.dW[i];
+    for (i = 0; i < NX; ++i) z->XN[i] += m->st.dXN[i];
+    memcpy(z->pi, m->st.pi, sizeof z->pi);
+    rq_gw_all(pb, z->W, z->XN, m->wk.gw);
+    for (q = 0; q < NT; ++q) {
+        int active = pb->mask[q] && b->lam[q] > b->t[q];
+        double lam1 = active ? z->lam[q] + m->st.dl[q] : 0.0;
+        double slack = pb->mask[q] ? pb->h[q] - m->wk.gw[q] : 0.0;
+        if (!isfinite(lam1) || !isfinite(slack) || lam1 < -tol || slack < -tol) return;
+        z->lam[q] = lam1 > 0.0 ? lam1 : 0.0;
+        z->t[q] = pb->mask[q] ? (slack > 0.0 ? slack : 0.0) : 1.0;
+    }
+    res = rq_residual(pb, z, &m->wk) / pb->scale;
+    mu = 0.0;
+    for (q = 0; q < NT; ++q) if (pb->mask[q]) mu += z->t[q] * z->lam[q];
+    mu /= pb->n_act > 0 ? pb->n_act : 1;
+    res = res > mu || res != res ? res : mu;
+    if (!(res <= (m->residual > RQ_TOL ? m->residual : RQ_TOL))) return;
+    *b = *z;
+    m->residual = res;
+}
+
+/* Finish the problem's setup (mask, scale) and solve; the answer is m->best. */
+static void rq_solve(rq_memory *m) {
+    rq_problem *pb = &m->pb;
+    rq_point *z = &m->cur;
+    rq_step *st = &m->st;
+    int q, i, it, best_it = 0;
+    double big = 0.0;
+    pb->n_act = 0;
+    for (q = 0; q < NT; ++q) {
+        pb->mask[q] = fabs(pb->h[q]) < RQ_BIG;
+        pb->n_act += pb->mask[q];
+        if (pb->mask[q] && fabs(pb->h[q]) > big) big = fabs(pb->h[q]);
+    }
+    big = rq_absmax(pb->g, NW * RQ_N, big);
+    big = rq_absmax(pb->gN, NX, big);
+    pb->scale = 1.0 + big;
+    memset(z, 0, sizeof *z);
+    rq_gw_all(pb, z->W, z->XN, m->wk.gw);
+    for (q = 0; q < NT; ++q) {
+        double s = pb->h[q] - m->wk.gw[q];
+        z->t[q] = pb->mask[q] ? (s > 1.0 ? s : 1.0) : 1.0;
+        z->lam[q] = pb->mask[q] ? 1.0 : 0.0;
+    }
+    m->residual = INFINITY;
+    m->best = *z;
+    for (it = 0; it <= RQ_MAX_ITER; ++it) {
+        double mu = rq_mu(pb, z->t, z->lam), res, residual, a_aff, mu_aff, sigma, target, alpha;
+        double corr[NT];
+        if (rq_newton(pb, z, &m->wk, st, 0.0, NULL)) break;
+        res = rq_residual(pb, z, &m->wk) / pb->scale;
+        residual = res > mu || res != res ? res : mu;
+        if (residual < m->residual) { m->residual = residual; best_it = it; m->best = *z; }
+        if (residual <= RQ_TOL || it == RQ_MAX_ITER || it - best_it > RQ_STALL) break;
+        a_aff = rq_step_length(z->t, st->dt, z->lam, st->dl, 1.0);
+        mu_aff = 0.0;
+        if (pb->n_act) {
+            for (q = 0; q < NT; ++q) if (pb->mask[q])
+                mu_aff += (z->t[q] + a_aff * st->dt[q]) * (z->lam[q] + a_aff * st->dl[q]);
+            mu_aff /= pb->n_act;
+        }
+        sigma = mu > 0 ? pow(mu_aff / mu, 3) : 0.0;
+        target = sigma * mu > RQ_KEEP_MU * res ? sigma * mu : RQ_KEEP_MU * res;
+        for (q = 0; q < NT; ++q) corr[q] = st->dt[q] * st->dl[q];
+        if (rq_newton(pb, z, &m->wk, st, target, corr)) break;
+        alpha = rq_neighbourhood(pb, z->t, st->dt, z->lam, st->dl,
+                                 rq_step_length(z->t, st->dt, z->lam, st->dl, RQ_FRACTION));
+        for (i = 0; i < NW * RQ_N; ++i) z->W[i] += alpha * st->dW[i];
+        for (i = 0; i < NX; ++i) z->XN[i] += alpha * st->dXN[i];
+        for (q = 0; q < NT; ++q) { z->t[q] += alpha * st->dt[q]; z->lam[q] += alpha * st->dl[q]; }
+        for (i = 0; i < NX * (RQ_N + 1); ++i) z->pi[i] += alpha * (st->pi[i] - z->pi[i]);
+    }
+    m->iterations = it > RQ_MAX_ITER ? RQ_MAX_ITER : it;
+    rq_polish(m);
+}
+
+/* h of one stage from its bounds: [ub; -lb; ug; -lg]. */
+static void rq_stage_h(double *h, const double *lb, const double *ub, const double *lg,
+                       const double *ug, int n, int ng) {
+    int i;
+    for (i = 0; i < n; ++i) { h[i] = ub[i]; h[n + i] = -lb[i]; }
+    for (i = 0; i < ng; ++i) { h[2 * n + i] = ug[i]; h[2 * n + ng + i] = -lg[i]; }
+}
+
+static void rq_stats(const rq_memory *m, double *stats) {
+    stats[0] = m->iterations;
+    stats[1] = m->residual <= RQ_TOL;
+    stats[2] = m->residual;
+}
