@@ -8,7 +8,8 @@ The folder holds ``<name>.h`` (the documented C API and the sizes), ``<name>.c``
 plan, warm start, iteration control, fallback; static memory, no allocation),
 ``<name>_casadi.c/.h`` (CasADi-generated code of the Functions of
 ``ocp.mpc.export_functions``: the engine's own QP-building Function and its QP solver, which
-must generate code: ``CODEGEN_QP_SOLVERS``), ``<name>_data.c`` (model and problem parameters,
+must generate code: ``CODEGEN_QP_SOLVERS``; with ``qp_solver="riccati"`` also
+``<name>_riccati.c``, the toolbox's structured QP solver in C), ``<name>_data.c`` (model and problem parameters,
 control bounds, the default reference, as arrays), a ``Makefile`` and a ``CMakeLists.txt``.
 The C step is ``MPC.step`` for the same scheme: the same QP data, the same QP solver with the
 same options, the same acceptance test (``solvers.qp.ConicQP``'s KKT residuals), the same
@@ -36,12 +37,15 @@ from ocp.mpc.export_functions import (
 )
 from ocp.mpc.export_templates import C_SOURCE, CMAKE, HEADER, MAKEFILE
 from solvers.names import casadi_identifier
+from solvers.riccati_c import conic_function
 
-CODEGEN_QP_SOLVERS = ("qrqp",)
-"""QP solvers of ``casadi.conic`` whose generated C is self-contained (CasADi 3.8.2, checked:
-qrqp's compiles alone; the code generated for OSQP, DAQP and HiGHS includes their own headers
-(``osqp/osqp.h``, ``daqp/api.h``, ``interfaces/highs_c_api.h``) and needs their C libraries,
-which the CasADi wheel does not ship; qpOASES' is an ``#error``)."""
+CODEGEN_QP_SOLVERS = ("qrqp", "riccati")
+"""QP solvers whose C is self-contained: qrqp of ``casadi.conic`` (CasADi 3.8.2, checked:
+qrqp's generated code compiles alone; the code generated for OSQP, DAQP and HiGHS includes
+their own headers (``osqp/osqp.h``, ``daqp/api.h``, ``interfaces/highs_c_api.h``) and needs
+their C libraries, which the CasADi wheel does not ship; qpOASES' is an ``#error``), and the
+toolbox's structured ``"riccati"`` solver (``solvers.riccati_c``: its C source is written
+into the folder as ``<name>_riccati.c``, called by the generated code)."""
 
 
 def export_c(mpc: Any, folder: str | Path, name: str = "mpc", *, plant_integrator: str = "rk4",
@@ -63,18 +67,24 @@ def export_c(mpc: Any, folder: str | Path, name: str = "mpc", *, plant_integrato
     if engine.conic.solver not in CODEGEN_QP_SOLVERS:
         raise InvalidInputError(f"export_c: the QP solver must generate C code: expected one of "
                                 f"{list(CODEGEN_QP_SOLVERS)}, got {engine.conic.solver!r} "
-                                f"(build the MPC with qp_solver='qrqp')")
+                                f"(build the MPC with qp_solver='qrqp' or 'riccati')")
     cname = casadi_identifier(name)
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     st = mpc.st
-    functions = [iteration_function(engine, f"{cname}_iteration"),
+    qp_function = None
+    if engine.conic.solver == "riccati":
+        qp_name = f"{cname}_riccati"
+        source = engine.conic.structured.conic_source(qp_name)
+        (out / f"{qp_name}.c").write_text(source)
+        qp_function = conic_function(qp_name, source)
+    functions = [iteration_function(engine, f"{cname}_iteration", qp_function),
                  shift_function(engine, f"{cname}_shift"),
                  parameters_function(st, f"{cname}_parameters_matrix"),
                  plant_function(mpc.model, st.dt, plant_integrator, plant_substeps,
                                 f"{cname}_plant")]
     _generate(functions, out, f"{cname}_casadi")
-    sizes = _sizes(mpc, engine, functions)
+    sizes = _sizes(mpc, engine, functions, cname)
     (out / f"{cname}.h").write_text(_fill(HEADER, cname, sizes))
     (out / f"{cname}.c").write_text(_fill(C_SOURCE, cname, sizes))
     (out / f"{cname}_data.c").write_text(_data(mpc, cname))
@@ -95,8 +105,9 @@ def _generate(functions: list[ca.Function], out: Path, base: str) -> None:
                           status="codegen failed") from exc
 
 
-def _sizes(mpc: Any, engine: Any, functions: list[ca.Function]) -> dict[str, Any]:
-    """The numbers the C templates are filled with."""
+def _sizes(mpc: Any, engine: Any, functions: list[ca.Function],
+           cname: str) -> dict[str, Any]:
+    """The numbers (and file names) the C templates are filled with."""
     st = mpc.st
     work = [max(int(getattr(f, s)()) for f in functions)
             for s in ("sz_arg", "sz_res", "sz_iw", "sz_w")]
@@ -107,7 +118,9 @@ def _sizes(mpc: Any, engine: Any, functions: list[ca.Function]) -> dict[str, Any
             "MAX_ITER": int(engine.max_iter), "TOL": repr(float(engine.tol)),
             "FIRST_ITER": int(mpc.first_step_iterations), "WARM": int(mpc.warm_start),
             "SZ_ARG": work[0], "SZ_RES": work[1], "SZ_IW": max(work[2], 1),
-            "SZ_W": max(work[3], 1), "QP": engine.conic.solver}
+            "SZ_W": max(work[3], 1), "QP": engine.conic.solver,
+            "QP_OBJ": f" {cname}_riccati.o" if engine.conic.solver == "riccati" else "",
+            "QP_SRC": f" {cname}_riccati.c" if engine.conic.solver == "riccati" else ""}
 
 
 def _fill(template: str, cname: str, sizes: dict[str, Any]) -> str:

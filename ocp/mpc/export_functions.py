@@ -26,9 +26,13 @@ import numpy as np
 from ocp.mpc.stages import Stages
 
 
-def iteration_function(engine: Any, name: str) -> ca.Function:
+def iteration_function(engine: Any, name: str, qp_function: ca.Function | None = None
+                       ) -> ca.Function:
     """One Gauss-Newton iteration of ``engine`` (a condensed or sparse engine) as an MX
-    Function; see the module docstring."""
+    Function; see the module docstring. ``qp_function``: the compiled structured QP solver
+    (``solvers.riccati_c`` conic front-end, ``qp_solver="riccati"``) called in place of the
+    engine's ``casadi.conic``; its step is accepted as ``RiccatiConic`` accepts it (the
+    interior point's own convergence flag, a finite answer)."""
     st: Stages = engine.st
     N, nxa, nu, nP = st.N, st.nxa, st.nu, st.nP
     qp = engine.qp
@@ -42,10 +46,15 @@ def iteration_function(engine: Any, name: str) -> ca.Function:
     h_nz, g, a_nz, lba, uba, lbx, ubx = data[:7]
     H = _matrix(solver.fn.sparsity_in("h"), h_nz)
     A = _matrix(solver.fn.sparsity_in("a"), a_nz)
-    sol = solver.fn(h=H, g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx,
-                    x0=ca.DM.zeros(n_z), lam_x0=lx0, lam_a0=la0)
-    z, la, lx = sol["x"], sol["lam_a"], sol["lam_x"]
-    ok = _kkt_ok(H, A, g, lba, uba, lbx, ubx, z, la, lx, solver.tol, solver.primal_tol)
+    if qp_function is None:
+        sol = solver.fn(h=H, g=g, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx,
+                        x0=ca.DM.zeros(n_z), lam_x0=lx0, lam_a0=la0)
+        z, la, lx = sol["x"], sol["lam_a"], sol["lam_x"]
+        ok = _kkt_ok(H, A, g, lba, uba, lbx, ubx, z, la, lx, solver.tol, solver.primal_tol)
+    else:
+        sol = qp_function(h=h_nz, g=g, a=a_nz, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+        z, la, lx = sol["x"], sol["lam_a"], sol["lam_x"]
+        ok = ca.logic_and(sol["stats"][1] > 0.5, ca.sum1(ca.fabs(z)) < ca.inf)
     u_scale = ca.DM(np.tile(st.u_scale, N))
     if hasattr(qp, "n_du") and len(data) >= 9:       # condensed: ΔX = G Δu + c
         du = z[:qp.n_du]

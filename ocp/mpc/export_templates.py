@@ -5,7 +5,7 @@ HEADER = """\
 /* @NAME@: a model predictive controller exported by ocp-toolbox (ocp.mpc.export).
  *
  * Every call of @NAME@_step solves the controller's Gauss-Newton QP(s) (scheme: @SCHEME_SQP@ = SQP,
- * 0 = RTI) with CasADi's generated @QP@ and returns the first control, as ocp.MPC.step does:
+ * 0 = RTI) with the QP solver @QP@ in C and returns the first control, as ocp.MPC.step does:
  * warm start from the previous plan shifted by one period (primal and dual), and, when a QP
  * is not solved (KKT residuals above tolerance), the first control of the shifted previous
  * plan. Static memory, no allocation, not reentrant (one controller per program).
@@ -200,7 +200,7 @@ MAKEFILE = """\
 #   $(CC) main.c -L. -l@NAME@ -lm
 CC ?= cc
 CFLAGS ?= -O2
-OBJ = @NAME@.o @NAME@_casadi.o @NAME@_data.o
+OBJ = @NAME@.o @NAME@_casadi.o @NAME@_data.o@QP_OBJ@
 
 lib@NAME@.a: $(OBJ)
 \tar rcs $@ $(OBJ)
@@ -217,7 +217,7 @@ CMAKE = """\
 # target_link_libraries(your_target @NAME@).
 cmake_minimum_required(VERSION 3.10)
 project(@NAME@ C)
-add_library(@NAME@ STATIC @NAME@.c @NAME@_casadi.c @NAME@_data.c)
+add_library(@NAME@ STATIC @NAME@.c @NAME@_casadi.c @NAME@_data.c@QP_SRC@)
 target_include_directories(@NAME@ PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_library(MATH_LIBRARY m)
 if(MATH_LIBRARY)
