@@ -11,6 +11,9 @@
  * stage by stage: M_k[i + rows * j]. The entry points have CasADi's external ABI
  * (name(arg, res, iw, w, mem), name_work, name_sparsity_in, ...): casadi.external loads the
  * library and generated code (MPC.export_c) calls it alike. All memory is the caller's w. */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("O3", "unroll-loops")   /* measured: 1.4x -O2 (small fixed-size loops) */
+#endif
 #include <math.h>
 #include <string.h>
 
@@ -58,11 +61,9 @@ typedef struct {            /* a Newton direction (pi: the new multipliers) */
 
 typedef struct {            /* the Riccati factors and stage scratch */
     double P[NX * NX * (RQ_N + 1)], p[NX * (RQ_N + 1)];
-    double K[NU * NX * RQ_N], k[NU * RQ_N];
-    double d[NX * RQ_N], rt[NT], rc[NT], gw[NT];
-    double Ht[NW * NW], gh[NW], F[NW * NW], f[NW], PAB[NX * NW], tmp[NX];
-    double lu[NU * NU], rhs[NU * (NX + 1)];
-    int piv[NU];
+    double K[NU * NX * RQ_N], k[NU * RQ_N], L[NU * NU * RQ_N], Fux[NU * NX * RQ_N];
+    double d[NX * RQ_N], rt[NT], rc[NT], gw[NT], sig[NT], grad0[NW * RQ_N + NX];
+    double Ht[NW * NW], PA[NX * NX], PB[NX * NU], f[NW], tmp[NX];
 } rq_work;
 
 typedef struct {
@@ -105,7 +106,7 @@ static void rq_mv(const double *M, const double *x, int rows, int cols, double *
     if (!add) for (i = 0; i < rows; ++i) y[i] = 0.0;
     for (j = 0; j < cols; ++j) {
         double xj = x[j];
-        if (xj != 0.0) for (i = 0; i < rows; ++i) y[i] += M[i + rows * j] * xj;
+        for (i = 0; i < rows; ++i) y[i] += M[i + rows * j] * xj;
     }
 }
 
@@ -117,11 +118,6 @@ static void rq_mtv(const double *M, const double *x, int rows, int cols, double 
         for (i = 0; i < rows; ++i) s += M[i + rows * j] * x[i];
         y[j] += s;
     }
-}
-
-/* Entry (i, j) of [A_k B_k]. */
-static double rq_ab(const double *A, const double *B, int i, int j) {
-    return j < NX ? A[i + NX * j] : B[i + NX * (j - NX)];
 }
 
 static const double *rq_x(const rq_point *z, int k) { return k < RQ_N ? z->W + NW * k : z->XN; }
@@ -147,148 +143,173 @@ static void rq_gaps(const rq_problem *pb, const rq_point *z, double *d) {
 }
 
 /* ------------------------------------------------------------------ the Newton step */
-/* The inequality terms of one stage (n entries, ng rows; offset o into the NT vectors):
- * Ht = H + G^T diag(lam/t) G and gh = H w + g + G^T (lam + (rc - lam rt)/t), with
- * rt = h - G w - t and rc = smu - t lam - corr on the finite rows (0 on the others). */
-static void rq_ineq(const rq_problem *pb, const rq_point *z, rq_work *wk, const double *H,
-                    const double *g, const double *C, const double *w, int n, int ng, int o,
-                    double smu, const double *corr) {
-    int i, a, b, ni = 2 * n + 2 * ng;
-    double v[NIMAX], sig[NIMAX];
-    const double *gw = wk->gw + o;
-    for (i = 0; i < ni; ++i) {
-        int q = o + i;
-        if (pb->mask[q]) {
-            double lam = z->lam[q], t = z->t[q];
-            double rt = pb->h[q] - gw[i] - t;
-            double rc = smu - t * lam - (corr ? corr[q] : 0.0);
-            wk->rt[q] = rt;
-            wk->rc[q] = rc;
-            sig[i] = lam / t;
-            v[i] = lam + (rc - lam * rt) / t;
-        } else {
-            wk->rt[q] = wk->rc[q] = sig[i] = v[i] = 0.0;
-        }
+/* At the iterate z: the gaps d, G w, the slack residuals rt = h - G w - t (finite rows) and
+ * grad0 = H w + g of every stage (the terminal stage last): what the residual and both
+ * Newton directions of an iteration share. */
+static void rq_prepare(const rq_problem *pb, const rq_point *z, rq_work *wk) {
+    int k, q;
+    rq_gaps(pb, z, wk->d);
+    rq_gw_all(pb, z->W, z->XN, wk->gw);
+    for (q = 0; q < NT; ++q) wk->rt[q] = pb->mask[q] ? pb->h[q] - wk->gw[q] - z->t[q] : 0.0;
+    for (k = 0; k < RQ_N; ++k) {
+        rq_mv(pb->H + NW * NW * k, z->W + NW * k, NW, NW, wk->grad0 + NW * k, 0);
+        for (q = 0; q < NW; ++q) wk->grad0[NW * k + q] += pb->g[NW * k + q];
     }
-    memcpy(wk->Ht, H, sizeof(double) * n * n);
-    for (i = 0; i < n; ++i) wk->Ht[i + n * i] += sig[i] + sig[n + i];
+    rq_mv(pb->HN, z->XN, NX, NX, wk->grad0 + NW * RQ_N, 0);
+    for (q = 0; q < NX; ++q) wk->grad0[NW * RQ_N + q] += pb->gN[q];
+}
+
+/* out = H + G^T diag(sig) G of one stage (n entries, ng rows). */
+static void rq_hess(const double *H, const double *C, const double *sig, int n, int ng,
+                    double *out) {
+    int i, a, b;
+    memcpy(out, H, sizeof(double) * n * n);
+    for (i = 0; i < n; ++i) out[i + n * i] += sig[i] + sig[n + i];
     for (i = 0; i < ng; ++i) {
         double s = sig[2 * n + i] + sig[2 * n + ng + i];
         if (s == 0.0) continue;
         for (b = 0; b < n; ++b) {
             double cb = C[i + ng * b] * s;
             if (cb != 0.0)
-                for (a = 0; a < n; ++a) wk->Ht[a + n * b] += C[i + ng * a] * cb;
+                for (a = 0; a < n; ++a) out[a + n * b] += C[i + ng * a] * cb;
         }
     }
-    rq_mv(H, w, n, n, wk->gh, 0);
-    for (i = 0; i < n; ++i) wk->gh[i] += g[i];
-    rq_gtv(v, C, n, ng, wk->gh);
 }
 
-/* M X = R in place (M n x n, R n x m) by LU with partial pivoting; -1 on a zero pivot. */
-static int rq_solve_small(double *M, double *R, int n, int m, int *piv) {
-    int i, j, c, r;
-    for (c = 0; c < n; ++c) {
-        int best = c;
-        double big = fabs(M[c + n * c]);
-        for (r = c + 1; r < n; ++r)
-            if (fabs(M[r + n * c]) > big) { big = fabs(M[r + n * c]); best = r; }
-        piv[c] = best;
-        if (!(big > 0.0)) return -1;
-        if (best != c) {
-            for (j = 0; j < n; ++j) {
-                double s = M[c + n * j]; M[c + n * j] = M[best + n * j]; M[best + n * j] = s;
-            }
-            for (j = 0; j < m; ++j) {
-                double s = R[c + n * j]; R[c + n * j] = R[best + n * j]; R[best + n * j] = s;
-            }
+/* Cholesky factor (lower) of the n x n M in place; -1 unless positive definite. */
+static int rq_chol(double *M, int n) {
+    int i, j, c;
+    for (j = 0; j < n; ++j) {
+        double s = M[j + n * j];
+        for (c = 0; c < j; ++c) s -= M[j + n * c] * M[j + n * c];
+        if (!(s > 0.0)) return -1;
+        s = sqrt(s);
+        M[j + n * j] = s;
+        for (i = j + 1; i < n; ++i) {
+            double v = M[i + n * j];
+            for (c = 0; c < j; ++c) v -= M[i + n * c] * M[j + n * c];
+            M[i + n * j] = v / s;
         }
-        for (r = c + 1; r < n; ++r) {
-            double f = M[r + n * c] / M[c + n * c];
-            if (f == 0.0) continue;
-            for (j = c + 1; j < n; ++j) M[r + n * j] -= f * M[c + n * j];
-            for (j = 0; j < m; ++j) R[r + n * j] -= f * R[c + n * j];
-        }
-    }
-    for (j = 0; j < m; ++j)
-        for (i = n - 1; i >= 0; --i) {
-            double s = R[i + n * j];
-            for (c = i + 1; c < n; ++c) s -= M[i + n * c] * R[c + n * j];
-            R[i + n * j] = s / M[i + n * i];
-        }
-    return 0;
-}
-
-/* One backward step: P_{k+1}, p_{k+1} and the stage's Ht, gh -> P_k, p_k, K_k, k_k. */
-static int rq_backward(const rq_problem *pb, rq_work *wk, int k) {
-    const double *A = pb->A + NX * NX * k, *B = pb->B + NX * NU * k, *d = wk->d + NX * k;
-    const double *Pn = wk->P + NX * NX * (k + 1), *pn = wk->p + NX * (k + 1);
-    double *P = wk->P + NX * NX * k, *p = wk->p + NX * k;
-    double *K = wk->K + NU * NX * k, *kk = wk->k + NU * k;
-    int i, j, a;
-    for (j = 0; j < NW; ++j)            /* PAB = P_{k+1} [A B] */
-        for (i = 0; i < NX; ++i) {
-            double s = 0.0;
-            for (a = 0; a < NX; ++a) s += Pn[i + NX * a] * rq_ab(A, B, a, j);
-            wk->PAB[i + NX * j] = s;
-        }
-    for (j = 0; j < NW; ++j)            /* F = Ht + [A B]^T PAB */
-        for (i = 0; i < NW; ++i) {
-            double s = wk->Ht[i + NW * j];
-            for (a = 0; a < NX; ++a) s += rq_ab(A, B, a, i) * wk->PAB[a + NX * j];
-            wk->F[i + NW * j] = s;
-        }
-    rq_mv(Pn, d, NX, NX, wk->tmp, 0);   /* f = gh + [A B]^T (P_{k+1} d + p_{k+1}) */
-    for (i = 0; i < NX; ++i) wk->tmp[i] += pn[i];
-    for (i = 0; i < NW; ++i) {
-        double s = wk->gh[i];
-        for (a = 0; a < NX; ++a) s += rq_ab(A, B, a, i) * wk->tmp[a];
-        wk->f[i] = s;
-    }
-    for (j = 0; j < NU; ++j) {          /* Fuu [K k] = -[Fux f_u] */
-        for (i = 0; i < NU; ++i) wk->lu[i + NU * j] = wk->F[NX + i + NW * (NX + j)];
-    }
-    for (j = 0; j < NX; ++j)
-        for (i = 0; i < NU; ++i) wk->rhs[i + NU * j] = -wk->F[NX + i + NW * j];
-    for (i = 0; i < NU; ++i) wk->rhs[i + NU * NX] = -wk->f[NX + i];
-    if (rq_solve_small(wk->lu, wk->rhs, NU, NX + 1, wk->piv)) return -1;
-    memcpy(K, wk->rhs, sizeof(double) * NU * NX);
-    memcpy(kk, wk->rhs + NU * NX, sizeof(double) * NU);
-    for (j = 0; j < NX; ++j)            /* P = Fxx + Fux^T K, p = f_x + Fux^T k */
-        for (i = 0; i < NX; ++i) {
-            double s = wk->F[i + NW * j];
-            for (a = 0; a < NU; ++a) s += wk->F[NX + a + NW * i] * K[a + NU * j];
-            P[i + NX * j] = s;
-        }
-    for (j = 0; j < NX; ++j)
-        for (i = 0; i < j; ++i) {
-            double s = 0.5 * (P[i + NX * j] + P[j + NX * i]);
-            P[i + NX * j] = P[j + NX * i] = s;
-        }
-    for (i = 0; i < NX; ++i) {
-        double s = wk->f[i];
-        for (a = 0; a < NU; ++a) s += wk->F[NX + a + NW * i] * kk[a];
-        p[i] = s;
     }
     return 0;
 }
 
-/* The Newton direction at z for the complementarity target smu and corrector corr (NULL: 0)
- * into st. Returns -1 when a stage's control Hessian is singular. */
-static int rq_newton(const rq_problem *pb, const rq_point *z, rq_work *wk, rq_step *st,
-                     double smu, const double *corr) {
-    int k, i, o;
-    double dx[NX], gdw[NIMAX];
-    rq_gaps(pb, z, wk->d);
-    rq_gw_all(pb, z->W, z->XN, wk->gw);
-    rq_ineq(pb, z, wk, pb->HN, pb->gN, pb->CN, z->XN, NX, RQ_NGN, NI * RQ_N, smu, corr);
-    memcpy(wk->P + NX * NX * RQ_N, wk->Ht, sizeof(double) * NX * NX);
-    memcpy(wk->p + NX * RQ_N, wk->gh, sizeof(double) * NX);
+/* x = (L L^T)^-1 x for the Cholesky factor L (n x n). */
+static void rq_chol_solve(const double *L, double *x, int n) {
+    int i, c;
+    for (i = 0; i < n; ++i) {
+        double s = x[i];
+        for (c = 0; c < i; ++c) s -= L[i + n * c] * x[c];
+        x[i] = s / L[i + n * i];
+    }
+    for (i = n - 1; i >= 0; --i) {
+        double s = x[i];
+        for (c = i + 1; c < n; ++c) s -= L[c + n * i] * x[c];
+        x[i] = s / L[i + n * i];
+    }
+}
+
+/* The Riccati factorisation of the Newton matrix at z (it depends on lam / t only, so the
+ * predictor and the corrector share it): P_k, K_k = -Fuu^-1 Fux and the factor L_k of Fuu
+ * backwards from P_N. -1 when a stage's Fuu is not positive definite. */
+static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk) {
+    int k, i, j, a, q;
+    for (q = 0; q < NT; ++q) wk->sig[q] = pb->mask[q] ? z->lam[q] / z->t[q] : 0.0;
+    rq_hess(pb->HN, pb->CN, wk->sig + NI * RQ_N, NX, RQ_NGN, wk->P + NX * NX * RQ_N);
     for (k = RQ_N - 1; k >= 0; --k) {
-        rq_ineq(pb, z, wk, pb->H + NW * NW * k, pb->g + NW * k, pb->C + RQ_NG * NW * k,
-                z->W + NW * k, NW, RQ_NG, NI * k, smu, corr);
-        if (rq_backward(pb, wk, k)) return -1;
+        const double *A = pb->A + NX * NX * k, *B = pb->B + NX * NU * k;
+        const double *Pn = wk->P + NX * NX * (k + 1);
+        double *P = wk->P + NX * NX * k, *K = wk->K + NU * NX * k, *L = wk->L + NU * NU * k;
+        double *Fux = wk->Fux + NU * NX * k, *Ht = wk->Ht;
+        rq_hess(pb->H + NW * NW * k, pb->C + RQ_NG * NW * k, wk->sig + NI * k, NW, RQ_NG, Ht);
+        for (j = 0; j < NX; ++j) rq_mv(Pn, A + NX * j, NX, NX, wk->PA + NX * j, 0);
+        for (j = 0; j < NU; ++j) rq_mv(Pn, B + NX * j, NX, NX, wk->PB + NX * j, 0);
+        for (j = 0; j < NX; ++j) {          /* Fxx into P, Fux */
+            for (i = 0; i < NX; ++i) {
+                double s = Ht[i + NW * j];
+                for (a = 0; a < NX; ++a) s += A[a + NX * i] * wk->PA[a + NX * j];
+                P[i + NX * j] = s;
+            }
+            for (i = 0; i < NU; ++i) {
+                double s = Ht[NX + i + NW * j];
+                for (a = 0; a < NX; ++a) s += B[a + NX * i] * wk->PA[a + NX * j];
+                Fux[i + NU * j] = s;
+            }
+        }
+        for (j = 0; j < NU; ++j)            /* Fuu */
+            for (i = 0; i < NU; ++i) {
+                double s = Ht[NX + i + NW * (NX + j)];
+                for (a = 0; a < NX; ++a) s += B[a + NX * i] * wk->PB[a + NX * j];
+                L[i + NU * j] = s;
+            }
+        if (rq_chol(L, NU)) return -1;
+        for (j = 0; j < NX; ++j) {          /* K = -Fuu^-1 Fux */
+            for (i = 0; i < NU; ++i) K[i + NU * j] = -Fux[i + NU * j];
+            rq_chol_solve(L, K + NU * j, NU);
+        }
+        for (j = 0; j < NX; ++j)            /* P = Fxx + Fux^T K, symmetric */
+            for (i = 0; i < NX; ++i) {
+                double s = 0.0;
+                for (a = 0; a < NU; ++a) s += Fux[a + NU * i] * K[a + NU * j];
+                P[i + NX * j] += s;
+            }
+        for (j = 0; j < NX; ++j)
+            for (i = 0; i < j; ++i) {
+                double s = 0.5 * (P[i + NX * j] + P[j + NX * i]);
+                P[i + NX * j] = P[j + NX * i] = s;
+            }
+    }
+    return 0;
+}
+
+/* gh = grad0 + G^T (lam + (rc - lam rt) / t) of one stage, with rc = smu - t lam - corr
+ * (finite rows) stored; n entries, ng rows, offset o into the NT vectors. */
+static void rq_stage_gradient(const rq_problem *pb, const rq_point *z, rq_work *wk,
+                              const double *grad0, const double *C, int n, int ng, int o,
+                              double smu, const double *corr, double *gh) {
+    int i, ni = 2 * n + 2 * ng;
+    double v[NIMAX];
+    for (i = 0; i < ni; ++i) {
+        int q = o + i;
+        if (pb->mask[q]) {
+            double lam = z->lam[q], t = z->t[q];
+            double rc = smu - t * lam - (corr ? corr[q] : 0.0);
+            wk->rc[q] = rc;
+            v[i] = lam + (rc - lam * wk->rt[q]) / t;
+        } else {
+            wk->rc[q] = v[i] = 0.0;
+        }
+    }
+    memcpy(gh, grad0, sizeof(double) * n);
+    rq_gtv(v, C, n, ng, gh);
+}
+
+/* The Newton direction at z (rq_prepare and rq_factor done there) for the complementarity
+ * target smu and corrector corr (NULL: 0) into st: the Riccati vector pass backwards, the
+ * rollout from dx_0 = x0 - x_0, then the slack and multiplier steps. */
+static void rq_direction(const rq_problem *pb, const rq_point *z, rq_work *wk, rq_step *st,
+                         double smu, const double *corr) {
+    int k, i, j;
+    double dx[NX], gdw[NIMAX];
+    rq_stage_gradient(pb, z, wk, wk->grad0 + NW * RQ_N, pb->CN, NX, RQ_NGN, NI * RQ_N, smu,
+                      corr, wk->p + NX * RQ_N);
+    for (k = RQ_N - 1; k >= 0; --k) {
+        const double *A = pb->A + NX * NX * k, *B = pb->B + NX * NU * k;
+        const double *Fux = wk->Fux + NU * NX * k;
+        double *p = wk->p + NX * k, *kk = wk->k + NU * k, *f = wk->f;
+        rq_stage_gradient(pb, z, wk, wk->grad0 + NW * k, pb->C + RQ_NG * NW * k, NW, RQ_NG,
+                          NI * k, smu, corr, f);
+        rq_mv(wk->P + NX * NX * (k + 1), wk->d + NX * k, NX, NX, wk->tmp, 0);
+        for (i = 0; i < NX; ++i) wk->tmp[i] += wk->p[NX * (k + 1) + i];
+        rq_mtv(A, wk->tmp, NX, NX, f);
+        rq_mtv(B, wk->tmp, NX, NU, f + NX);
+        for (i = 0; i < NU; ++i) kk[i] = -f[NX + i];
+        rq_chol_solve(wk->L + NU * NU * k, kk, NU);
+        for (i = 0; i < NX; ++i) {
+            double s = f[i];
+            for (j = 0; j < NU; ++j) s += Fux[j + NU * i] * kk[j];
+            p[i] = s;
+        }
     }
     for (i = 0; i < NX; ++i) dx[i] = pb->x0[i] - z->W[i];
     for (k = 0; k <= RQ_N; ++k) {
@@ -305,11 +326,10 @@ static int rq_newton(const rq_problem *pb, const rq_point *z, rq_work *wk, rq_st
     }
     for (k = 0; k <= RQ_N; ++k) {       /* slack and multiplier steps */
         int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, ni = 2 * n + 2 * ng;
-        o = NI * k;
         rq_gx(k < RQ_N ? st->dW + NW * k : st->dXN, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN,
               n, ng, gdw);
         for (i = 0; i < ni; ++i) {
-            int q = o + i;
+            int q = NI * k + i;
             if (pb->mask[q]) {
                 st->dt[q] = wk->rt[q] - gdw[i];
                 st->dl[q] = (z->lam[q] * gdw[i] + wk->rc[q] - z->lam[q] * wk->rt[q]) / z->t[q];
@@ -318,42 +338,42 @@ static int rq_newton(const rq_problem *pb, const rq_point *z, rq_work *wk, rq_st
             }
         }
     }
+}
+
+/* rq_prepare, rq_factor and rq_direction at z; -1 when the factorisation fails. */
+static int rq_newton(const rq_problem *pb, const rq_point *z, rq_work *wk, rq_step *st,
+                     double smu, const double *corr) {
+    rq_prepare(pb, z, wk);
+    if (rq_factor(pb, z, wk)) return -1;
+    rq_direction(pb, z, wk, st, smu, corr);
     return 0;
 }
 
+/* max(m, max |v_i|), NaN when an entry is NaN. */
 static double rq_absmax(const double *v, int n, double m) {
-    int i;
+    int i, nan = 0;
     for (i = 0; i < n; ++i) {
         double a = fabs(v[i]);
-        if (a > m || a != a) m = a != a ? NAN : a;
-        if (m != m) return m;
+        nan |= a != a;
+        m = a > m ? a : m;
     }
-    return m;
+    return nan ? NAN : m;
 }
 
-/* max |stationarity|, |dynamics|, |x_0 - x0|, |h - G w - t| at z (NaN propagates). */
+/* max |stationarity|, |dynamics|, |x_0 - x0|, |h - G w - t| at z (rq_prepare done there;
+ * NaN propagates). */
 static double rq_residual(const rq_problem *pb, const rq_point *z, rq_work *wk) {
     int k, i;
     double m = 0.0, grad[NW], v[NIMAX];
-    rq_gaps(pb, z, wk->d);
-    rq_gw_all(pb, z->W, z->XN, wk->gw);
     for (k = 0; k <= RQ_N; ++k) {
         int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, ni = 2 * n + 2 * ng;
         int o = NI * k;
-        const double *w = k < RQ_N ? z->W + NW * k : z->XN;
-        rq_mv(k < RQ_N ? pb->H + NW * NW * k : pb->HN, w, n, n, grad, 0);
-        for (i = 0; i < n; ++i) grad[i] += k < RQ_N ? pb->g[NW * k + i] : pb->gN[i];
-        for (i = 0; i < ni; ++i) {
-            int q = o + i;
-            v[i] = pb->mask[q] ? z->lam[q] : 0.0;
-            wk->rt[q] = pb->mask[q] ? pb->h[q] - wk->gw[q] - z->t[q] : 0.0;
-        }
+        memcpy(grad, wk->grad0 + NW * k, sizeof(double) * n);
+        for (i = 0; i < ni; ++i) v[i] = pb->mask[o + i] ? z->lam[o + i] : 0.0;
         rq_gtv(v, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN, n, ng, grad);
         if (k < RQ_N) {
-            double ab[NX * NW];
-            for (i = 0; i < NX * NX; ++i) ab[i] = pb->A[NX * NX * k + i];
-            for (i = 0; i < NX * NU; ++i) ab[NX * NX + i] = pb->B[NX * NU * k + i];
-            rq_mtv(ab, z->pi + NX * (k + 1), NX, NW, grad);
+            rq_mtv(pb->A + NX * NX * k, z->pi + NX * (k + 1), NX, NX, grad);
+            rq_mtv(pb->B + NX * NU * k, z->pi + NX * (k + 1), NX, NU, grad + NX);
         }
         for (i = 0; i < NX; ++i) grad[i] -= z->pi[NX * k + i];
         m = rq_absmax(grad, n, m);
@@ -363,6 +383,7 @@ static double rq_residual(const rq_problem *pb, const rq_point *z, rq_work *wk) 
     for (i = 0; i < NX; ++i) v[i] = pb->x0[i] - z->W[i];
     return rq_absmax(v, NX, m);
 }
+
 
 /* ------------------------------------------------------------------ the interior point */
 static double rq_mu(const rq_problem *pb, const double *t, const double *lam) {
@@ -432,6 +453,7 @@ static void rq_polish(rq_memory *m) {
         z->lam[q] = lam1 > 0.0 ? lam1 : 0.0;
         z->t[q] = pb->mask[q] ? (slack > 0.0 ? slack : 0.0) : 1.0;
     }
+    rq_prepare(pb, z, &m->wk);
     res = rq_residual(pb, z, &m->wk) / pb->scale;
     mu = 0.0;
     for (q = 0; q < NT; ++q) if (pb->mask[q]) mu += z->t[q] * z->lam[q];
@@ -470,7 +492,9 @@ static void rq_solve(rq_memory *m) {
     for (it = 0; it <= RQ_MAX_ITER; ++it) {
         double mu = rq_mu(pb, z->t, z->lam), res, residual, a_aff, mu_aff, sigma, target, alpha;
         double corr[NT];
-        if (rq_newton(pb, z, &m->wk, st, 0.0, NULL)) break;
+        rq_prepare(pb, z, &m->wk);
+        if (rq_factor(pb, z, &m->wk)) break;
+        rq_direction(pb, z, &m->wk, st, 0.0, NULL);     /* the affine (predictor) step */
         res = rq_residual(pb, z, &m->wk) / pb->scale;
         residual = res > mu || res != res ? res : mu;
         if (residual < m->residual) { m->residual = residual; best_it = it; m->best = *z; }
@@ -485,7 +509,7 @@ static void rq_solve(rq_memory *m) {
         sigma = mu > 0 ? pow(mu_aff / mu, 3) : 0.0;
         target = sigma * mu > RQ_KEEP_MU * res ? sigma * mu : RQ_KEEP_MU * res;
         for (q = 0; q < NT; ++q) corr[q] = st->dt[q] * st->dl[q];
-        if (rq_newton(pb, z, &m->wk, st, target, corr)) break;
+        rq_direction(pb, z, &m->wk, st, target, corr);  /* the corrector, same factors */
         alpha = rq_neighbourhood(pb, z->t, st->dt, z->lam, st->dl,
                                  rq_step_length(z->t, st->dt, z->lam, st->dl, RQ_FRACTION));
         for (i = 0; i < NW * RQ_N; ++i) z->W[i] += alpha * st->dW[i];

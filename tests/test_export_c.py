@@ -2,8 +2,9 @@
 
 * the C closed loop of P2 (``examples/c_export/main.c``: the exported step and the exported
   RK4 plant, compiled by the system C compiler) against the Python closed loop of the same
-  controller (``ocp.closed_loop``; CasADi's qrqp plugin, the toolbox's own plant), to 1e-8
-  relative, and both against P2's published closed-loop cost;
+  controller (``ocp.closed_loop``; the toolbox's plant), to 1e-8 relative, and both against
+  P2's published closed-loop cost, for both exportable QP solvers: the structured
+  ``"riccati"`` (its C source in the library) and CasADi's qrqp;
 * the exported Functions, evaluated in Python as the C step calls them, against ``MPC.step``
   for the condensed QP and an input-rate limit (augmented state);
 * refusals: a scheme or QP solver that cannot be exported.
@@ -42,17 +43,22 @@ def _c_export_script():
 
 @pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
                     reason="no C compiler (cc or gcc) on PATH")
-def test_exported_c_closed_loop_matches_the_python_loop(tmp_path):
+@pytest.mark.parametrize("qp_solver", ["riccati", "qrqp"])
+def test_exported_c_closed_loop_matches_the_python_loop(tmp_path, qp_solver):
     script = _c_export_script()
-    folder = script.export(tmp_path / "lib")
-    for name in ("cartpole.h", "cartpole.c", "cartpole_casadi.c", "cartpole_data.c",
-                 "Makefile", "CMakeLists.txt"):
+    folder = script.export(tmp_path / "lib", qp_solver)
+    names = ["cartpole.h", "cartpole.c", "cartpole_casadi.c", "cartpole_data.c", "Makefile",
+             "CMakeLists.txt"] + (["cartpole_riccati.c"] if qp_solver == "riccati" else [])
+    for name in names:
         assert (folder / name).is_file(), name
+    assert ("cartpole_riccati.o" in (folder / "Makefile").read_text()) == \
+        (qp_solver == "riccati")
     c = script.run_c(script.build(folder))
-    py = script.run_python()
+    py = script.run_python(qp_solver)
     assert c["fallbacks"] == 0 and py["fallbacks"] == 0
-    # the same QPs solved by the same algorithm (generated C vs CasADi's plugin), the same RK4
-    # plant (generated vs CasADi's VM): rounding differences only, far below 1e-8
+    # the same QPs solved by the same algorithm (generated C vs CasADi's qrqp plugin, or the
+    # toolbox's C Riccati solver in both), the same RK4 plant (generated vs CasADi's VM):
+    # rounding differences only, far below 1e-8
     assert c["closed_loop_cost"] == pytest.approx(py["closed_loop_cost"], rel=1e-8)
     assert c["final_error"] == pytest.approx(py["final_error"], rel=1e-6, abs=1e-12)
     # RTI (one QP per step) against the converged NLPs of the published value: 1e-5 relative

@@ -9,8 +9,9 @@ plan, warm start, iteration control, fallback; static memory, no allocation),
 ``<name>_casadi.c/.h`` (CasADi-generated code of the Functions of
 ``ocp.mpc.export_functions``: the engine's own QP-building Function and its QP solver, which
 must generate code: ``CODEGEN_QP_SOLVERS``; with ``qp_solver="riccati"`` also
-``<name>_riccati.c``, the toolbox's structured QP solver in C), ``<name>_data.c`` (model and problem parameters,
-control bounds, the default reference, as arrays), a ``Makefile`` and a ``CMakeLists.txt``.
+``<name>_riccati.c``, the toolbox's structured QP solver in C), ``<name>_data.c`` (model and
+problem parameters, control bounds, the default reference, as arrays), a ``Makefile`` and a
+``CMakeLists.txt``.
 The C step is ``MPC.step`` for the same scheme: the same QP data, the same QP solver with the
 same options, the same acceptance test (``solvers.qp.ConicQP``'s KKT residuals), the same
 warm start (plan and multipliers shifted) and the same fallback (the shifted previous plan);
