@@ -138,8 +138,9 @@ def p2_ours(scheme: str, solver: str = "ipopt", qp_solver: str | None = None,
     return _p2_loop(res, step, mpc.reset)
 
 
-def _exported_c(problem: Any, name: str, **options: Any) -> tuple[Any, Result]:
-    """``MPC.export_c`` of the sparse RTI with qrqp (no QP fallback) of ``problem``, compiled
+def _exported_c(problem: Any, name: str, qp_solver: str = "qrqp",
+                **options: Any) -> tuple[Any, Result]:
+    """``MPC.export_c`` of the sparse RTI with ``qp_solver`` (no QP fallback), compiled
     by the system C compiler (-O2) as a shared library, loaded through ctypes."""
     import ctypes
     import shutil
@@ -149,7 +150,7 @@ def _exported_c(problem: Any, name: str, **options: Any) -> tuple[Any, Result]:
     from ocp.mpc import MPC
 
     t0 = time.perf_counter()
-    mpc = MPC(problem, scheme="rti", qp_solver="qrqp", qp_fallback=None, condensing=False,
+    mpc = MPC(problem, scheme="rti", qp_solver=qp_solver, qp_fallback=None, condensing=False,
               **options)
     folder = Path(tempfile.mkdtemp(prefix=f"{name}_export_"))
     mpc.export_c(folder, name=name)
@@ -159,13 +160,13 @@ def _exported_c(problem: Any, name: str, **options: Any) -> tuple[Any, Result]:
     lib = ctypes.CDLL(str(lib_path))
     vec = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
     getattr(lib, f"{name}_step_at").argtypes = [ctypes.c_double, vec, ctypes.c_void_p, vec]
-    return lib, Result("rti-qrqp-sparse-exported-c", peer=False,
+    return lib, Result(f"rti-{qp_solver}-sparse-exported-c", peer=False,
                        build_s=time.perf_counter() - t0)
 
 
-def p2_exported_c() -> Loop:
+def p2_exported_c(qp_solver: str = "qrqp") -> Loop:
     """P2 by the exported C step (``_exported_c``), called through ctypes per step."""
-    lib, res = _exported_c(_p2_ocp(), "p2")
+    lib, res = _exported_c(_p2_ocp(), "p2", qp_solver)
     u = np.zeros(cp.NU)
 
     def step(x: np.ndarray, k: int, ref: Any) -> tuple[float, int, bool]:
@@ -484,11 +485,11 @@ def quad_ours(case: QuadCase, scheme: str, solver: str = "ipopt", qp_solver: str
     return _quad_loop(res, case, step, restart)
 
 
-def quad_exported_c(case: QuadCase) -> Loop:
+def quad_exported_c(case: QuadCase, qp_solver: str = "qrqp") -> Loop:
     """The quadrotor case by the exported C step (``_exported_c``; the reference passed per
     step, stage-major), called through ctypes; first guess u = 0 clipped to the bounds (the
     exported init's, not hover), its first step iterated as in Python."""
-    lib, res = _exported_c(case.ocp, "quad", reference="ref")
+    lib, res = _exported_c(case.ocp, "quad", qp_solver, reference="ref")
     u = np.zeros(4)
 
     def step(x: np.ndarray, k: int, R: np.ndarray) -> tuple[np.ndarray, int, bool]:

@@ -2,9 +2,10 @@
 ``ocp.MPC`` against acados' real-time iteration on the same problem, in one run.
 
 Ours: the closed loops of ``benchmarks/mpc.py`` (default RTI, with and without ``jit=True``,
-the structured ``qp_solver="riccati"``, on the quadrotor the condensed DAQP too, and the
-sparse RTI exported as C by ``MPC.export_c`` called through ctypes), 2 rounds, per-step wall
-time of ``MPC.step`` (of the C step).
+the structured ``qp_solver="riccati"`` (its C implementation, ``solvers.riccati_c``, called
+from Python), on the quadrotor the condensed DAQP too, and the sparse RTI exported as C by
+``MPC.export_c`` with qrqp and with the Riccati solver, called through ctypes), 2 rounds,
+per-step wall time of ``MPC.step`` (of the C step).
 acados: ``acados_mpc.py`` in ``benchmarks/peers/.venv-acados`` (``setup.sh acados``) on a case
 file written here: the same dynamics (the toolbox's SX expressions, ``sx_transfer``), costs,
 bounds, plant, references and first guess; each of ``ACADOS_QP`` in turn, the fastest is the
@@ -145,6 +146,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_p2:
         tools = {n: bench.P2_TOOLS[n] for n in ("rti-daqp", *("rti-daqp" + j for j in jit),
                                                 "rti-riccati", "rti-qrqp-sparse-exported-c")}
+        tools["rti-riccati-sparse-exported-c"] = lambda: bench.p2_exported_c("riccati")
         ours = run_round_robin(tools, cp.P2_STEPS, args.rounds)
         table(f"P2 cart-pole MPC, {cp.P2_STEPS} steps", ours, acados(p2_case()))
     if not args.no_quad:
@@ -152,6 +154,7 @@ def main(argv: list[str] | None = None) -> int:
         names = ("rti", *("rti" + j for j in jit), "rti-riccati", "rti-daqp-cond",
                  "rti-qrqp-sparse-exported-c")
         tools = {n: (lambda fn=bench.QUAD_TOOLS[n]: fn(case)) for n in names}
+        tools["rti-riccati-sparse-exported-c"] = lambda: bench.quad_exported_c(case, "riccati")
         ours = run_round_robin(tools, bench.QUAD_STEPS, args.rounds)
         table(f"quadrotor figure-eight (nx = 13), {bench.QUAD_STEPS} steps", ours,
               acados(quad_case(case)))
