@@ -8,8 +8,11 @@ quadrotor QP takes minutes), in three QP forms:
 
   * ``condensed``: the dense QP in the controls, DAQP;
   * ``sparse``: the stage-structured sparse QP, qrqp (sparse QR active set);
-  * ``riccati``: the same sparse QP solved by ``solvers.riccati`` (interior point, Riccati
-    Newton steps, in the VM like the QP data), ``MPC(qp_solver="riccati")``.
+  * ``riccati``: the same sparse QP solved by ``solvers.riccati``'s interior point (Riccati
+    Newton steps) in its C implementation (``solvers.riccati_c``, the default when a C
+    compiler is found), ``MPC(qp_solver="riccati")``;
+  * ``riccati-casadi``: the same method in its CasADi implementation (stage Functions in the
+    VM driven from Python, the fallback without a compiler).
 
 Printed per case and form: build time, median and max step time over ``--steps`` closed-loop
 steps, fallback steps and the closed-loop cost Σ l(x_k, u_k) relative to the condensed one.
@@ -34,7 +37,8 @@ if str(_HERE) not in sys.path:
 
 FORMS = {"condensed": {"condensing": True, "qp_solver": "daqp"},
          "sparse": {"condensing": False, "qp_solver": "qrqp"},
-         "riccati": {"qp_solver": "riccati"}}
+         "riccati": {"qp_solver": "riccati"},
+         "riccati-casadi": {"qp_solver": "riccati", "qp_options": {"implementation": "casadi"}}}
 
 
 def arm_case(N: int) -> dict[str, Any]:
@@ -104,10 +108,10 @@ def main(argv: list[str] | None = None) -> int:
         rows = {form: run(case, form, args.steps) for form in FORMS}
         ref = rows["condensed"]["cost"]
         print(f"\n{case['name']}: {args.steps} RTI steps")
-        print(f"{'QP form':10s} {'build s':>8s} {'median ms':>10s} {'max ms':>8s} "
+        print(f"{'QP form':14s} {'build s':>8s} {'median ms':>10s} {'max ms':>8s} "
               f"{'fail':>5s} {'cost/condensed - 1':>19s}")
         for form, r in rows.items():
-            print(f"{form:10s} {r['build_s']:8.2f} {r['median_ms']:10.3f} {r['max_ms']:8.2f} "
+            print(f"{form:14s} {r['build_s']:8.2f} {r['median_ms']:10.3f} {r['max_ms']:8.2f} "
                   f"{r['fails']:5d} {r['cost'] / ref - 1:19.2e}")
     return 0
 

@@ -42,6 +42,7 @@ void RQ_FN(_release)(int mem) { (void)mem; }
 void RQ_FN(_incref)(void) {}
 void RQ_FN(_decref)(void) {}
 
+#ifdef RQ_STAGE
 /* Entry j of input i (0 for a null input: CasADi passes NULL for structural zeros). */
 static double rq_in(const casadi_real **arg, int i, int j) { return arg[i] ? arg[i][j] : 0.0; }
 
@@ -50,7 +51,6 @@ static void rq_copy_in(const casadi_real **arg, int i, double *dst, int n) {
     for (j = 0; j < n; ++j) dst[j] = rq_in(arg, i, j);
 }
 
-#ifdef RQ_STAGE
 /* Inputs: H g HN gN A B c x0 lb ub lbN ubN C lg ug CN lgN ugN (RiccatiQP.solve's arrays,
  * column-major stage blocks); outputs: W (NW N) XN (NX) pi (NX (N+1)) lam (NT) stats (3). */
 int RQ_NAME(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem) {

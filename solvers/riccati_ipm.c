@@ -37,6 +37,11 @@
 #define RQ_STALL 6
 #define RQ_GAMMA 1e-3
 #define RQ_POLISH_SLACK 1e-10
+#if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 199901L
+#define RQ_RESTRICT restrict
+#else
+#define RQ_RESTRICT
+#endif
 #define RQ_CAT2(a, b) a##b
 #define RQ_CAT(a, b) RQ_CAT2(a, b)
 #define RQ_FN(suffix) RQ_CAT(RQ_NAME, suffix)
@@ -47,6 +52,7 @@ typedef struct {            /* the QP in stage form */
     double C[RQ_NG * NW * RQ_N + 1], CN[RQ_NGN * NX + 1];
     double h[NT];           /* [ub; -lb; ug; -lg] per stage, then the terminal stage */
     unsigned char mask[NT]; /* finite rows (|h| < RQ_BIG) */
+    double ABT[NW * NX * RQ_N];   /* [A_k B_k]^T */
     double scale;
     int n_act;
 } rq_problem;
@@ -62,8 +68,8 @@ typedef struct {            /* a Newton direction (pi: the new multipliers) */
 typedef struct {            /* the Riccati factors and stage scratch */
     double P[NX * NX * (RQ_N + 1)], p[NX * (RQ_N + 1)];
     double K[NU * NX * RQ_N], k[NU * RQ_N], L[NU * NU * RQ_N], Fux[NU * NX * RQ_N];
-    double d[NX * RQ_N], rt[NT], rc[NT], gw[NT], sig[NT], grad0[NW * RQ_N + NX];
-    double Ht[NW * NW], PA[NX * NX], PB[NX * NU], f[NW], tmp[NX];
+    double d[NX * RQ_N], rt[NT], rc[NT], gw[NT], sig[NT], inv_t[NT], grad0[NW * RQ_N + NX];
+    double Ht[NW * NW], PAB[NX * NW], f[NW], tmp[NX];
 } rq_work;
 
 typedef struct {
@@ -101,22 +107,13 @@ static void rq_gtv(const double *v, const double *C, int n, int ng, double *y) {
 }
 
 /* y = M x (y += M x when add); M rows x cols. */
-static void rq_mv(const double *M, const double *x, int rows, int cols, double *y, int add) {
+static void rq_mv(const double *RQ_RESTRICT M, const double *RQ_RESTRICT x, int rows, int cols,
+                  double *RQ_RESTRICT y, int add) {
     int i, j;
     if (!add) for (i = 0; i < rows; ++i) y[i] = 0.0;
     for (j = 0; j < cols; ++j) {
         double xj = x[j];
         for (i = 0; i < rows; ++i) y[i] += M[i + rows * j] * xj;
-    }
-}
-
-/* y += M^T x; M rows x cols. */
-static void rq_mtv(const double *M, const double *x, int rows, int cols, double *y) {
-    int i, j;
-    for (j = 0; j < cols; ++j) {
-        double s = 0.0;
-        for (i = 0; i < rows; ++i) s += M[i + rows * j] * x[i];
-        y[j] += s;
     }
 }
 
@@ -150,7 +147,10 @@ static void rq_prepare(const rq_problem *pb, const rq_point *z, rq_work *wk) {
     int k, q;
     rq_gaps(pb, z, wk->d);
     rq_gw_all(pb, z->W, z->XN, wk->gw);
-    for (q = 0; q < NT; ++q) wk->rt[q] = pb->mask[q] ? pb->h[q] - wk->gw[q] - z->t[q] : 0.0;
+    for (q = 0; q < NT; ++q) {
+        wk->rt[q] = pb->mask[q] ? pb->h[q] - wk->gw[q] - z->t[q] : 0.0;
+        wk->inv_t[q] = pb->mask[q] ? 1.0 / z->t[q] : 0.0;    /* one division per row */
+    }
     for (k = 0; k < RQ_N; ++k) {
         rq_mv(pb->H + NW * NW * k, z->W + NW * k, NW, NW, wk->grad0 + NW * k, 0);
         for (q = 0; q < NW; ++q) wk->grad0[NW * k + q] += pb->g[NW * k + q];
@@ -176,86 +176,112 @@ static void rq_hess(const double *H, const double *C, const double *sig, int n, 
     }
 }
 
-/* Cholesky factor (lower) of the n x n M in place; -1 unless positive definite. */
+/* Cholesky factor (lower) of the n x n M in place, its diagonal stored inverted (the
+ * solves multiply); -1 unless positive definite. */
 static int rq_chol(double *M, int n) {
     int i, j, c;
     for (j = 0; j < n; ++j) {
-        double s = M[j + n * j];
+        double s = M[j + n * j], inv;
         for (c = 0; c < j; ++c) s -= M[j + n * c] * M[j + n * c];
         if (!(s > 0.0)) return -1;
-        s = sqrt(s);
-        M[j + n * j] = s;
+        inv = 1.0 / sqrt(s);
+        M[j + n * j] = inv;
         for (i = j + 1; i < n; ++i) {
             double v = M[i + n * j];
             for (c = 0; c < j; ++c) v -= M[i + n * c] * M[j + n * c];
-            M[i + n * j] = v / s;
+            M[i + n * j] = v * inv;
         }
     }
     return 0;
 }
 
-/* x = (L L^T)^-1 x for the Cholesky factor L (n x n). */
+/* x = (L L^T)^-1 x for the factor of rq_chol (n x n, inverted diagonal). */
 static void rq_chol_solve(const double *L, double *x, int n) {
     int i, c;
     for (i = 0; i < n; ++i) {
         double s = x[i];
         for (c = 0; c < i; ++c) s -= L[i + n * c] * x[c];
-        x[i] = s / L[i + n * i];
+        x[i] = s * L[i + n * i];
     }
     for (i = n - 1; i >= 0; --i) {
         double s = x[i];
         for (c = i + 1; c < n; ++c) s -= L[c + n * i] * x[c];
-        x[i] = s / L[i + n * i];
+        x[i] = s * L[i + n * i];
+    }
+}
+
+/* The transposes [A_k B_k]^T (NW x NX) of every stage, once per solve (the products of the
+ * factorisation are then column updates, which the compiler vectorises). */
+static void rq_transpose_dynamics(rq_problem *pb) {
+    int k, i, a;
+    for (k = 0; k < RQ_N; ++k)
+        for (a = 0; a < NX; ++a)
+            for (i = 0; i < NW; ++i)
+                pb->ABT[NW * NX * k + i + NW * a] = i < NX ? pb->A[NX * NX * k + a + NX * i]
+                                                           : pb->B[NX * NU * k + a + NX * (i - NX)];
+}
+
+/* PAB = P_{k+1} [A B] (NX x NW): column updates of constant length (vectorised). */
+static void rq_pab(const double *RQ_RESTRICT Pn, const double *RQ_RESTRICT A,
+                   const double *RQ_RESTRICT B, double *RQ_RESTRICT PAB) {
+    int i, j, a;
+    for (j = 0; j < NW; ++j) {
+        const double *col = j < NX ? A + NX * j : B + NX * (j - NX);
+        double acc[NX];
+        for (i = 0; i < NX; ++i) acc[i] = 0.0;
+        for (a = 0; a < NX; ++a) {
+            double v = col[a];
+            for (i = 0; i < NX; ++i) acc[i] += Pn[i + NX * a] * v;
+        }
+        for (i = 0; i < NX; ++i) PAB[i + NX * j] = acc[i];
+    }
+}
+
+/* F += [A B]^T PAB (NW x NW): the full matrix, measured cheaper than its lower triangle
+ * alone (loops of constant length vectorise; only the lower triangle is read). */
+static void rq_f_update(const double *RQ_RESTRICT ABT, const double *RQ_RESTRICT PAB,
+                        double *RQ_RESTRICT F) {
+    int i, j, a;
+    for (j = 0; j < NW; ++j) {
+        double acc[NW];
+        for (i = 0; i < NW; ++i) acc[i] = F[i + NW * j];
+        for (a = 0; a < NX; ++a) {
+            double v = PAB[a + NX * j];
+            for (i = 0; i < NW; ++i) acc[i] += ABT[i + NW * a] * v;
+        }
+        for (i = 0; i < NW; ++i) F[i + NW * j] = acc[i];
     }
 }
 
 /* The Riccati factorisation of the Newton matrix at z (it depends on lam / t only, so the
- * predictor and the corrector share it): P_k, K_k = -Fuu^-1 Fux and the factor L_k of Fuu
- * backwards from P_N. -1 when a stage's Fuu is not positive definite. */
+ * predictor and the corrector share it): backwards from P_N, with F = Ht + [A B]^T P_{k+1}
+ * [A B] (lower triangle), the factor L_k of Fuu, K_k = -Fuu^-1 Fux and
+ * P_k = Fxx + Fux^T K_k. -1 when a stage's Fuu is not positive definite. */
 static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk) {
     int k, i, j, a, q;
-    for (q = 0; q < NT; ++q) wk->sig[q] = pb->mask[q] ? z->lam[q] / z->t[q] : 0.0;
+    for (q = 0; q < NT; ++q) wk->sig[q] = z->lam[q] * wk->inv_t[q];
     rq_hess(pb->HN, pb->CN, wk->sig + NI * RQ_N, NX, RQ_NGN, wk->P + NX * NX * RQ_N);
     for (k = RQ_N - 1; k >= 0; --k) {
         const double *A = pb->A + NX * NX * k, *B = pb->B + NX * NU * k;
-        const double *Pn = wk->P + NX * NX * (k + 1);
+        const double *ABT = pb->ABT + NW * NX * k, *Pn = wk->P + NX * NX * (k + 1);
         double *P = wk->P + NX * NX * k, *K = wk->K + NU * NX * k, *L = wk->L + NU * NU * k;
-        double *Fux = wk->Fux + NU * NX * k, *Ht = wk->Ht;
-        rq_hess(pb->H + NW * NW * k, pb->C + RQ_NG * NW * k, wk->sig + NI * k, NW, RQ_NG, Ht);
-        for (j = 0; j < NX; ++j) rq_mv(Pn, A + NX * j, NX, NX, wk->PA + NX * j, 0);
-        for (j = 0; j < NU; ++j) rq_mv(Pn, B + NX * j, NX, NX, wk->PB + NX * j, 0);
-        for (j = 0; j < NX; ++j) {          /* Fxx into P, Fux */
-            for (i = 0; i < NX; ++i) {
-                double s = Ht[i + NW * j];
-                for (a = 0; a < NX; ++a) s += A[a + NX * i] * wk->PA[a + NX * j];
-                P[i + NX * j] = s;
-            }
-            for (i = 0; i < NU; ++i) {
-                double s = Ht[NX + i + NW * j];
-                for (a = 0; a < NX; ++a) s += B[a + NX * i] * wk->PA[a + NX * j];
-                Fux[i + NU * j] = s;
-            }
-        }
-        for (j = 0; j < NU; ++j)            /* Fuu */
-            for (i = 0; i < NU; ++i) {
-                double s = Ht[NX + i + NW * (NX + j)];
-                for (a = 0; a < NX; ++a) s += B[a + NX * i] * wk->PB[a + NX * j];
-                L[i + NU * j] = s;
-            }
+        double *Fux = wk->Fux + NU * NX * k, *F = wk->Ht, *PAB = wk->PAB;
+        rq_hess(pb->H + NW * NW * k, pb->C + RQ_NG * NW * k, wk->sig + NI * k, NW, RQ_NG, F);
+        rq_pab(Pn, A, B, PAB);
+        rq_f_update(ABT, PAB, F);           /* F = Ht + [A B]^T P_{k+1} [A B], lower */
+        for (j = 0; j < NU; ++j)            /* Fuu (lower), Fux */
+            for (i = j; i < NU; ++i) L[i + NU * j] = F[NX + i + NW * (NX + j)];
+        for (j = 0; j < NX; ++j)
+            for (i = 0; i < NU; ++i) Fux[i + NU * j] = F[NX + i + NW * j];
         if (rq_chol(L, NU)) return -1;
         for (j = 0; j < NX; ++j) {          /* K = -Fuu^-1 Fux */
             for (i = 0; i < NU; ++i) K[i + NU * j] = -Fux[i + NU * j];
             rq_chol_solve(L, K + NU * j, NU);
         }
-        for (j = 0; j < NX; ++j)            /* P = Fxx + Fux^T K, symmetric */
-            for (i = 0; i < NX; ++i) {
-                double s = 0.0;
+        for (j = 0; j < NX; ++j)            /* P = Fxx + Fux^T K, lower, then mirrored */
+            for (i = j; i < NX; ++i) {
+                double s = F[i + NW * j];
                 for (a = 0; a < NU; ++a) s += Fux[a + NU * i] * K[a + NU * j];
-                P[i + NX * j] += s;
-            }
-        for (j = 0; j < NX; ++j)
-            for (i = 0; i < j; ++i) {
-                double s = 0.5 * (P[i + NX * j] + P[j + NX * i]);
                 P[i + NX * j] = P[j + NX * i] = s;
             }
     }
@@ -275,7 +301,7 @@ static void rq_stage_gradient(const rq_problem *pb, const rq_point *z, rq_work *
             double lam = z->lam[q], t = z->t[q];
             double rc = smu - t * lam - (corr ? corr[q] : 0.0);
             wk->rc[q] = rc;
-            v[i] = lam + (rc - lam * wk->rt[q]) / t;
+            v[i] = lam + (rc - lam * wk->rt[q]) * wk->inv_t[q];
         } else {
             wk->rc[q] = v[i] = 0.0;
         }
@@ -294,15 +320,13 @@ static void rq_direction(const rq_problem *pb, const rq_point *z, rq_work *wk, r
     rq_stage_gradient(pb, z, wk, wk->grad0 + NW * RQ_N, pb->CN, NX, RQ_NGN, NI * RQ_N, smu,
                       corr, wk->p + NX * RQ_N);
     for (k = RQ_N - 1; k >= 0; --k) {
-        const double *A = pb->A + NX * NX * k, *B = pb->B + NX * NU * k;
         const double *Fux = wk->Fux + NU * NX * k;
         double *p = wk->p + NX * k, *kk = wk->k + NU * k, *f = wk->f;
         rq_stage_gradient(pb, z, wk, wk->grad0 + NW * k, pb->C + RQ_NG * NW * k, NW, RQ_NG,
                           NI * k, smu, corr, f);
         rq_mv(wk->P + NX * NX * (k + 1), wk->d + NX * k, NX, NX, wk->tmp, 0);
         for (i = 0; i < NX; ++i) wk->tmp[i] += wk->p[NX * (k + 1) + i];
-        rq_mtv(A, wk->tmp, NX, NX, f);
-        rq_mtv(B, wk->tmp, NX, NU, f + NX);
+        rq_mv(pb->ABT + NW * NX * k, wk->tmp, NW, NX, f, 1);   /* f += [A B]^T tmp */
         for (i = 0; i < NU; ++i) kk[i] = -f[NX + i];
         rq_chol_solve(wk->L + NU * NU * k, kk, NU);
         for (i = 0; i < NX; ++i) {
@@ -332,7 +356,8 @@ static void rq_direction(const rq_problem *pb, const rq_point *z, rq_work *wk, r
             int q = NI * k + i;
             if (pb->mask[q]) {
                 st->dt[q] = wk->rt[q] - gdw[i];
-                st->dl[q] = (z->lam[q] * gdw[i] + wk->rc[q] - z->lam[q] * wk->rt[q]) / z->t[q];
+                st->dl[q] = (z->lam[q] * gdw[i] + wk->rc[q] - z->lam[q] * wk->rt[q]) *
+                            wk->inv_t[q];
             } else {
                 st->dt[q] = st->dl[q] = 0.0;
             }
@@ -372,8 +397,7 @@ static double rq_residual(const rq_problem *pb, const rq_point *z, rq_work *wk) 
         for (i = 0; i < ni; ++i) v[i] = pb->mask[o + i] ? z->lam[o + i] : 0.0;
         rq_gtv(v, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN, n, ng, grad);
         if (k < RQ_N) {
-            rq_mtv(pb->A + NX * NX * k, z->pi + NX * (k + 1), NX, NX, grad);
-            rq_mtv(pb->B + NX * NU * k, z->pi + NX * (k + 1), NX, NU, grad + NX);
+            rq_mv(pb->ABT + NW * NX * k, z->pi + NX * (k + 1), NW, NX, grad, 1);
         }
         for (i = 0; i < NX; ++i) grad[i] -= z->pi[NX * k + i];
         m = rq_absmax(grad, n, m);
@@ -399,9 +423,9 @@ static double rq_step_length(const double *t, const double *dt, const double *la
                              const double *dl, double fraction) {
     int q;
     double rt = INFINITY, rl = INFINITY, alpha = 1.0;
-    for (q = 0; q < NT; ++q) {
-        if (dt[q] < 0 && -t[q] / dt[q] < rt) rt = -t[q] / dt[q];
-        if (dl[q] < 0 && -lam[q] / dl[q] < rl) rl = -lam[q] / dl[q];
+    for (q = 0; q < NT; ++q) {     /* -v/dv < r  <=>  -v > r dv for dv < 0: few divisions */
+        if (dt[q] < 0 && -t[q] > rt * dt[q]) rt = -t[q] / dt[q];
+        if (dl[q] < 0 && -lam[q] > rl * dl[q]) rl = -lam[q] / dl[q];
     }
     if (rt < INFINITY && fraction * rt < alpha) alpha = fraction * rt;
     if (rl < INFINITY && fraction * rl < alpha) alpha = fraction * rl;
@@ -480,6 +504,7 @@ static void rq_solve(rq_memory *m) {
     big = rq_absmax(pb->g, NW * RQ_N, big);
     big = rq_absmax(pb->gN, NX, big);
     pb->scale = 1.0 + big;
+    rq_transpose_dynamics(pb);
     memset(z, 0, sizeof *z);
     rq_gw_all(pb, z->W, z->XN, m->wk.gw);
     for (q = 0; q < NT; ++q) {
