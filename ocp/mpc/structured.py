@@ -193,7 +193,7 @@ class RiccatiConic:
         self.solver = STRUCTURED_QP
         self.structured = structured
         self.res = {key: np.zeros_like(value) for key, value in conic.res.items()}
-        self.residuals = (float("nan"), float("nan"))
+        self._solved = False
         self.stats = np.zeros(3)
         fn = structured.c_function
         self._c = None if fn is None else BoundBuffers(
@@ -202,30 +202,39 @@ class RiccatiConic:
 
     def solve(self) -> tuple[bool, str, int]:
         """Solve the QP in ``args``; (success, status, iterations), ``res`` filled, and
-        ``residuals`` = (primal, stationarity) relative as ``solvers.qp.ConicQP``'s."""
+        ``residuals`` (computed when read) = (primal, stationarity) relative as
+        ``solvers.qp.ConicQP``'s. The answer is accepted on the interior point's own test
+        (KKT residuals and duality measure below its ``tol``); ``res["cost"]`` is not
+        filled (the engine does not read it)."""
         if self._c is not None:           # C: straight from and into the buffers
             self._c.evaluate()
-            z, lam_x, lam_a = self.res["x"], self.res["lam_x"], self.res["lam_a"]
             success, iterations, residual = bool(self.stats[1]), int(self.stats[0]), \
                 float(self.stats[2])
         else:
             z, lam_x, lam_a, sol = self.structured.solve()
             self.res["x"][:], self.res["lam_x"][:], self.res["lam_a"][:] = z, lam_x, lam_a
             success, iterations, residual = sol.success, sol.iterations, sol.residual
-        a = self.args
-        Hz, Az = self.H @ z, self.A @ z
-        if "cost" in self.res:
-            self.res["cost"][:] = 0.5 * z @ Hz + a["g"] @ z
-        primal = max((a["lbx"] - z).max(initial=0.0), (z - a["ubx"]).max(initial=0.0),
-                     (a["lba"] - Az).max(initial=0.0), (Az - a["uba"]).max(initial=0.0))
-        dual = np.abs(Hz + a["g"] + self.A.T @ lam_a + lam_x).max(initial=0.0)
-        size = 1.0 + max(np.abs(z).max(initial=0.0), np.abs(Az).max(initial=0.0))
-        self.residuals = (float(primal / size),
-                          float(dual / (1.0 + np.abs(a["g"]).max(initial=0.0))))
+        self._solved = True
         if success:
             return True, "ok", iterations
         return False, f"riccati: KKT residual {residual:.2e} after {iterations} " \
             "iterations", iterations
+
+    @property
+    def residuals(self) -> tuple[float, float]:
+        """(primal, stationarity) of the last solve, relative as ``solvers.qp.ConicQP``'s:
+        bounds and rows to 1 + max(|z|, |Az|), H z + g + Aᵀλ_a + λ_x to 1 + max|g| (NaN
+        before the first solve)."""
+        if not self._solved:
+            return float("nan"), float("nan")
+        a, z = self.args, self.res["x"]
+        Hz, Az = self.H @ z, self.A @ z
+        primal = max((a["lbx"] - z).max(initial=0.0), (z - a["ubx"]).max(initial=0.0),
+                     (a["lba"] - Az).max(initial=0.0), (Az - a["uba"]).max(initial=0.0))
+        dual = np.abs(Hz + a["g"] + self.A.T @ self.res["lam_a"] + self.res["lam_x"]).max(
+            initial=0.0)
+        size = 1.0 + max(np.abs(z).max(initial=0.0), np.abs(Az).max(initial=0.0))
+        return float(primal / size), float(dual / (1.0 + np.abs(a["g"]).max(initial=0.0)))
 
     def reset(self) -> None:
         """Nothing to forget: the interior point starts cold every solve."""
