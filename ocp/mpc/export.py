@@ -13,7 +13,8 @@ must generate code: ``CODEGEN_QP_SOLVERS``; with ``qp_solver="riccati"`` also
 problem parameters, control bounds, the default reference, as arrays), a ``Makefile`` and a
 ``CMakeLists.txt``.
 The C step is ``MPC.step`` for the same scheme: the same QP data, the same QP solver with the
-same options, the same acceptance test (``solvers.qp.ConicQP``'s KKT residuals), the same
+same options, the same acceptance test (``solvers.qp.ConicQP``'s KKT residuals; for
+``"riccati"`` the interior point's own convergence test, as ``RiccatiConic``), the same
 warm start (plan and multipliers shifted) and the same fallback (the shifted previous plan);
 only the QP fallback solver is not exported (build the MPC with ``qp_fallback=None`` for an
 identical computation). Weights and bounds inside the OCP's expressions are compiled in;
