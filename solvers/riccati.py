@@ -161,10 +161,8 @@ class RiccatiQP:
         self.jit = bool(jit)
         self.ni, self.ni_N = 2 * self.nw + 2 * ng, 2 * nx + 2 * ng_N
         self.implementation = choose_implementation(implementation)
-        if self.implementation == "c":
-            self._c_solver = FastFunction(stage_function(N, nx, nu, ng, ng_N, self.tol,
-                                                         self.max_iter))
-        else:
+        self._c_solver: FastFunction | None = None      # compiled at the first solve
+        if self.implementation == "casadi":
             self._iteration = FastFunction(self._build_iteration())
 
     # ------------------------------------------------------------------ the Newton step
@@ -283,6 +281,9 @@ class RiccatiQP:
         flat = [np.ravel(a, order="F") for a in data]
         finite = np.abs(h) < BIG
         if self.implementation == "c":
+            if self._c_solver is None:
+                self._c_solver = FastFunction(stage_function(N, nx, nu, ng, ngN, self.tol,
+                                                             self.max_iter))
             W, XN, pi, lam, stats = self._c_solver(*flat)
             return self._solution(W.reshape((nw, N), order="F"), XN.copy(),
                                   pi.reshape((nx, N + 1), order="F"), lam.copy(),

@@ -4,10 +4,11 @@ against independent solvers, and its fallback without a compiler.
 * random box- and row-constrained OCP QPs: the C and the CasADi implementation of the same
   interior point give the same answer (both at the method's accuracy), and the C answer is
   checked against OSQP and the KKT conditions in ``test_riccati`` (its default there);
-* the cart-pole MPC's sparse QP (P2) and one quadrotor QP (nx = 13) solved by the C conic
-  front-end from the conic buffers against qrqp (active set) and OSQP, with CasADi's
-  multiplier conventions, by both implementations; the quadrotor's thrusts sit on their
-  lower bound with zero multipliers, so agreement to 1e-7 needs the final active-set step;
+* the cart-pole MPC's sparse QP (P2, and with an input-rate limit: linear rows) and one
+  quadrotor QP (nx = 13) solved by the C conic front-end from the conic buffers against qrqp
+  (active set) and OSQP, with CasADi's multiplier conventions, by both implementations; the
+  quadrotor's thrusts sit on their lower bound with zero multipliers, so agreement to 1e-7
+  needs the final active-set step;
 * without a C compiler (``find_compiler`` monkeypatched to None) the default is the CasADi
   implementation, with the same answers; ``implementation="c"`` is then refused by name.
 """
@@ -93,6 +94,37 @@ def test_p2_qp_from_the_conic_buffers_matches_qrqp(implementation):
     np.testing.assert_allclose(b.res["lam_x"], a.res["lam_x"], atol=1e-7)
     np.testing.assert_allclose(b.res["lam_a"], a.res["lam_a"], atol=1e-7)
     assert _kkt(b) < 1e-9
+
+
+@needs_cc
+@pytest.mark.parametrize("implementation", ["c", "casadi"])
+def test_qp_with_linear_rows_matches_qrqp(implementation):
+    # an input-rate limit: the control becomes a state (nx = 5) and |Δu| <= rate dt two
+    # linear rows per stage and one at the terminal stage (the front-end's row maps), ten of
+    # them active on this QP
+    mpc_cartpole = load_example("mpc_cartpole")
+    x, ref = [0.1, np.pi - 0.2, 0.0, 0.3], mpc_cartpole.X_REF
+    qrqp = mpc_cartpole.controller(qp_solver="qrqp", qp_fallback=None, condensing=False,
+                                   input_rate=20.0)
+    ours = mpc_cartpole.controller(qp_solver="riccati", qp_fallback=None, input_rate=20.0,
+                                   qp_options={"implementation": implementation})
+    structured = ours.engine.conic.structured
+    assert structured.ng == 2 and len(structured.lin[structured.N]) == 1
+    qrqp.step(x, 0.0, reference=ref)
+    a, b = qrqp.engine.conic, ours.engine.conic
+    for key in ("h", "g", "a", "lba", "uba", "lbx", "ubx"):
+        b.args[key][:] = a.args[key]
+    ok, _, _ = b.solve()
+    assert ok
+    Az = a.A @ a.res["x"]
+    rows = np.flatnonzero(np.isin(np.arange(Az.size), np.concatenate(structured.lin)))
+    active = (Az[rows] >= a.args["uba"][rows] - 1e-9) | (Az[rows] <= a.args["lba"][rows] + 1e-9)
+    assert active.sum() >= 5                      # the rows are exercised
+    # qrqp exact, the interior point at 1e-9 relative: 1e-8 on z, 1e-7 on the multipliers
+    np.testing.assert_allclose(b.res["x"], a.res["x"], atol=1e-8)
+    np.testing.assert_allclose(b.res["lam_a"], a.res["lam_a"], atol=1e-7)
+    np.testing.assert_allclose(b.res["lam_x"], a.res["lam_x"], atol=1e-7)
+    assert b.residuals[1] < 1e-9
 
 
 @needs_cc
