@@ -1,0 +1,561 @@
+/* The structured QP solver of solvers/riccati.py in C (ocp-toolbox's own code): a primal-dual
+ * interior point method (Mehrotra predictor-corrector, wide neighbourhood of the central path,
+ * the best iterate kept, a final Newton step on the active set) whose Newton systems are solved
+ * by a Riccati recursion over the stages. It is RiccatiQP._interior_point step for step, so
+ * both give the same numbers to rounding.
+ *
+ * solvers/riccati_c.py prepends the sizes (RQ_N, RQ_NX, RQ_NU, RQ_NG, RQ_NGN), the settings
+ * (RQ_TOL, RQ_MAX_ITER), the function name RQ_NAME and one front-end: RQ_STAGE (the stage
+ * arrays of RiccatiQP.solve in) or RQ_CONIC (the sparse MPC QP of ocp.mpc.structured in
+ * casadi.conic's buffers, with its index maps RQ_XI, RQ_UI, ...). Matrices are column-major,
+ * stage by stage: M_k[i + rows * j]. The entry points have CasADi's external ABI
+ * (name(arg, res, iw, w, mem), name_work, name_sparsity_in, ...): casadi.external loads the
+ * library and generated code (MPC.export_c) calls it alike. All memory is the caller's w. */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("O3", "unroll-loops")   /* measured: 1.4x -O2 (small fixed-size loops) */
+#endif
+#include <math.h>
+#include <string.h>
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+
+#define NX RQ_NX
+#define NU RQ_NU
+#define NW (RQ_NX + RQ_NU)
+#define NI (2 * NW + 2 * RQ_NG)
+#define NIN (2 * RQ_NX + 2 * RQ_NGN)
+#define NT (RQ_N * NI + NIN)
+#define NIMAX (NI > NIN ? NI : NIN)
+#define RQ_BIG 1e19
+#define RQ_FRACTION 0.995
+#define RQ_KEEP_MU 1e-2
+#define RQ_STALL 6
+#define RQ_GAMMA 1e-3
+#define RQ_POLISH_SLACK 1e-10
+#if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 199901L
+#define RQ_RESTRICT restrict
+#else
+#define RQ_RESTRICT
+#endif
+#define RQ_CAT2(a, b) a##b
+#define RQ_CAT(a, b) RQ_CAT2(a, b)
+#define RQ_FN(suffix) RQ_CAT(RQ_NAME, suffix)
+
+typedef struct {            /* the QP in stage form */
+    double H[NW * NW * RQ_N], g[NW * RQ_N], A[NX * NX * RQ_N], B[NX * NU * RQ_N];
+    double c[NX * RQ_N], x0[NX], HN[NX * NX], gN[NX];
+    double C[RQ_NG * NW * RQ_N + 1], CN[RQ_NGN * NX + 1];
+    double h[NT];           /* [ub; -lb; ug; -lg] per stage, then the terminal stage */
+    unsigned char mask[NT]; /* finite rows (|h| < RQ_BIG) */
+    double ABT[NW * NX * RQ_N];   /* [A_k B_k]^T */
+    double scale;
+    int n_act;
+} rq_problem;
+
+typedef struct {            /* an iterate */
+    double W[NW * RQ_N], XN[NX], lam[NT], t[NT], pi[NX * (RQ_N + 1)];
+} rq_point;
+
+typedef struct {            /* a Newton direction (pi: the new multipliers) */
+    double dW[NW * RQ_N], dXN[NX], dl[NT], dt[NT], pi[NX * (RQ_N + 1)];
+} rq_step;
+
+typedef struct {            /* the Riccati factors and stage scratch */
+    double P[NX * NX * (RQ_N + 1)], p[NX * (RQ_N + 1)];
+    double K[NU * NX * RQ_N], k[NU * RQ_N], L[NU * NU * RQ_N], Fux[NU * NX * RQ_N];
+    double d[NX * RQ_N], rt[NT], rc[NT], gw[NT], sig[NT], inv_t[NT], grad0[NW * RQ_N + NX];
+    double Ht[NW * NW], PAB[NX * NW], f[NW], tmp[NX];
+} rq_work;
+
+typedef struct {
+    rq_problem pb;
+    rq_point cur, best, trial;
+    rq_step st;
+    rq_work wk;
+    double D[NX * RQ_N];    /* RQ_CONIC: the diagonal of the gap rows' next-state entries */
+    int iterations;
+    double residual;
+} rq_memory;
+
+/* ------------------------------------------------------------------ small helpers */
+/* y = G x for one stage's rows [x; -x; C x; -C x] (n entries of x, ng rows of C). */
+static void rq_gx(const double *x, const double *C, int n, int ng, double *y) {
+    int i, j;
+    for (i = 0; i < n; ++i) { y[i] = x[i]; y[n + i] = -x[i]; }
+    for (i = 0; i < ng; ++i) {
+        double s = 0.0;
+        for (j = 0; j < n; ++j) s += C[i + ng * j] * x[j];
+        y[2 * n + i] = s;
+        y[2 * n + ng + i] = -s;
+    }
+}
+
+/* y += G^T v for one stage. */
+static void rq_gtv(const double *v, const double *C, int n, int ng, double *y) {
+    int i, j;
+    for (i = 0; i < n; ++i) y[i] += v[i] - v[n + i];
+    for (i = 0; i < ng; ++i) {
+        double s = v[2 * n + i] - v[2 * n + ng + i];
+        if (s != 0.0)
+            for (j = 0; j < n; ++j) y[j] += C[i + ng * j] * s;
+    }
+}
+
+/* y = M x (y += M x when add); M rows x cols. */
+static void rq_mv(const double *RQ_RESTRICT M, const double *RQ_RESTRICT x, int rows, int cols,
+                  double *RQ_RESTRICT y, int add) {
+    int i, j;
+    if (!add) for (i = 0; i < rows; ++i) y[i] = 0.0;
+    for (j = 0; j < cols; ++j) {
+        double xj = x[j];
+        for (i = 0; i < rows; ++i) y[i] += M[i + rows * j] * xj;
+    }
+}
+
+static const double *rq_x(const rq_point *z, int k) { return k < RQ_N ? z->W + NW * k : z->XN; }
+
+/* G w of every stage into out (NT). */
+static void rq_gw_all(const rq_problem *pb, const double *W, const double *XN, double *out) {
+    int k;
+    for (k = 0; k < RQ_N; ++k)
+        rq_gx(W + NW * k, pb->C + RQ_NG * NW * k, NW, RQ_NG, out + NI * k);
+    rq_gx(XN, pb->CN, NX, RQ_NGN, out + NI * RQ_N);
+}
+
+/* d_k = A_k x_k + B_k u_k + c_k - x_{k+1} of the iterate z. */
+static void rq_gaps(const rq_problem *pb, const rq_point *z, double *d) {
+    int k, i;
+    for (k = 0; k < RQ_N; ++k) {
+        double *dk = d + NX * k;
+        const double *xn = rq_x(z, k + 1);
+        rq_mv(pb->A + NX * NX * k, z->W + NW * k, NX, NX, dk, 0);
+        rq_mv(pb->B + NX * NU * k, z->W + NW * k + NX, NX, NU, dk, 1);
+        for (i = 0; i < NX; ++i) dk[i] += pb->c[NX * k + i] - xn[i];
+    }
+}
+
+/* ------------------------------------------------------------------ the Newton step */
+/* At the iterate z: the gaps d, G w, the slack residuals rt = h - G w - t (finite rows) and
+ * grad0 = H w + g of every stage (the terminal stage last): what the residual and both
+ * Newton directions of an iteration share. */
+static void rq_prepare(const rq_problem *pb, const rq_point *z, rq_work *wk) {
+    int k, q;
+    rq_gaps(pb, z, wk->d);
+    rq_gw_all(pb, z->W, z->XN, wk->gw);
+    for (q = 0; q < NT; ++q) {
+        wk->rt[q] = pb->mask[q] ? pb->h[q] - wk->gw[q] - z->t[q] : 0.0;
+        wk->inv_t[q] = pb->mask[q] ? 1.0 / z->t[q] : 0.0;    /* one division per row */
+    }
+    for (k = 0; k < RQ_N; ++k) {
+        rq_mv(pb->H + NW * NW * k, z->W + NW * k, NW, NW, wk->grad0 + NW * k, 0);
+        for (q = 0; q < NW; ++q) wk->grad0[NW * k + q] += pb->g[NW * k + q];
+    }
+    rq_mv(pb->HN, z->XN, NX, NX, wk->grad0 + NW * RQ_N, 0);
+    for (q = 0; q < NX; ++q) wk->grad0[NW * RQ_N + q] += pb->gN[q];
+}
+
+/* out = H + G^T diag(sig) G of one stage (n entries, ng rows). */
+static void rq_hess(const double *H, const double *C, const double *sig, int n, int ng,
+                    double *out) {
+    int i, a, b;
+    memcpy(out, H, sizeof(double) * n * n);
+    for (i = 0; i < n; ++i) out[i + n * i] += sig[i] + sig[n + i];
+    for (i = 0; i < ng; ++i) {
+        double s = sig[2 * n + i] + sig[2 * n + ng + i];
+        if (s == 0.0) continue;
+        for (b = 0; b < n; ++b) {
+            double cb = C[i + ng * b] * s;
+            if (cb != 0.0)
+                for (a = 0; a < n; ++a) out[a + n * b] += C[i + ng * a] * cb;
+        }
+    }
+}
+
+/* Cholesky factor (lower) of the n x n M in place, its diagonal stored inverted (the
+ * solves multiply); -1 unless positive definite. */
+static int rq_chol(double *M, int n) {
+    int i, j, c;
+    for (j = 0; j < n; ++j) {
+        double s = M[j + n * j], inv;
+        for (c = 0; c < j; ++c) s -= M[j + n * c] * M[j + n * c];
+        if (!(s > 0.0)) return -1;
+        inv = 1.0 / sqrt(s);
+        M[j + n * j] = inv;
+        for (i = j + 1; i < n; ++i) {
+            double v = M[i + n * j];
+            for (c = 0; c < j; ++c) v -= M[i + n * c] * M[j + n * c];
+            M[i + n * j] = v * inv;
+        }
+    }
+    return 0;
+}
+
+/* x = (L L^T)^-1 x for the factor of rq_chol (n x n, inverted diagonal). */
+static void rq_chol_solve(const double *L, double *x, int n) {
+    int i, c;
+    for (i = 0; i < n; ++i) {
+        double s = x[i];
+        for (c = 0; c < i; ++c) s -= L[i + n * c] * x[c];
+        x[i] = s * L[i + n * i];
+    }
+    for (i = n - 1; i >= 0; --i) {
+        double s = x[i];
+        for (c = i + 1; c < n; ++c) s -= L[c + n * i] * x[c];
+        x[i] = s * L[i + n * i];
+    }
+}
+
+/* The transposes [A_k B_k]^T (NW x NX) of every stage, once per solve (the products of the
+ * factorisation are then column updates, which the compiler vectorises). */
+static void rq_transpose_dynamics(rq_problem *pb) {
+    int k, i, a;
+    for (k = 0; k < RQ_N; ++k)
+        for (a = 0; a < NX; ++a)
+            for (i = 0; i < NW; ++i)
+                pb->ABT[NW * NX * k + i + NW * a] = i < NX ? pb->A[NX * NX * k + a + NX * i]
+                                                           : pb->B[NX * NU * k + a + NX * (i - NX)];
+}
+
+/* PAB = P_{k+1} [A B] (NX x NW): column updates of constant length (vectorised). */
+static void rq_pab(const double *RQ_RESTRICT Pn, const double *RQ_RESTRICT A,
+                   const double *RQ_RESTRICT B, double *RQ_RESTRICT PAB) {
+    int i, j, a;
+    for (j = 0; j < NW; ++j) {
+        const double *col = j < NX ? A + NX * j : B + NX * (j - NX);
+        double acc[NX];
+        for (i = 0; i < NX; ++i) acc[i] = 0.0;
+        for (a = 0; a < NX; ++a) {
+            double v = col[a];
+            for (i = 0; i < NX; ++i) acc[i] += Pn[i + NX * a] * v;
+        }
+        for (i = 0; i < NX; ++i) PAB[i + NX * j] = acc[i];
+    }
+}
+
+/* F += [A B]^T PAB (NW x NW): the full matrix, measured cheaper than its lower triangle
+ * alone (loops of constant length vectorise; only the lower triangle is read). */
+static void rq_f_update(const double *RQ_RESTRICT ABT, const double *RQ_RESTRICT PAB,
+                        double *RQ_RESTRICT F) {
+    int i, j, a;
+    for (j = 0; j < NW; ++j) {
+        double acc[NW];
+        for (i = 0; i < NW; ++i) acc[i] = F[i + NW * j];
+        for (a = 0; a < NX; ++a) {
+            double v = PAB[a + NX * j];
+            for (i = 0; i < NW; ++i) acc[i] += ABT[i + NW * a] * v;
+        }
+        for (i = 0; i < NW; ++i) F[i + NW * j] = acc[i];
+    }
+}
+
+/* The Riccati factorisation of the Newton matrix at z (it depends on lam / t only, so the
+ * predictor and the corrector share it): backwards from P_N, with F = Ht + [A B]^T P_{k+1}
+ * [A B] (lower triangle), the factor L_k of Fuu, K_k = -Fuu^-1 Fux and
+ * P_k = Fxx + Fux^T K_k. -1 when a stage's Fuu is not positive definite. */
+static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk) {
+    int k, i, j, a, q;
+    for (q = 0; q < NT; ++q) wk->sig[q] = z->lam[q] * wk->inv_t[q];
+    rq_hess(pb->HN, pb->CN, wk->sig + NI * RQ_N, NX, RQ_NGN, wk->P + NX * NX * RQ_N);
+    for (k = RQ_N - 1; k >= 0; --k) {
+        const double *A = pb->A + NX * NX * k, *B = pb->B + NX * NU * k;
+        const double *ABT = pb->ABT + NW * NX * k, *Pn = wk->P + NX * NX * (k + 1);
+        double *P = wk->P + NX * NX * k, *K = wk->K + NU * NX * k, *L = wk->L + NU * NU * k;
+        double *Fux = wk->Fux + NU * NX * k, *F = wk->Ht, *PAB = wk->PAB;
+        rq_hess(pb->H + NW * NW * k, pb->C + RQ_NG * NW * k, wk->sig + NI * k, NW, RQ_NG, F);
+        rq_pab(Pn, A, B, PAB);
+        rq_f_update(ABT, PAB, F);           /* F = Ht + [A B]^T P_{k+1} [A B], lower */
+        for (j = 0; j < NU; ++j)            /* Fuu (lower), Fux */
+            for (i = j; i < NU; ++i) L[i + NU * j] = F[NX + i + NW * (NX + j)];
+        for (j = 0; j < NX; ++j)
+            for (i = 0; i < NU; ++i) Fux[i + NU * j] = F[NX + i + NW * j];
+        if (rq_chol(L, NU)) return -1;
+        for (j = 0; j < NX; ++j) {          /* K = -Fuu^-1 Fux */
+            for (i = 0; i < NU; ++i) K[i + NU * j] = -Fux[i + NU * j];
+            rq_chol_solve(L, K + NU * j, NU);
+        }
+        for (j = 0; j < NX; ++j)            /* P = Fxx + Fux^T K, lower, then mirrored */
+            for (i = j; i < NX; ++i) {
+                double s = F[i + NW * j];
+                for (a = 0; a < NU; ++a) s += Fux[a + NU * i] * K[a + NU * j];
+                P[i + NX * j] = P[j + NX * i] = s;
+            }
+    }
+    return 0;
+}
+
+/* gh = grad0 + G^T (lam + (rc - lam rt) / t) of one stage, with rc = smu - t lam - corr
+ * (finite rows) stored; n entries, ng rows, offset o into the NT vectors. */
+static void rq_stage_gradient(const rq_problem *pb, const rq_point *z, rq_work *wk,
+                              const double *grad0, const double *C, int n, int ng, int o,
+                              double smu, const double *corr, double *gh) {
+    int i, ni = 2 * n + 2 * ng;
+    double v[NIMAX];
+    for (i = 0; i < ni; ++i) {
+        int q = o + i;
+        if (pb->mask[q]) {
+            double lam = z->lam[q], t = z->t[q];
+            double rc = smu - t * lam - (corr ? corr[q] : 0.0);
+            wk->rc[q] = rc;
+            v[i] = lam + (rc - lam * wk->rt[q]) * wk->inv_t[q];
+        } else {
+            wk->rc[q] = v[i] = 0.0;
+        }
+    }
+    memcpy(gh, grad0, sizeof(double) * n);
+    rq_gtv(v, C, n, ng, gh);
+}
+
+/* The Newton direction at z (rq_prepare and rq_factor done there) for the complementarity
+ * target smu and corrector corr (NULL: 0) into st: the Riccati vector pass backwards, the
+ * rollout from dx_0 = x0 - x_0, then the slack and multiplier steps. */
+static void rq_direction(const rq_problem *pb, const rq_point *z, rq_work *wk, rq_step *st,
+                         double smu, const double *corr) {
+    int k, i, j;
+    double dx[NX], gdw[NIMAX];
+    rq_stage_gradient(pb, z, wk, wk->grad0 + NW * RQ_N, pb->CN, NX, RQ_NGN, NI * RQ_N, smu,
+                      corr, wk->p + NX * RQ_N);
+    for (k = RQ_N - 1; k >= 0; --k) {
+        const double *Fux = wk->Fux + NU * NX * k;
+        double *p = wk->p + NX * k, *kk = wk->k + NU * k, *f = wk->f;
+        rq_stage_gradient(pb, z, wk, wk->grad0 + NW * k, pb->C + RQ_NG * NW * k, NW, RQ_NG,
+                          NI * k, smu, corr, f);
+        rq_mv(wk->P + NX * NX * (k + 1), wk->d + NX * k, NX, NX, wk->tmp, 0);
+        for (i = 0; i < NX; ++i) wk->tmp[i] += wk->p[NX * (k + 1) + i];
+        rq_mv(pb->ABT + NW * NX * k, wk->tmp, NW, NX, f, 1);   /* f += [A B]^T tmp */
+        for (i = 0; i < NU; ++i) kk[i] = -f[NX + i];
+        rq_chol_solve(wk->L + NU * NU * k, kk, NU);
+        for (i = 0; i < NX; ++i) {
+            double s = f[i];
+            for (j = 0; j < NU; ++j) s += Fux[j + NU * i] * kk[j];
+            p[i] = s;
+        }
+    }
+    for (i = 0; i < NX; ++i) dx[i] = pb->x0[i] - z->W[i];
+    for (k = 0; k <= RQ_N; ++k) {
+        double *pik = st->pi + NX * k, *dw = k < RQ_N ? st->dW + NW * k : st->dXN;
+        rq_mv(wk->P + NX * NX * k, dx, NX, NX, pik, 0);
+        for (i = 0; i < NX; ++i) pik[i] += wk->p[NX * k + i];
+        memcpy(dw, dx, sizeof dx);
+        if (k == RQ_N) break;
+        rq_mv(wk->K + NU * NX * k, dx, NU, NX, dw + NX, 0);
+        for (i = 0; i < NU; ++i) dw[NX + i] += wk->k[NU * k + i];
+        rq_mv(pb->A + NX * NX * k, dw, NX, NX, dx, 0);
+        rq_mv(pb->B + NX * NU * k, dw + NX, NX, NU, dx, 1);
+        for (i = 0; i < NX; ++i) dx[i] += wk->d[NX * k + i];
+    }
+    for (k = 0; k <= RQ_N; ++k) {       /* slack and multiplier steps */
+        int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, ni = 2 * n + 2 * ng;
+        rq_gx(k < RQ_N ? st->dW + NW * k : st->dXN, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN,
+              n, ng, gdw);
+        for (i = 0; i < ni; ++i) {
+            int q = NI * k + i;
+            if (pb->mask[q]) {
+                st->dt[q] = wk->rt[q] - gdw[i];
+                st->dl[q] = (z->lam[q] * gdw[i] + wk->rc[q] - z->lam[q] * wk->rt[q]) *
+                            wk->inv_t[q];
+            } else {
+                st->dt[q] = st->dl[q] = 0.0;
+            }
+        }
+    }
+}
+
+/* rq_prepare, rq_factor and rq_direction at z; -1 when the factorisation fails. */
+static int rq_newton(const rq_problem *pb, const rq_point *z, rq_work *wk, rq_step *st,
+                     double smu, const double *corr) {
+    rq_prepare(pb, z, wk);
+    if (rq_factor(pb, z, wk)) return -1;
+    rq_direction(pb, z, wk, st, smu, corr);
+    return 0;
+}
+
+/* max(m, max |v_i|), NaN when an entry is NaN. */
+static double rq_absmax(const double *v, int n, double m) {
+    int i, nan = 0;
+    for (i = 0; i < n; ++i) {
+        double a = fabs(v[i]);
+        nan |= a != a;
+        m = a > m ? a : m;
+    }
+    return nan ? NAN : m;
+}
+
+/* max |stationarity|, |dynamics|, |x_0 - x0|, |h - G w - t| at z (rq_prepare done there;
+ * NaN propagates). */
+static double rq_residual(const rq_problem *pb, const rq_point *z, rq_work *wk) {
+    int k, i;
+    double m = 0.0, grad[NW], v[NIMAX];
+    for (k = 0; k <= RQ_N; ++k) {
+        int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, ni = 2 * n + 2 * ng;
+        int o = NI * k;
+        memcpy(grad, wk->grad0 + NW * k, sizeof(double) * n);
+        for (i = 0; i < ni; ++i) v[i] = pb->mask[o + i] ? z->lam[o + i] : 0.0;
+        rq_gtv(v, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN, n, ng, grad);
+        if (k < RQ_N) {
+            rq_mv(pb->ABT + NW * NX * k, z->pi + NX * (k + 1), NW, NX, grad, 1);
+        }
+        for (i = 0; i < NX; ++i) grad[i] -= z->pi[NX * k + i];
+        m = rq_absmax(grad, n, m);
+        m = rq_absmax(wk->rt + o, ni, m);
+        if (k < RQ_N) m = rq_absmax(wk->d + NX * k, NX, m);
+    }
+    for (i = 0; i < NX; ++i) v[i] = pb->x0[i] - z->W[i];
+    return rq_absmax(v, NX, m);
+}
+
+
+/* ------------------------------------------------------------------ the interior point */
+static double rq_mu(const rq_problem *pb, const double *t, const double *lam) {
+    int q;
+    double s = 0.0;
+    if (!pb->n_act) return 0.0;
+    for (q = 0; q < NT; ++q) if (pb->mask[q]) s += t[q] * lam[q];
+    return s / pb->n_act;
+}
+
+/* The largest step in (0, 1] keeping t and lam positive, times fraction. */
+static double rq_step_length(const double *t, const double *dt, const double *lam,
+                             const double *dl, double fraction) {
+    int q;
+    double rt = INFINITY, rl = INFINITY, alpha = 1.0;
+    for (q = 0; q < NT; ++q) {     /* -v/dv < r  <=>  -v > r dv for dv < 0: few divisions */
+        if (dt[q] < 0 && -t[q] > rt * dt[q]) rt = -t[q] / dt[q];
+        if (dl[q] < 0 && -lam[q] > rl * dl[q]) rl = -lam[q] / dl[q];
+    }
+    if (rt < INFINITY && fraction * rt < alpha) alpha = fraction * rt;
+    if (rl < INFINITY && fraction * rl < alpha) alpha = fraction * rl;
+    return alpha;
+}
+
+/* alpha shortened (by 0.8, at most 30 times) until t lam >= RQ_GAMMA mean(t lam). */
+static double rq_neighbourhood(const rq_problem *pb, const double *t, const double *dt,
+                               const double *lam, const double *dl, double alpha) {
+    int it, q;
+    if (!pb->n_act) return alpha;
+    for (it = 0; it < 30; ++it) {
+        double lo = INFINITY, sum = 0.0;
+        for (q = 0; q < NT; ++q) if (pb->mask[q]) {
+            double prod = (t[q] + alpha * dt[q]) * (lam[q] + alpha * dl[q]);
+            sum += prod;
+            if (prod < lo) lo = prod;
+        }
+        if (lo >= RQ_GAMMA * (sum / pb->n_act)) break;
+        alpha *= 0.8;
+    }
+    return alpha;
+}
+
+/* One Newton step on the active set of m->best (see RiccatiQP._polish); kept in m->best
+ * when its multipliers keep their signs, every row holds and the residual is no worse. */
+static void rq_polish(rq_memory *m) {
+    rq_problem *pb = &m->pb;
+    rq_point *b = &m->best, *z = &m->trial;
+    int q, any = 0, i;
+    double tol = RQ_TOL * pb->scale, mu, res;
+    *z = *b;
+    for (q = 0; q < NT; ++q) {
+        int active = pb->mask[q] && b->lam[q] > b->t[q];
+        any |= active;
+        z->lam[q] = active ? (b->lam[q] > pb->scale ? b->lam[q] : pb->scale) : 0.0;
+        z->t[q] = active ? RQ_POLISH_SLACK : b->t[q];
+    }
+    if (!any || rq_newton(pb, z, &m->wk, &m->st, 0.0, NULL)) return;
+    for (i = 0; i < NW * RQ_N; ++i) z->W[i] += m->st.dW[i];
+    for (i = 0; i < NX; ++i) z->XN[i] += m->st.dXN[i];
+    memcpy(z->pi, m->st.pi, sizeof z->pi);
+    rq_gw_all(pb, z->W, z->XN, m->wk.gw);
+    for (q = 0; q < NT; ++q) {
+        int active = pb->mask[q] && b->lam[q] > b->t[q];
+        double lam1 = active ? z->lam[q] + m->st.dl[q] : 0.0;
+        double slack = pb->mask[q] ? pb->h[q] - m->wk.gw[q] : 0.0;
+        if (!isfinite(lam1) || !isfinite(slack) || lam1 < -tol || slack < -tol) return;
+        z->lam[q] = lam1 > 0.0 ? lam1 : 0.0;
+        z->t[q] = pb->mask[q] ? (slack > 0.0 ? slack : 0.0) : 1.0;
+    }
+    rq_prepare(pb, z, &m->wk);
+    res = rq_residual(pb, z, &m->wk) / pb->scale;
+    mu = 0.0;
+    for (q = 0; q < NT; ++q) if (pb->mask[q]) mu += z->t[q] * z->lam[q];
+    mu /= pb->n_act > 0 ? pb->n_act : 1;
+    res = res > mu || res != res ? res : mu;
+    if (!(res <= (m->residual > RQ_TOL ? m->residual : RQ_TOL))) return;
+    *b = *z;
+    m->residual = res;
+}
+
+/* Finish the problem's setup (mask, scale) and solve; the answer is m->best. */
+static void rq_solve(rq_memory *m) {
+    rq_problem *pb = &m->pb;
+    rq_point *z = &m->cur;
+    rq_step *st = &m->st;
+    int q, i, it, best_it = 0;
+    double big = 0.0;
+    pb->n_act = 0;
+    for (q = 0; q < NT; ++q) {
+        pb->mask[q] = fabs(pb->h[q]) < RQ_BIG;
+        pb->n_act += pb->mask[q];
+        if (pb->mask[q] && fabs(pb->h[q]) > big) big = fabs(pb->h[q]);
+    }
+    big = rq_absmax(pb->g, NW * RQ_N, big);
+    big = rq_absmax(pb->gN, NX, big);
+    pb->scale = 1.0 + big;
+    rq_transpose_dynamics(pb);
+    memset(z, 0, sizeof *z);
+    rq_gw_all(pb, z->W, z->XN, m->wk.gw);
+    for (q = 0; q < NT; ++q) {
+        double s = pb->h[q] - m->wk.gw[q];
+        z->t[q] = pb->mask[q] ? (s > 1.0 ? s : 1.0) : 1.0;
+        z->lam[q] = pb->mask[q] ? 1.0 : 0.0;
+    }
+    m->residual = INFINITY;
+    m->best = *z;
+    for (it = 0; it <= RQ_MAX_ITER; ++it) {
+        double mu = rq_mu(pb, z->t, z->lam), res, residual, a_aff, mu_aff, sigma, target, alpha;
+        double corr[NT];
+        rq_prepare(pb, z, &m->wk);
+        if (rq_factor(pb, z, &m->wk)) break;
+        rq_direction(pb, z, &m->wk, st, 0.0, NULL);     /* the affine (predictor) step */
+        res = rq_residual(pb, z, &m->wk) / pb->scale;
+        residual = res > mu || res != res ? res : mu;
+        if (residual < m->residual) { m->residual = residual; best_it = it; m->best = *z; }
+        if (residual <= RQ_TOL || it == RQ_MAX_ITER || it - best_it > RQ_STALL) break;
+        a_aff = rq_step_length(z->t, st->dt, z->lam, st->dl, 1.0);
+        mu_aff = 0.0;
+        if (pb->n_act) {
+            for (q = 0; q < NT; ++q) if (pb->mask[q])
+                mu_aff += (z->t[q] + a_aff * st->dt[q]) * (z->lam[q] + a_aff * st->dl[q]);
+            mu_aff /= pb->n_act;
+        }
+        sigma = mu > 0 ? pow(mu_aff / mu, 3) : 0.0;
+        target = sigma * mu > RQ_KEEP_MU * res ? sigma * mu : RQ_KEEP_MU * res;
+        for (q = 0; q < NT; ++q) corr[q] = st->dt[q] * st->dl[q];
+        rq_direction(pb, z, &m->wk, st, target, corr);  /* the corrector, same factors */
+        alpha = rq_neighbourhood(pb, z->t, st->dt, z->lam, st->dl,
+                                 rq_step_length(z->t, st->dt, z->lam, st->dl, RQ_FRACTION));
+        for (i = 0; i < NW * RQ_N; ++i) z->W[i] += alpha * st->dW[i];
+        for (i = 0; i < NX; ++i) z->XN[i] += alpha * st->dXN[i];
+        for (q = 0; q < NT; ++q) { z->t[q] += alpha * st->dt[q]; z->lam[q] += alpha * st->dl[q]; }
+        for (i = 0; i < NX * (RQ_N + 1); ++i) z->pi[i] += alpha * (st->pi[i] - z->pi[i]);
+    }
+    m->iterations = it > RQ_MAX_ITER ? RQ_MAX_ITER : it;
+    rq_polish(m);
+}
+
+/* h of one stage from its bounds: [ub; -lb; ug; -lg]. */
+static void rq_stage_h(double *h, const double *lb, const double *ub, const double *lg,
+                       const double *ug, int n, int ng) {
+    int i;
+    for (i = 0; i < n; ++i) { h[i] = ub[i]; h[n + i] = -lb[i]; }
+    for (i = 0; i < ng; ++i) { h[2 * n + i] = ug[i]; h[2 * n + ng + i] = -lg[i]; }
+}
+
+static void rq_stats(const rq_memory *m, double *stats) {
+    stats[0] = m->iterations;
+    stats[1] = m->residual <= RQ_TOL;
+    stats[2] = m->residual;
+}
