@@ -95,6 +95,7 @@ class OCPSolver:
                              name=f"ocp_{getattr(problem, 'name', 'ocp')}", stages=stages,
                              **nlp_options)
         self.last: NLPResult | None = None
+        self._prechecked: set[tuple[Any, ...]] = set()
 
     # ------------------------------------------------------------------ assembly
     def _assemble(self, links: list[Link]) -> None:
@@ -301,7 +302,15 @@ class OCPSolver:
                            hint="give a better initial guess or use solver='ipopt'")
 
     def _precheck(self, guess: Any, params: Mapping[str, Any] | None, p: Any) -> None:
-        """NaN / Inf in bounds, parameters, guess or the functions at the guess, named."""
+        """NaN / Inf in bounds, parameters, guess or the functions at the guess, named.
+
+        From the OCP's own guess (``guess=None``) the check depends on the parameter values
+        only: it runs once per distinct (params, p) and is remembered (it evaluates the
+        dynamics, path constraints and cost at every node: 0.3-1 ms per solve on the small
+        problems, as much as IPOPT's own time on some)."""
+        key = _values_key(params, p) if guess is None else None
+        if key is not None and key in self._prechecked:
+            return
         trajs = self._per_phase(guess)
         for i, b in enumerate(self.blocks):
             mine = {k: v for k, v in (params or {}).items() if k in b.ocp.params}
@@ -309,6 +318,10 @@ class OCPSolver:
                          if k.startswith(f"{i}:")})
             precheck(b.ocp, guess=trajs[i], p=p, params=mine,
                      phase=f"phase {i}: " if self.multiphase else "")
+        if key is not None:
+            if len(self._prechecked) >= 64:
+                self._prechecked.clear()
+            self._prechecked.add(key)
 
     def indices(self, phase: int = 0) -> dict[str, np.ndarray]:
         """Where the node states and controls of ``phase`` sit in the NLP vector.
@@ -359,6 +372,17 @@ def attach_validation(solution: Any, options: Mapping[str, Any]) -> Any:
         raise InvalidInputError(f"validate: expected True, False or a mapping of options, got "
                                 f"{type(options).__name__}")
     return solution.with_reports(validation=validate_trajectory(solution, **options))
+
+
+def _values_key(params: Mapping[str, Any] | None, p: Any) -> tuple[Any, ...] | None:
+    """A hashable key of the parameter values of a solve (None when a value is not numeric:
+    then nothing is remembered)."""
+    try:
+        items = tuple((str(k), np.asarray(v, dtype=float).tobytes())
+                      for k, v in sorted((params or {}).items()))
+        return items, None if p is None else np.asarray(p, dtype=float).tobytes()
+    except (TypeError, ValueError):
+        return None
 
 
 def _check_boundary_values(ocp: OCP) -> None:

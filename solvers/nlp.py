@@ -283,7 +283,7 @@ class NLPSolver:
             opts["iteration_callback"] = self._callback
         if options:
             opts = merge_options(opts, options)
-        flags = self._stage_options(opts, stages, w, p, name, jit, jit_flags)
+        flags = self._stage_options(opts, stages, prob, name, expand, jit, jit_flags)
         self.function = self._build(name, solver, prob, opts, self.strategy.expand,
                                     expand is None)
         if self.jit and not self.strategy.stage_derivatives:
@@ -291,16 +291,19 @@ class NLPSolver:
         self.options = opts
 
     # ------------------------------------------------------------------ construction
-    def _stage_options(self, opts: dict[str, Any], stages: Any, w: Any, p: Any, name: str,
-                       jit: bool | None, jit_flags: Sequence[str] | None) -> tuple[str, ...]:
+    def _stage_options(self, opts: dict[str, Any], stages: Any, prob: dict[str, Any],
+                       name: str, expand: bool | None, jit: bool | None,
+                       jit_flags: Sequence[str] | None) -> tuple[str, ...]:
         """Add the stage derivative Functions to ``opts`` when the strategy takes them (and
         terms are given); returns the compiler flags of this solver's JIT."""
+        w, p = prob["x"], prob["p"]
         terms = stages() if callable(stages) and self.strategy.stage_derivatives else stages
         if self.strategy.stage_derivatives and terms is None:
-            self.strategy = replace(self.strategy, stage_derivatives=False,
-                                    reason=self.strategy.reason.replace(
-                                        "derivatives from the stage terms",
-                                        "no stage terms: CasADi's derivatives"))
+            # no terms after all: the strategy of an NLP without them (its JIT rule differs)
+            plain = choose(prob, expand, jit, False)
+            self.strategy = replace(plain, reason=plain.reason + "; no stage terms: CasADi's "
+                                                                 "derivatives")
+            self.jit = self.strategy.jit
         if jit_flags is None:
             auto = STAGE_JIT_FLAGS if self.strategy.stage_derivatives else AUTO_JIT_FLAGS
             jit_flags = auto if jit is None else ("-O3", "-march=native")

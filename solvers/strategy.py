@@ -18,7 +18,8 @@ the stage's size: ~9 MB per interval for a PUMA 560 collocation stage. The rule 
   stage Hessian itself). Large NLPs also get MUMPS' AMD ordering (``MUMPS_ORDERING``);
 * JIT-compile (``solvers.jit``, cached on disk) when the problem is not expanded, its stages
   repeat at least ``JIT_MIN_REPEAT`` times (estimated instructions over the instructions of
-  its distinct Functions, i.e. about the horizon N) and a C compiler is found. With stage
+  its distinct Functions, i.e. about the horizon N), ``STAGE_JIT_MIN_REPEAT`` times with
+  stage terms, and a C compiler is found. With stage
   terms only the stage Functions are compiled, at ``STAGE_JIT_FLAGS`` (-O0: 5-8 s of gcc for
   the PUMA's Radau-3 stage, independent of N). Without them the whole NLP is, at
   ``AUTO_JIT_FLAGS`` (-O1): its generated source holds the derivative Functions of the map
@@ -48,7 +49,18 @@ solve 3.9 s (multiple shooting) and 2.0 s (Radau-3), kept as MX 0.64 and 0.78 s;
 swing-up P1 (18,250) stays expanded, as before."""
 
 JIT_MIN_REPEAT = 1000
-"""Repetition (estimated instructions / distinct instructions) from which JIT is automatic."""
+"""Repetition (estimated instructions / distinct instructions) from which JIT of a whole NLP is
+automatic."""
+
+STAGE_JIT_MIN_REPEAT = 50
+"""Repetition from which JIT is automatic when the derivatives come from the stage terms (an
+unexpanded NLP solved by IPOPT). Only the stage Functions are compiled, at
+``STAGE_JIT_FLAGS``: seconds of gcc that do not grow with N and are paid once per machine (the
+disk cache), where the whole NLP's source grows with N. Measured on Crocoddyl's Kinova reach
+(N = 100, repetition 80, 36 iterations, 2026-12-17): the stage Hessian (46,643 SX
+instructions) took 805 ms per solve in the VM and 109 ms compiled at -O0, the Jacobian 220 and
+33 ms; gcc 3.3 s on a cold cache. Below ~50 repeated stages the VM's time per solve is at most
+a few compile-seconds over many solves."""
 
 AUTO_JIT_FLAGS = ("-O1",)
 """Compiler flags of an automatic JIT of a whole NLP: the cheapest compile whose code is close
@@ -164,11 +176,14 @@ def choose(nlp: dict[str, Any], expand: bool | None, jit: bool | None,
         elif env == "1":
             want_jit, why = True, f"{JIT_ENV}=1"
         else:
-            want_jit = not small and size is not None and repeat >= JIT_MIN_REPEAT
+            # stage derivatives (not expanded, terms given) compile only the stage Functions
+            threshold = (STAGE_JIT_MIN_REPEAT if stages and expand is not True
+                         else JIT_MIN_REPEAT)
+            want_jit = not small and size is not None and repeat >= threshold
             why = (f"estimated {size} SX instructions > {EXPAND_LIMIT}, stages repeated "
-                   f"{repeat:.0f} >= {JIT_MIN_REPEAT} times" if want_jit else
+                   f"{repeat:.0f} >= {threshold} times" if want_jit else
                    "small problem: the VM is faster than a compile" if small else
-                   f"stages repeated {repeat:.0f} < {JIT_MIN_REPEAT} times: VM"
+                   f"stages repeated {repeat:.0f} < {threshold} times: VM"
                    if size is not None else "not expandable")
         jit_on = want_jit and jit_available()
         if want_jit and not jit_on:

@@ -279,3 +279,80 @@ def test_a_callable_without_terms_keeps_casadis_derivatives():
     # the same NLP built the same way: the same iterates
     np.testing.assert_allclose(s.solve(np.full(11, 0.3), p=0.3).x,
                                ref.solve(np.full(11, 0.3), p=0.3).x, atol=1e-12)
+
+
+def mapped_chain(n: int, depth: int = 30) -> tuple[dict, list[StageTerm]]:
+    """A chain NLP whose n links are one SX Function mapped over the horizon (as a
+    transcription builds it), with its stage terms: link k couples x_k and x_{k+1},
+    r_k = x_{k+1} - x_k - 0.01 s(x_k), c_k = (x_k - p)^4 + sin(x_k x_{k+1}), s the ``depth``-fold
+    nest t -> sin(t) + p t (about 3 SX instructions a level)."""
+    z, q = ca.SX.sym("z", 2), ca.SX.sym("q")
+    t = z[0]
+    for _ in range(depth):
+        t = ca.sin(t) + q * t
+    link = ca.Function("link", [z, q], [z[1] - z[0] - 0.01 * t,
+                                        (z[0] - q) ** 4 + ca.sin(z[0] * z[1])])
+    x, p = ca.MX.sym("x", n + 1), ca.MX.sym("p")
+    r, c = link.map(n)(ca.horzcat(x[:n], x[1:]).T, p)
+    terms = [StageTerm(link, np.arange(n)[:, None] + np.arange(2), np.arange(n)[:, None], (p,))]
+    return {"x": x, "p": p, "f": ca.sum2(c), "g": ca.vec(r)}, terms
+
+
+def test_stage_terms_jit_from_fifty_repeated_stages(monkeypatch):
+    """The automatic JIT rule with stage terms: from STAGE_JIT_MIN_REPEAT repeated stages (the
+    whole NLP's rule waits for JIT_MIN_REPEAT); never for an expanded NLP; the VM with a
+    notice when no compiler is found."""
+    from solvers import strategy
+
+    monkeypatch.delenv("OCP_JIT", raising=False)
+    monkeypatch.setattr(strategy, "jit_available", lambda: True)
+    depth = 400                                  # ~1,200 instructions a stage
+    below, _ = mapped_chain(strategy.STAGE_JIT_MIN_REPEAT - 5, depth)
+    above, _ = mapped_chain(strategy.STAGE_JIT_MIN_REPEAT + 5, depth)
+    for nlp in (below, above):
+        assert nlp_size(nlp) > strategy.EXPAND_LIMIT          # both stay MX
+    assert not strategy.choose(below, None, None, stages=True).jit
+    chosen = strategy.choose(above, None, None, stages=True)
+    assert chosen.jit and chosen.stage_derivatives and not chosen.expand
+    assert f">= {strategy.STAGE_JIT_MIN_REPEAT} times" in chosen.reason
+    # without stage terms, or expanded, the whole NLP would be compiled: the old threshold
+    assert not strategy.choose(above, None, None, stages=False).jit
+    assert not strategy.choose(above, True, None, stages=True).jit
+    monkeypatch.setattr(strategy, "jit_available", lambda: False)
+    fallback = strategy.choose(above, None, None, stages=True)
+    assert not fallback.jit and "no C compiler" in fallback.reason
+
+
+def nlp_size(nlp: dict) -> int:
+    from solvers.strategy import expanded_size
+
+    return expanded_size(ca.Function("fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]))
+
+
+@pytest.mark.skipif(jit.find_compiler() is None, reason="no C compiler")
+def test_automatic_stage_jit_and_its_fallback_give_the_same_solution(monkeypatch):
+    """Stage JIT chosen by the rule (compiled stage Functions) and the VM fallback when no
+    compiler is found (forced by monkeypatching) solve to the same point."""
+    from solvers import strategy
+
+    monkeypatch.delenv("OCP_JIT", raising=False)
+    nlp, terms = mapped_chain(600)
+    args = {"lbg": np.zeros(600), "ubg": np.zeros(600), "stages": terms}
+    compiled = NLPSolver(nlp, name="chain_auto", **args)
+    assert compiled.jit and compiled.strategy.stage_derivatives
+    monkeypatch.setattr(strategy, "jit_available", lambda: False)
+    vm = NLPSolver(nlp, name="chain_auto", **args)
+    assert not vm.jit and vm.strategy.stage_derivatives
+    x0 = np.full(601, 0.3)
+    a, b = compiled.solve(x0, lbx=np.r_[0.3, np.full(600, -np.inf)],
+                          ubx=np.r_[0.3, np.full(600, np.inf)], p=0.3), \
+        vm.solve(x0, lbx=np.r_[0.3, np.full(600, -np.inf)],
+                 ubx=np.r_[0.3, np.full(600, np.inf)], p=0.3)
+    # the same arithmetic at -O0 (no reassociation) and in the VM: the same iterates
+    assert a.success and b.success and a.iterations == b.iterations
+    np.testing.assert_allclose(a.x, b.x, atol=1e-10)
+    # the solution satisfies the chain's own recursion (independent numpy evaluation)
+    s = a.x[:-1]
+    for _ in range(30):
+        s = np.sin(s) + 0.3 * s
+    np.testing.assert_allclose(a.x[1:] - a.x[:-1] - 0.01 * s, 0.0, atol=1e-8)
