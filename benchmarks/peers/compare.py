@@ -119,22 +119,27 @@ PORTS = ("acados_pendulum_ocp", "acados_closed_loop", "toppra_kinematics", "rock
 
 
 def main(argv: list[str]) -> None:
-    """Print one Markdown table row per port (ms)."""
+    """Print one Markdown table row per port (ms): the solve ratio and, for the OCPs, the
+    ratio of build + solve (what one run of the example costs its user; acados' build
+    generates and compiles C)."""
     print("| port | ours build | ours solve (+validate) | peer build | peer solve | peer "
-          "config | solve ratio |\n|---|---|---|---|---|---|---|")
+          "config | solve ratio | build + solve ratio |\n|---|---|---|---|---|---|---|---|")
     for port in argv or PORTS:
         mine, theirs = ours(port), fastest_peer(port)
         solve_key = "step_median_s" if "step_median_s" in mine else "solve_s"
         ms = 1e3 * mine[solve_key]
         extra = f" (+{1e3 * mine['validate_s']:.1f})" if "validate_s" in mine else ""
         if theirs is None:
-            print(f"| {port} | {1e3 * mine['build_s']:.0f} | {ms:.2f}{extra} | - | - | - | - |")
+            print(f"| {port} | {1e3 * mine['build_s']:.0f} | {ms:.2f}{extra} | - | - | - | - "
+                  "| - |")
             continue
         data = theirs.get("sqp", theirs) if port == "acados_closed_loop" else theirs
         peer_ms = 1e3 * data[solve_key]
+        total = ("-" if solve_key == "step_median_s" else
+                 f"{(mine['build_s'] + mine[solve_key]) / (data['build_s'] + data[solve_key]):.2f}")
         print(f"| {port} | {1e3 * mine['build_s']:.0f} | {ms:.2f}{extra} | "
               f"{1e3 * data['build_s']:.0f} | {peer_ms:.2f} | {theirs.get('config', 'default')}"
-              f" | {ms / peer_ms:.2f} |")
+              f" | {ms / peer_ms:.2f} | {total} |")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,10 @@ venv; compiled C++ action models, Crocoddyl's fastest configuration — the doub
 cost and actuation are the example's Python classes) and ours with the toolbox's defaults
 (IPOPT through ``OCPSolver``, the example's problem on its discrete action model). Prints the
 median solve time of ``--repeats`` solves from the same start and the build time (Crocoddyl:
-the shooting problem; ours: ``OCPSolver``), as a Markdown table, with both optimal costs.
+the shooting problem; ours: ``OCPSolver``, which compiles the Kinova's stage Functions
+(``solvers.strategy.STAGE_JIT_MIN_REPEAT``) unless they are in the JIT disk cache:
+``--cold-cache`` builds into a fresh one), as a Markdown table, with both optimal costs and
+the ratios of solve and of build + solve.
 """
 
 from __future__ import annotations
@@ -18,8 +21,10 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -62,15 +67,23 @@ def ours(stem: str, problem: str, repeats: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--cold-cache", action="store_true",
+                        help="compile into a fresh JIT cache (the build then includes gcc)")
     args = parser.parse_args()
+    if args.cold_cache:
+        os.environ["OCP_CACHE_DIR"] = tempfile.mkdtemp(prefix="ocp_cold_cache_")
     print("| port | Crocoddyl cost | ours cost | Crocoddyl solve [s] | ours solve [s] | "
-          "Crocoddyl build [s] | ours build [s] |")
-    print("|---|---|---|---|---|---|---|")
+          "Crocoddyl build [s] | ours build [s] | solve ratio | build + solve ratio |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for stem, problem in PORTS.items():
         theirs, mine = peer(stem), ours(stem, problem, args.repeats)
+        solve_ratio = mine["solve_time_median_s"] / theirs["solve_time_median_s"]
+        total_ratio = ((mine["build_s"] + mine["solve_time_median_s"])
+                       / (theirs["build_s"] + theirs["solve_time_median_s"]))
         print(f"| {stem} | {theirs['cost']:.10g} | {mine['cost']:.10g} | "
               f"{theirs['solve_time_median_s']:.3f} | {mine['solve_time_median_s']:.3f} | "
-              f"{theirs['build_s']:.2f} | {mine['build_s']:.2f} |")
+              f"{theirs['build_s']:.2f} | {mine['build_s']:.2f} | {solve_ratio:.2f} | "
+              f"{total_ratio:.2f} |")
 
 
 if __name__ == "__main__":
