@@ -250,6 +250,7 @@ class NLPSolver:
         self.jit = self.strategy.jit
         # numeric evaluation of f and g, used to check the initial point before solving
         self._fg = ca.Function(f"{name}_fg", [w, p], [nlp["f"], g])
+        self._last_initial: tuple[Any, tuple[float, np.ndarray]] | None = None
 
         if max_iter is None:
             max_iter = DEFAULT_MAX_ITER[solver]
@@ -376,7 +377,12 @@ class NLPSolver:
                                     if solver == "fatrop" else "")) from exc
 
     def _check_initial_point(self, x0: np.ndarray, p: np.ndarray) -> tuple[float, np.ndarray]:
-        """f and g at the guess; a NaN/inf in either is named (which entry) before solving."""
+        """f and g at the guess; a NaN/inf in either is named (which entry) before solving.
+        The values at the last finite guess are remembered (solves that restart from the same
+        guess and parameters evaluate them once)."""
+        key = (x0.tobytes(), p.tobytes())
+        if self._last_initial is not None and self._last_initial[0] == key:
+            return self._last_initial[1]
         f0, g0 = self._fg(x0, p)
         f0v = float(f0)
         g0v = np.array(g0.full()).reshape(-1)
@@ -391,6 +397,7 @@ class NLPSolver:
                 status="nonfinite_initial_point",
                 hint="NaN at the initial point: move the guess away from singularities "
                      "(e.g. division by zero, sqrt or log of a negative number)")
+        self._last_initial = (key, (f0v, g0v))
         return f0v, g0v
 
     @staticmethod

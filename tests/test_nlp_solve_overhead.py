@@ -77,3 +77,34 @@ def test_every_solve_still_refuses_what_is_not_finite(monkeypatch):
     with pytest.raises(NonFiniteError, match="'w'"):                 # a failure is not kept
         s.solve(params={"w": np.nan}, validate=False)
     assert len(calls) == 4
+
+
+def test_the_initial_point_is_evaluated_once_per_guess_and_parameters():
+    """``NLPSolver`` evaluates f and g at a guess once; a new guess or new parameters are
+    evaluated (and a NaN there refused) again."""
+    from solvers.errors import SolverError
+    from solvers.nlp import NLPSolver
+
+    x, p = ca.MX.sym("x", 2), ca.MX.sym("p")
+    s = NLPSolver({"x": x, "p": p, "f": ca.sumsqr(x - p), "g": ca.sqrt(x[0])}, lbg=0.0, ubg=2.0)
+    calls: list[int] = []
+    real = s._fg
+
+    def counting(*args):
+        calls.append(1)
+        return real(*args)
+
+    s._fg = counting
+    a = s.solve([1.0, 1.0], p=0.5)
+    b = s.solve([1.0, 1.0], p=0.5)
+    assert len(calls) == 1
+    # min (x - p)² with 0 <= sqrt(x0) <= 2 at p = 0.5: x = (0.5, 0.5), IPOPT's tol 1e-8
+    np.testing.assert_allclose(a.x, [0.5, 0.5], atol=1e-7)
+    np.testing.assert_array_equal(a.x, b.x)
+    s.solve([1.0, 1.0], p=0.7)
+    assert len(calls) == 2
+    with pytest.raises(SolverError, match="not finite at the initial guess"):
+        s.solve([-1.0, 1.0], p=0.7)                   # sqrt(-1): NaN
+    with pytest.raises(SolverError, match="not finite at the initial guess"):
+        s.solve([-1.0, 1.0], p=0.7)                   # a failure is not remembered
+    assert len(calls) == 4

@@ -37,6 +37,7 @@ from ocp.problem import OCP
 from ocp.trajectory import PathConstraint, Trajectory
 from ocp.transcription.stage_terms import phase_terms
 from ocp.transcription.stages import ProblemFunctions, interval, problem_functions, terminal_cost
+from solvers.buffers import BatchFunction
 
 
 # ====================================================================== phase data
@@ -551,14 +552,19 @@ _MAPS: dict[tuple[int, int], Any] = {}
 
 
 def _f_rows(f: Any, x: np.ndarray, u: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """f evaluated row-wise: x (M, nx), u (M, nu) -> (M, nx)."""
+    """f evaluated row-wise: x (M, nx), u (M, nu) -> (M, nx), through a buffered map of f
+    (``solvers.buffers.BatchFunction``, outputs densified) kept per (f, M): a decode calls it
+    at every solve."""
     m = x.shape[0]
     key = (id(f), m)
     entry = _MAPS.get(key)
     if entry is None or entry[0] is not f:
         if len(_MAPS) > 64:
             _MAPS.clear()
-        entry = (f, f.map(m))
+        ins = f.sx_in() if f.is_a("SXFunction") else f.mx_in()
+        dense = ca.Function(f"{f.name()}_dense", ins, [ca.densify(f.call(ins)[0])])
+        entry = (f, BatchFunction(dense, m))
         _MAPS[key] = entry
-    out = entry[1](x.T, u.T, p.reshape(-1, 1))
-    return np.array(ca.DM(out).full()).T.reshape(m, -1)
+    pv = np.asarray(p, dtype=float).reshape(-1)
+    out = entry[1](x, u, np.broadcast_to(pv, (m, pv.size)))
+    return np.asarray(out, dtype=float).reshape(m, -1)
