@@ -310,8 +310,20 @@ class NLPSolver:
             jit_flags = auto if jit is None else ("-O3", "-march=native")
         flags = tuple(jit_flags)
         if self.strategy.stage_derivatives and terms is not None:
-            derivatives = stage_derivatives(terms, w, p, name, (lambda fn: compile_function(
-                fn, flags)) if self.jit else None)
+            done: list[str] = []
+
+            def compiled(fn: ca.Function) -> ca.Function:
+                done.append(fn.name())
+                return compile_function(fn, flags)
+
+            limit = self.strategy.jit_limit
+            derivatives = stage_derivatives(terms, w, p, name, compiled if self.jit else None,
+                                            limit)
+            if self.jit and not done:            # over the compile-cost cap: the VM
+                self.jit = False
+                self.strategy = replace(self.strategy, jit=False, reason=(
+                    f"{self.strategy.reason}; stage derivatives over {limit} SX instructions "
+                    "(STAGE_JIT_MAX_SIZE): VM"))
             check_same_nlp(derivatives, self._fg)
             opts.update(derivatives)
         return flags

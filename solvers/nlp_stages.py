@@ -178,24 +178,34 @@ def _evaluate(fn: ca.Function, count: int, args: list[Any],
     return list(out) if isinstance(out, (list, tuple)) else [out]
 
 
+def derivative_size(locals_: Sequence[_Local]) -> int:
+    """SX instructions of the gradient, Jacobian and Hessian Functions of the terms together
+    (about the size of the C a compiler sees)."""
+    return sum(int(f.n_instructions()) for loc in locals_ for f in (loc.grad, loc.jac, loc.hess))
+
+
 def stage_derivatives(terms: Sequence[StageTerm], x: ca.MX, p: ca.MX, name: str = "nlp",
-                      compiled: Callable[[ca.Function], ca.Function] | None = None
-                      ) -> dict[str, ca.Function]:
+                      compiled: Callable[[ca.Function], ca.Function] | None = None,
+                      compile_limit: int | None = None) -> dict[str, ca.Function]:
     """The ``grad_f``, ``jac_g`` and ``hess_lag`` Functions of the NLP that ``terms``
     describe (see the module docstring), in ``nlpsol``'s signatures:
     ``(x, p) -> (f, grad_f_x)``, ``(x, p) -> (g, jac_g_x)`` and
     ``(x, p, lam_f, lam_g) -> triu(hess_gamma_x_x)``. ``x`` (nx,) and ``p`` are the NLP's
     MX symbols (the terms' data may depend on p); ``compiled`` maps a stage derivative
-    Function to the Function evaluated in its place (e.g. ``solvers.jit.compile_function``)."""
+    Function to the Function evaluated in its place (e.g. ``solvers.jit.compile_function``),
+    unless ``compile_limit`` is given and the derivative Functions hold more SX instructions
+    than it together (``derivative_size``): then they are evaluated as they are."""
     nx = int(x.numel())
     ng = sum(t.count * t.fn.numel_out(0) for t in terms)
     check_terms(terms, nx, ng)
+    locals_ = [_local(term, f"{name}_term{t}") for t, term in enumerate(terms)]
+    if compile_limit is not None and derivative_size(locals_) > compile_limit:
+        compiled = None
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", ng)
     grad_as, jac_as, hess_as = _Assembly((nx, 1)), _Assembly((ng, nx)), _Assembly((nx, nx))
     f: Any = 0
     g_parts, g_rows, grad_nz, jac_nz, hess_nz = [], [], [], [], []
-    for t, term in enumerate(terms):
-        loc = _local(term, f"{name}_term{t}")
+    for term, loc in zip(terms, locals_):
         z = _gather(x, term.var)
         args = [z, *term.data]
         c, gnz = _evaluate(loc.grad, term.count, args, compiled)

@@ -19,7 +19,8 @@ the stage's size: ~9 MB per interval for a PUMA 560 collocation stage. The rule 
 * JIT-compile (``solvers.jit``, cached on disk) when the problem is not expanded, its stages
   repeat at least ``JIT_MIN_REPEAT`` times (estimated instructions over the instructions of
   its distinct Functions, i.e. about the horizon N), ``STAGE_JIT_MIN_REPEAT`` times with
-  stage terms, and a C compiler is found. With stage
+  stage terms (below ``JIT_MIN_REPEAT`` only if their derivative Functions hold at most
+  ``STAGE_JIT_MAX_SIZE`` instructions), and a C compiler is found. With stage
   terms only the stage Functions are compiled, at ``STAGE_JIT_FLAGS`` (-O0: 5-8 s of gcc for
   the PUMA's Radau-3 stage, independent of N). Without them the whole NLP is, at
   ``AUTO_JIT_FLAGS`` (-O1): its generated source holds the derivative Functions of the map
@@ -62,6 +63,13 @@ instructions) took 805 ms per solve in the VM and 109 ms compiled at -O0, the Ja
 33 ms; gcc 3.3 s on a cold cache. Below ~50 repeated stages the VM's time per solve is at most
 a few compile-seconds over many solves."""
 
+STAGE_JIT_MAX_SIZE = 100_000
+"""Below ``JIT_MIN_REPEAT`` repeated stages, the stage-term JIT compiles the stage derivative
+Functions only when they hold at most this many SX instructions together: a cap on the
+one-time gcc cost (about 6 s at -O0; measured 2026-12-17: the Kinova's 73,000 took 3.3 s, the
+PUMA 560 RK4 stage's 313,000 took 104 s and 1 GB of gcc under load 5 for no faster solve at
+N = 100, 3.86 against 3.41 s in the VM). Larger ones stay in the VM (``solvers.nlp_stages``)."""
+
 AUTO_JIT_FLAGS = ("-O1",)
 """Compiler flags of an automatic JIT of a whole NLP: the cheapest compile whose code is close
 to -O3's."""
@@ -95,6 +103,8 @@ class Strategy:
         reason: one line saying why.
         stage_derivatives: derive the NLP from its stage terms (``solvers.nlp_stages``)
             instead of CasADi's MX AD through the map.
+        jit_limit: compile the stage derivative Functions only if they hold at most this
+            many SX instructions (``STAGE_JIT_MAX_SIZE``; None: no cap).
     """
 
     expand: bool
@@ -103,6 +113,7 @@ class Strategy:
     distinct: int | None
     reason: str
     stage_derivatives: bool = False
+    jit_limit: int | None = None
 
     @property
     def ipopt_options(self) -> dict[str, Any]:
@@ -200,4 +211,8 @@ def choose(nlp: dict[str, Any], expand: bool | None, jit: bool | None,
     use_stages = stages and not want_expand
     if use_stages:
         why += "; derivatives from the stage terms"
-    return Strategy(want_expand, jit_on, size, distinct, why, use_stages)
+    # a JIT chosen by the stage rule below the whole-NLP threshold is capped by compile cost
+    capped = (jit is None and jit_on and use_stages and repeat < JIT_MIN_REPEAT
+              and os.environ.get(JIT_ENV, "").strip() != "1")
+    return Strategy(want_expand, jit_on, size, distinct, why, use_stages,
+                    STAGE_JIT_MAX_SIZE if capped else None)

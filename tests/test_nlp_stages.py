@@ -356,3 +356,34 @@ def test_automatic_stage_jit_and_its_fallback_give_the_same_solution(monkeypatch
     for _ in range(30):
         s = np.sin(s) + 0.3 * s
     np.testing.assert_allclose(a.x[1:] - a.x[:-1] - 0.01 * s, 0.0, atol=1e-8)
+
+
+@pytest.mark.skipif(jit.find_compiler() is None, reason="no C compiler")
+def test_stage_jit_below_the_whole_nlp_threshold_is_capped_by_compile_size(monkeypatch):
+    """Below JIT_MIN_REPEAT the stage rule compiles only derivative Functions of at most
+    STAGE_JIT_MAX_SIZE instructions together; over it they stay in the VM (reason says so),
+    with the same solution; an explicit jit=True is never capped."""
+    import solvers.nlp as nlp_module
+    from solvers import strategy
+
+    monkeypatch.delenv("OCP_JIT", raising=False)
+    nlp, terms = mapped_chain(600)
+    args = {"lbg": np.zeros(600), "ubg": np.zeros(600), "stages": terms}
+    assert NLPSolver(nlp, name="chain_cap", **args).strategy.jit_limit == \
+        strategy.STAGE_JIT_MAX_SIZE
+    monkeypatch.setattr(strategy, "STAGE_JIT_MAX_SIZE", 10)
+    compiled_names: list[str] = []
+    real = nlp_module.compile_function
+    monkeypatch.setattr(nlp_module, "compile_function",
+                        lambda fn, flags: compiled_names.append(fn.name()) or real(fn, flags))
+    capped = NLPSolver(nlp, name="chain_cap", **args)
+    assert not capped.jit and not compiled_names and capped.strategy.stage_derivatives
+    assert "over 10 SX instructions" in capped.strategy.reason
+    forced = NLPSolver(nlp, name="chain_cap", jit=True, jit_flags=("-O0",), **args)
+    assert forced.jit and compiled_names and forced.strategy.jit_limit is None
+    bounds = {"lbx": np.r_[0.3, np.full(600, -np.inf)], "ubx": np.r_[0.3, np.full(600, np.inf)],
+              "p": 0.3}
+    a, b = capped.solve(np.full(601, 0.3), **bounds), forced.solve(np.full(601, 0.3), **bounds)
+    # the VM and the code compiled at -O0 (no reassociation): the same iterates
+    assert a.iterations == b.iterations
+    np.testing.assert_allclose(a.x, b.x, atol=1e-10)
