@@ -56,8 +56,9 @@ automatic."""
 STAGE_JIT_MIN_REPEAT = 50
 """Repetition from which JIT is automatic when the derivatives come from the stage terms (an
 unexpanded NLP solved by IPOPT). Only the stage Functions are compiled, at
-``STAGE_JIT_FLAGS``: seconds of gcc that do not grow with N and are paid once per machine (the
-disk cache), where the whole NLP's source grows with N. Measured on Crocoddyl's Kinova reach
+``STAGE_JIT_FLAGS``: seconds of gcc that do not grow with N and are paid once per machine and
+grid (the disk cache; h = T/N is a constant of a stage), where the whole NLP's source grows
+with N. Measured on Crocoddyl's Kinova reach
 (N = 100, repetition 80, 36 iterations, 2026-12-17): the stage Hessian (46,643 SX
 instructions) took 805 ms per solve in the VM and 109 ms compiled at -O0, the Jacobian 220 and
 33 ms; gcc 3.3 s on a cold cache. Below ~50 repeated stages the VM's time per solve is at most
