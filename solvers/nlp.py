@@ -250,6 +250,7 @@ class NLPSolver:
         self.jit = self.strategy.jit
         # numeric evaluation of f and g, used to check the initial point before solving
         self._fg = ca.Function(f"{name}_fg", [w, p], [nlp["f"], g])
+        self._last_initial: tuple[Any, tuple[float, np.ndarray]] | None = None
 
         if max_iter is None:
             max_iter = DEFAULT_MAX_ITER[solver]
@@ -283,7 +284,7 @@ class NLPSolver:
             opts["iteration_callback"] = self._callback
         if options:
             opts = merge_options(opts, options)
-        flags = self._stage_options(opts, stages, w, p, name, jit, jit_flags)
+        flags = self._stage_options(opts, stages, prob, name, expand, jit, jit_flags)
         self.function = self._build(name, solver, prob, opts, self.strategy.expand,
                                     expand is None)
         if self.jit and not self.strategy.stage_derivatives:
@@ -291,23 +292,38 @@ class NLPSolver:
         self.options = opts
 
     # ------------------------------------------------------------------ construction
-    def _stage_options(self, opts: dict[str, Any], stages: Any, w: Any, p: Any, name: str,
-                       jit: bool | None, jit_flags: Sequence[str] | None) -> tuple[str, ...]:
+    def _stage_options(self, opts: dict[str, Any], stages: Any, prob: dict[str, Any],
+                       name: str, expand: bool | None, jit: bool | None,
+                       jit_flags: Sequence[str] | None) -> tuple[str, ...]:
         """Add the stage derivative Functions to ``opts`` when the strategy takes them (and
         terms are given); returns the compiler flags of this solver's JIT."""
+        w, p = prob["x"], prob["p"]
         terms = stages() if callable(stages) and self.strategy.stage_derivatives else stages
         if self.strategy.stage_derivatives and terms is None:
-            self.strategy = replace(self.strategy, stage_derivatives=False,
-                                    reason=self.strategy.reason.replace(
-                                        "derivatives from the stage terms",
-                                        "no stage terms: CasADi's derivatives"))
+            # no terms after all: the strategy of an NLP without them (its JIT rule differs)
+            plain = choose(prob, expand, jit, False)
+            self.strategy = replace(plain, reason=plain.reason + "; no stage terms: CasADi's "
+                                                                 "derivatives")
+            self.jit = self.strategy.jit
         if jit_flags is None:
             auto = STAGE_JIT_FLAGS if self.strategy.stage_derivatives else AUTO_JIT_FLAGS
             jit_flags = auto if jit is None else ("-O3", "-march=native")
         flags = tuple(jit_flags)
         if self.strategy.stage_derivatives and terms is not None:
-            derivatives = stage_derivatives(terms, w, p, name, (lambda fn: compile_function(
-                fn, flags)) if self.jit else None)
+            done: list[str] = []
+
+            def compiled(fn: ca.Function) -> ca.Function:
+                done.append(fn.name())
+                return compile_function(fn, flags)
+
+            limit = self.strategy.jit_limit
+            derivatives = stage_derivatives(terms, w, p, name, compiled if self.jit else None,
+                                            limit)
+            if self.jit and not done:            # over the compile-cost cap: the VM
+                self.jit = False
+                self.strategy = replace(self.strategy, jit=False, reason=(
+                    f"{self.strategy.reason}; stage derivatives over {limit} SX instructions "
+                    "(STAGE_JIT_MAX_SIZE): VM"))
             check_same_nlp(derivatives, self._fg)
             opts.update(derivatives)
         return flags
@@ -373,7 +389,12 @@ class NLPSolver:
                                     if solver == "fatrop" else "")) from exc
 
     def _check_initial_point(self, x0: np.ndarray, p: np.ndarray) -> tuple[float, np.ndarray]:
-        """f and g at the guess; a NaN/inf in either is named (which entry) before solving."""
+        """f and g at the guess; a NaN/inf in either is named (which entry) before solving.
+        The values at the last finite guess are remembered (solves that restart from the same
+        guess and parameters evaluate them once)."""
+        key = (x0.tobytes(), p.tobytes())
+        if self._last_initial is not None and self._last_initial[0] == key:
+            return self._last_initial[1]
         f0, g0 = self._fg(x0, p)
         f0v = float(f0)
         g0v = np.array(g0.full()).reshape(-1)
@@ -388,6 +409,7 @@ class NLPSolver:
                 status="nonfinite_initial_point",
                 hint="NaN at the initial point: move the guess away from singularities "
                      "(e.g. division by zero, sqrt or log of a negative number)")
+        self._last_initial = (key, (f0v, g0v))
         return f0v, g0v
 
     @staticmethod
