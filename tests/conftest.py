@@ -20,6 +20,7 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "reproducible"))
 # JIT-compiled Functions are cached on disk (solvers.jit): the suite uses its own fresh cache
 # folder, so a test never loads what another run compiled and never writes the user's cache.
 # Automatic JIT (solvers.strategy) is left to its size rule, not switched off with OCP_JIT=0:
-# it starts at 1000 repeated stages, which no test outside tests/test_jit_cache.py reaches.
+# a whole NLP compiles from 1000 repeated stages (only tests/test_jit_cache.py reaches it),
+# the stage Functions of an unexpanded NLP from 50 (solvers.strategy.STAGE_JIT_MIN_REPEAT).
 os.environ["OCP_CACHE_DIR"] = tempfile.mkdtemp(prefix="ocp_test_cache_")
 atexit.register(shutil.rmtree, os.environ["OCP_CACHE_DIR"], ignore_errors=True)
