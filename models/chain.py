@@ -144,7 +144,7 @@ class SerialChain:
         self._numeric: dict[str, ca.Function] = {}
         self._fast: dict[str, FastFunction] = {}
         self._records: dict[str, tuple[FastFunction, tuple[int, ...], tuple[str, ...]]] = {}
-        self._batch: dict[tuple[str, int, str], BatchFunction] = {}
+        self._batch: dict[tuple[str, int, str, bool | None], BatchFunction] = {}
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -248,13 +248,17 @@ class SerialChain:
             self._fast[name] = ff
         return ff
 
-    def batch(self, name: str, *arrays: Any, parallelization: str = "serial") -> Any:
+    def batch(self, name: str, *arrays: Any, parallelization: str = "serial",
+              vectorize: bool | None = None) -> Any:
         """Evaluate ``functions[name]`` at K points: each argument a (K, n_i) array (time-
         major), result (K, k) for vectors, (K, r, c) for matrices, (K,) for scalars (a
         tuple for several outputs). E.g. ``chain.batch("rnea", Q, QD, QDD)`` -> (K, n).
 
-        Uses ``Function.map`` bound to buffers (``parallelization``: "serial", "unroll" or
-        "thread"; on 2 shared cores "thread" measured no faster than "serial").
+        Through ``solvers.buffers.BatchFunction``: without JIT and from K = 256 points the
+        vectorised evaluator (``solvers.vectorized``, numpy over the points, 3-8x faster
+        than CasADi's VM), else ``Function.map`` bound to buffers (``parallelization``:
+        "serial", "unroll" or "thread"; on 2 shared cores "thread" measured no faster than
+        "serial"). ``vectorize`` True / False forces the evaluator / the map.
         """
         fn = self.functions[name]
         if len(arrays) != fn.n_in():
@@ -272,12 +276,13 @@ class SerialChain:
                                      f"{a.shape[0]}")
         if k == 0:
             return self._empty_batch(fn)
-        key = (name, k, parallelization)
+        key = (name, k, parallelization, vectorize)
         bf = self._batch.get(key)
         if bf is None:
             if len(self._batch) > 16:
                 self._batch.clear()
-            bf = BatchFunction(self.numeric_function(name), k, parallelization)
+            bf = BatchFunction(self.numeric_function(name), k, parallelization,
+                               vectorize=vectorize)
             self._batch[key] = bf
         return bf(*checked)
 

@@ -100,7 +100,7 @@ class FloatingBase:
             self.contacts[str(cname)] = (frame, numeric_vector(offset, 3, f"contact {cname}"))
         self._cache: dict[str, ca.Function] = {}
         self._fast: dict[str, FastFunction] = {}
-        self._batch: dict[tuple[str, int], BatchFunction] = {}
+        self._batch: dict[tuple[str, int, bool | None], BatchFunction] = {}
 
     def __repr__(self) -> str:
         return (f"FloatingBase({self.name!r}, n={self.n}, nq={self.nq}, nu={self.nu}, "
@@ -341,8 +341,10 @@ class FloatingBase:
             self._fast[key] = ff
         return ff
 
-    def batch(self, key: str, *arrays: Any) -> Any:
-        """``function(key)`` at K points: each argument (K, size), results (K, ...)."""
+    def batch(self, key: str, *arrays: Any, vectorize: bool | None = None) -> Any:
+        """``function(key)`` at K points: each argument (K, size), results (K, ...); through
+        ``solvers.buffers.BatchFunction`` (the vectorised evaluator from K = 256 points,
+        else CasADi's VM; ``vectorize`` True / False forces one)."""
         fn = self.function(key)
         if len(arrays) != fn.n_in():
             raise DimensionError(f"batch {key}: expected {fn.n_in()} arrays, got {len(arrays)}")
@@ -351,10 +353,10 @@ class FloatingBase:
         k = checked[0].shape[0]
         if any(a.shape[0] != k for a in checked):
             raise DimensionError(f"batch {key}: expected the same number of rows")
-        bf = self._batch.get((key, k))
+        bf = self._batch.get((key, k, vectorize))
         if bf is None:
-            bf = BatchFunction(fn, k)
-            self._batch[(key, k)] = bf
+            bf = BatchFunction(fn, k, vectorize=vectorize)
+            self._batch[(key, k, vectorize)] = bf
         return bf(*checked)
 
     def _call(self, key: str, *args: Any) -> Any:

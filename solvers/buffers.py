@@ -12,6 +12,7 @@ import casadi as ca
 import numpy as np
 
 from solvers.errors import DimensionError, InvalidInputError
+from solvers.vectorized import vectorized_or_none
 
 
 def _bind(buffer: Any, kind: str, i: int, arr: np.ndarray) -> None:
@@ -89,18 +90,52 @@ class FastFunction:
         return f"FastFunction({self.function.name()})"
 
 
-class BatchFunction:
-    """``Function.map`` over K inputs bound to buffers: (K, n) arrays in, (K, ...) out.
+VECTORIZE_MIN_K = 256
+"""Smallest batch for which ``BatchFunction`` evaluates an SX Function with the vectorised
+evaluator (``solvers.vectorized``) instead of CasADi's VM: measured on the toolbox's robot
+Functions (136 to 5,859 instructions, 2-core Xeon), the evaluator took 0.3x-0.6x the VM's
+time at K = 256 and up to 10x more at K = 8 (its ~0.3 µs per instruction is shared by the K
+points)."""
 
-    A (K, n) C-ordered numpy array has exactly the memory layout of the n x K column-major
-    CasADi matrix the mapped Function takes, so inputs are bound without transposing.
-    Outputs are fresh arrays: (K, k) for column outputs, (K, rows, cols) for matrices.
+
+def _shaped_batch(flat: np.ndarray, k: int, r: int, c: int) -> np.ndarray:
+    """K outputs of shape (r, c) from their column-major nonzeros, point after point: (K,)
+    for scalars, (K, r*c) for vectors, (K, r, c) for matrices."""
+    if r * c == 1:
+        return flat.reshape(k)
+    if c == 1 or r == 1:
+        return flat.reshape(k, r * c)
+    return flat.reshape(k, c, r).transpose(0, 2, 1)
+
+
+class BatchFunction:
+    """A Function evaluated at K points: (K, n) arrays in, (K, ...) out.
+
+    Two engines, the same numbers: for an SX Function (not JIT-compiled) with K >=
+    ``VECTORIZE_MIN_K`` points and serial evaluation, the vectorised evaluator of
+    ``solvers.vectorized`` (each instruction one numpy ufunc over a chunk of points, 3-8x
+    faster than the VM on the robot Functions at K = 10,000); otherwise ``Function.map`` bound
+    to buffers (CasADi's VM, or the compiled code of a JIT Function). ``vectorize`` True or
+    False forces the choice (True still keeps the VM for a Function the evaluator cannot
+    translate, e.g. one calling another Function). A (K, n) C-ordered numpy array has exactly
+    the memory layout of the n x K column-major CasADi matrix the mapped Function takes, so
+    inputs are bound without transposing. Outputs are fresh arrays: (K, k) for column
+    outputs, (K, rows, cols) for matrices, (K,) for scalars.
+
+    Attributes:
+        base: the Function; k: the number of points.
+        vectorized: the ``VectorizedFunction`` used, or None when the VM map is.
     """
 
     def __init__(self, function: ca.Function, k: int, parallelization: str = "serial",
-                 threads: int = 2) -> None:
+                 threads: int = 2, vectorize: bool | None = None) -> None:
         self.k = k
         self.base = function
+        if vectorize is None:
+            vectorize = parallelization == "serial" and k >= VECTORIZE_MIN_K
+        self.vectorized = vectorized_or_none(function) if vectorize else None
+        if self.vectorized is not None:
+            return
         if parallelization == "thread":
             self.mapped = function.map(k, "thread", threads)
         else:
@@ -110,6 +145,12 @@ class BatchFunction:
     def __call__(self, *arrays: np.ndarray) -> Any:
         """Evaluate at (K, n_i) arrays, one per input of the base Function."""
         f = self.base
+        if self.vectorized is not None:
+            flats = self.vectorized(*[np.ascontiguousarray(a, dtype=float).reshape(self.k, -1)
+                                      for a in arrays])
+            res = [_shaped_batch(flat, self.k, f.size1_out(i), f.size2_out(i))
+                   for i, flat in enumerate(flats)]
+            return res[0] if len(res) == 1 else tuple(res)
         keep = []
         for i, arr in enumerate(arrays):
             a = np.ascontiguousarray(arr, dtype=float)
@@ -122,14 +163,7 @@ class BatchFunction:
             _bind(self._buffer, "res", i, flat)
             outs.append((flat, r, c))
         self._eval()
-        res: list[Any] = []
-        for flat, r, c in outs:
-            if r * c == 1:
-                res.append(flat)
-            elif c == 1 or r == 1:
-                res.append(flat.reshape(self.k, r * c))
-            else:
-                res.append(flat.reshape(self.k, c, r).transpose(0, 2, 1))
+        res = [_shaped_batch(flat, self.k, r, c) for flat, r, c in outs]
         del keep
         return res[0] if len(res) == 1 else tuple(res)
 
