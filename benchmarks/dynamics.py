@@ -18,9 +18,13 @@ Two regimes, time per configuration:
              bound to numpy buffers), Pinocchio through its Python bindings; best of R
              repeats of N calls at fixed arguments.
     batched  K = 10,000 random configurations: ours one ``chain.batch(name, ...)`` call
-             (``Function.map`` over K, serial); Pinocchio has no batched Python API, so its
-             batched time is a Python loop over the K configurations.
-Goal: batched <= 1.0x and single <= 3x Pinocchio's time.
+             (without JIT the vectorised evaluator ``solvers.vectorized``: each VM
+             instruction one numpy ufunc over a chunk of configurations), "vm" the same call
+             on CasADi's VM (``Function.map`` over K, serial, ``vectorize=False``);
+             Pinocchio has no batched Python API, so its batched time is a Python loop over
+             the K configurations.
+Goal: batched <= 1.0x and single <= 3x Pinocchio's time (issue 16 without a compiler:
+batched <= 1.5x).
 
 A third column, "jit", times the *same* chain Functions compiled to C by CasADi's JIT
 (``{"jit": True, "compiler": "shell"}``, the system C compiler at -O2), wrapped the same two
@@ -30,6 +34,7 @@ it (no C compiler needed).
 
     python benchmarks/dynamics.py            # full run (about a minute)
     python benchmarks/dynamics.py --quick    # smoke run (K = 1,000, fewer repeats)
+    python benchmarks/dynamics.py --crossover   # evaluator / VM time at small K only
 
 A separate URDF section (see "URDF section" below; ``--urdf-only``, ``--no-urdf``) times the
 Panda and Solo12 URDFs read by ``models.load_urdf`` against Pinocchio's own parser, including
@@ -185,9 +190,12 @@ def bench_robot(chain: SerialChain, k: int, calls: int, repeats: int,
         pfn(*single_args)
         pin_single = best_time(lambda f=pfn, s=single_args: f(*s), calls, repeats)
         start = time.perf_counter()
-        chain.batch(name, *arrays)                    # builds and caches the map
+        chain.batch(name, *arrays)                    # builds and caches the evaluator
         setup = time.perf_counter() - start
         ours_batch = best_time(lambda a=arrays, nm=name: chain.batch(nm, *a), 1, repeats) / k
+        chain.batch(name, *arrays, vectorize=False)
+        vm_batch = best_time(lambda a=arrays, nm=name: chain.batch(nm, *a, vectorize=False),
+                             1, repeats) / k
         columns = [list(a) for a in arrays]
 
         def pin_loop(f=pfn, cols=columns):
@@ -210,18 +218,35 @@ def bench_robot(chain: SerialChain, k: int, calls: int, repeats: int,
         rows.append({"robot": chain.name, "op": op, "ours_single": ours_single,
                      "checked": checked, "instr": chain.functions[name].n_instructions(),
                      "jit_single": jit_single, "pin_single": pin_single,
-                     "ours_batch": ours_batch, "jit_batch": jit_batch, "pin_batch": pin_batch,
-                     "map_setup": setup, "jit_setup": jit_setup, "agree": worst})
+                     "ours_batch": ours_batch, "vm_batch": vm_batch, "jit_batch": jit_batch,
+                     "pin_batch": pin_batch, "map_setup": setup, "jit_setup": jit_setup,
+                     "agree": worst})
     return rows
+
+
+def time_batch(fn: ca.Function, arrays: list[np.ndarray], repeats: int
+               ) -> tuple[float, float, float]:
+    """(setup s, ours s, vm s) per configuration of ``fn`` over the (K, n) ``arrays``: ours
+    = ``BatchFunction`` as the models use it (the vectorised evaluator for an SX Function),
+    vm = the same on CasADi's VM (``vectorize=False``); setup = build and first call."""
+    k = arrays[0].shape[0]
+    start = time.perf_counter()
+    batch = BatchFunction(fn, k)
+    batch(*arrays)
+    setup = time.perf_counter() - start
+    ours = best_time(lambda b=batch, a=arrays: b(*a), 1, repeats) / k
+    vm = BatchFunction(fn, k, vectorize=False)
+    return setup, ours, best_time(lambda b=vm, a=arrays: b(*a), 1, repeats) / k
 
 
 def report(rows: list[dict], k: int) -> str:
     """The table: µs per configuration and ratios ours / Pinocchio (plain and JIT)."""
     head = (f"{'robot':<8} {'op':<8} | {'single: method':>14} {'fast':>6} {'jit':>6} {'pin':>6} "
-            f"{'ratio':>6} {'jit':>6} | {'batch: ours':>11} {'jit':>6} {'pin':>6} "
-            f"{'ratio':>6} {'jit':>6} | {'jit build':>9} | {'instr':>6}")
-    lines = [f"time per configuration in µs; batched over K = {k:,}; "
-             "goal: single <= 3x, batched <= 1.0x (* = missed)", head, "-" * len(head)]
+            f"{'ratio':>6} {'jit':>6} | {'batch: ours':>11} {'vm':>6} {'jit':>6} {'pin':>6} "
+            f"{'ratio':>6} {'vm':>6} {'jit':>6} | {'jit build':>9} | {'instr':>6}")
+    lines = [f"time per configuration in µs; batched over K = {k:,}; goal: single <= 3x, "
+             "batched <= 1.5x without a compiler (ours, vm), <= 1.0x with JIT (* = missed)",
+             head, "-" * len(head)]
 
     def ratio(a: float, b: float, goal: float) -> str:
         if np.isnan(a):
@@ -239,14 +264,18 @@ def report(rows: list[dict], k: int) -> str:
             f"{us(r['jit_single'], 6, 2)} {us(r['pin_single'], 6, 2)} "
             f"{ratio(r['ours_single'], r['pin_single'], 3)} "
             f"{ratio(r['jit_single'], r['pin_single'], 3)} | "
-            f"{us(r['ours_batch'], 11, 3)} {us(r['jit_batch'], 6, 3)} "
-            f"{us(r['pin_batch'], 6, 3)} {ratio(r['ours_batch'], r['pin_batch'], 1)} "
+            f"{us(r['ours_batch'], 11, 3)} {us(r['vm_batch'], 6, 2)} "
+            f"{us(r['jit_batch'], 6, 3)} {us(r['pin_batch'], 6, 3)} "
+            f"{ratio(r['ours_batch'], r['pin_batch'], 1.5)} "
+            f"{ratio(r['vm_batch'], r['pin_batch'], 1.5)} "
             f"{ratio(r['jit_batch'], r['pin_batch'], 1)} | "
             + (f"{'-':>9}" if np.isnan(r['jit_setup']) else f"{r['jit_setup']:>8.2f}s")
             + f" | {r['instr']:>6}")
     lines.append("method = the checked call (chain.rnea(q, qd, qdd), ...); fast = chain.fast(name) "
-                 "and batch ours = chain.batch(name, ...) (CasADi SX virtual machine); "
-                 "jit = the same Functions compiled to C; ratios use fast/ours and jit; "
+                 "(CasADi SX virtual machine); batch ours = chain.batch(name, ...) (the "
+                 "vectorised evaluator, solvers.vectorized), vm = the same on the VM "
+                 "(vectorize=False); jit = the same Functions compiled to C; ratios use "
+                 "fast/ours, vm and jit; "
                  "pin batched = a Python loop over Pinocchio calls (it has no batched API); "
                  "instr = VM instructions of our Function (Function.n_instructions()).")
     return "\n".join(lines)
@@ -337,11 +366,7 @@ def bench_urdf_robot(name: str, k: int, calls: int, repeats: int,
         pfn = pops[op]
         pfn(*psingle)
         pin_single = best_time(lambda f=pfn, s=psingle: f(*s), calls, repeats)
-        start = time.perf_counter()
-        batch = BatchFunction(fn, k)
-        batch(*arrays)
-        setup = time.perf_counter() - start
-        ours_batch = best_time(lambda b=batch, a=arrays: b(*a), 1, repeats) / k
+        setup, ours_batch, vm_batch = time_batch(fn, arrays, repeats)
         columns = [list(a) for a in parrays]
 
         def pin_loop(f=pfn, cols=columns):
@@ -361,8 +386,9 @@ def bench_urdf_robot(name: str, k: int, calls: int, repeats: int,
         rows.append({"robot": label, "op": op, "ours_single": ours_single, "checked": np.nan,
                      "instr": fn.n_instructions(),
                      "jit_single": jit_single, "pin_single": pin_single,
-                     "ours_batch": ours_batch, "jit_batch": jit_batch, "pin_batch": pin_batch,
-                     "map_setup": setup, "jit_setup": jit_setup, "agree": worst})
+                     "ours_batch": ours_batch, "vm_batch": vm_batch, "jit_batch": jit_batch,
+                     "pin_batch": pin_batch, "map_setup": setup, "jit_setup": jit_setup,
+                     "agree": worst})
     return rows
 
 
@@ -427,11 +453,7 @@ def bench_floating(name: str, k: int, calls: int, repeats: int, jit: bool = True
         ours_single = best_time(lambda f=fast, s=single: f(*s), calls, repeats)
         pfn = pops[op]
         pin_single = best_time(lambda f=pfn, s=psingle: f(*s), calls, repeats)
-        start = time.perf_counter()
-        batch = BatchFunction(fn, k)
-        batch(*arrays)
-        setup = time.perf_counter() - start
-        ours_batch = best_time(lambda b=batch, a=arrays: b(*a), 1, repeats) / k
+        setup, ours_batch, vm_batch = time_batch(fn, arrays, repeats)
         columns = [list(a) for a in parrays]
 
         def pin_loop(f=pfn, cols=columns):
@@ -452,10 +474,43 @@ def bench_floating(name: str, k: int, calls: int, repeats: int, jit: bool = True
                      "ours_single": ours_single, "checked": np.nan, "jit_single": jit_single,
                      "instr": fn.n_instructions(),
                      "pin_single": pin_single, "ours_batch": ours_batch,
-                     "jit_batch": jit_batch, "pin_batch": pin_batch, "map_setup": setup,
-                     "jit_setup": jit_setup, "agree": worst})
+                     "vm_batch": vm_batch, "jit_batch": jit_batch, "pin_batch": pin_batch,
+                     "map_setup": setup, "jit_setup": jit_setup, "agree": worst})
     return rows
 # ======================================================================== end URDF section
+
+
+def crossover(ks: tuple[int, ...], repeats: int) -> str:
+    """Time of the vectorised evaluator over CasADi's VM map (both ``BatchFunction``, best
+    of ``repeats``) per benchmark Function and batch size K: where ``VECTORIZE_MIN_K``
+    (solvers.buffers) comes from."""
+    from models.floating import load_floating
+    from models.urdf import load_urdf
+
+    fns = []
+    for chain in (puma560(), panda(), load_urdf(urdf_file("panda.urdf")),
+                  load_urdf(urdf_file("solo12.urdf"))):
+        fns += [chain.functions[_CHAIN_FN[op]] for op in OPS]
+    floating = load_floating(urdf_file("solo12.urdf"))
+    fns += [floating.function(key) for key in ("rnea", "mass_matrix", "forward_dynamics")]
+    rng = np.random.default_rng(0)
+    lines = [f"{'function':<32} {'instr':>6} | " + " ".join(f"{f'K={k}':>7}" for k in ks)]
+    worst = dict.fromkeys(ks, 0.0)
+    for fn in fns:
+        cells = []
+        for k in ks:
+            arrays = [rng.normal(size=(k, fn.nnz_in(i))) for i in range(fn.n_in())]
+            ours = BatchFunction(fn, k, vectorize=True)
+            vm = BatchFunction(fn, k, vectorize=False)
+            calls = max(1, 20_000 // (k * max(1, fn.n_instructions() // 100)))
+            r = (best_time(lambda b=ours, a=arrays: b(*a), calls, repeats)
+                 / best_time(lambda b=vm, a=arrays: b(*a), calls, repeats))
+            worst[k] = max(worst[k], r)
+            cells.append(f"{r:>7.2f}")
+        lines.append(f"{fn.name():<32} {fn.n_instructions():>6} | " + " ".join(cells))
+    lines.append(f"{'worst':<32} {'':>6} | " + " ".join(f"{worst[k]:>7.2f}" for k in ks))
+    lines.append("time of the vectorised evaluator / time of CasADi's VM map, same K")
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -465,7 +520,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-jit", action="store_true", help="skip the JIT columns")
     parser.add_argument("--no-urdf", action="store_true", help="skip the URDF section")
     parser.add_argument("--urdf-only", action="store_true", help="only the URDF section")
+    parser.add_argument("--crossover", action="store_true",
+                        help="only the evaluator / VM ratio at small K (K = 64 ... 512)")
     args = parser.parse_args(argv)
+    if args.crossover:
+        print(crossover((64, 128, 192, 256, 384, 512), 5))
+        return 0
     k = args.k or (1000 if args.quick else 10_000)
     calls, repeats = (500, 3) if args.quick else (2000, 15)
     rows = []
