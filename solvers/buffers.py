@@ -146,8 +146,7 @@ class BatchFunction:
         """Evaluate at (K, n_i) arrays, one per input of the base Function."""
         f = self.base
         if self.vectorized is not None:
-            flats = self.vectorized(*[np.ascontiguousarray(a, dtype=float).reshape(self.k, -1)
-                                      for a in arrays])
+            flats = self.vectorized(*arrays)
             res = [_shaped_batch(flat, self.k, f.size1_out(i), f.size2_out(i))
                    for i, flat in enumerate(flats)]
             return res[0] if len(res) == 1 else tuple(res)

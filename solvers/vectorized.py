@@ -4,9 +4,11 @@ CasADi's SX virtual machine runs a Function's algorithm one instruction at a tim
 at a time: about 2-4 ns per instruction and point on the toolbox's benchmark machine, which is
 what ``Function.map`` costs over a batch when no JIT compiler is used. ``VectorizedFunction``
 reads the same algorithm (``Function.instruction_id``/``_input``/``_output``/``_constant``)
-once and generates a Python function that applies each instruction to numpy rows holding a
-chunk of C points (in-place ufuncs with ``out=``), so one instruction costs one ufunc call
-(~0.3 µs) shared by the C points plus ~0.3-1 ns per point.
+once and turns it into a list of numpy ufunc calls bound to rows holding a chunk of C points
+(in-place, the result row passed as ``out``), so one instruction costs one ufunc call
+(~0.3-0.4 µs) shared by the C points plus ~0.3-1 ns per point. (A generated Python function
+with one line per instruction ran no faster than this list and took Python's compiler
+0.15 s for the Panda's RNEA derivatives.)
 
 The translation keeps CasADi's arithmetic: every instruction becomes the numpy ufunc of the
 same IEEE operation (add, multiply, sqrt, sin, ... are correctly rounded or the same libm
@@ -88,20 +90,25 @@ def vectorizable(function: ca.Function) -> bool:
     return all(op in SUPPORTED_OPCODES for op in ids)
 
 
+Ref = tuple[str, int]
+"""A row of a chunk's buffers: ("x", input nonzero), ("k", constant), ("w", register) or
+("y", output nonzero)."""
+
+
 @dataclass
 class _Program:
-    """The translated algorithm: source of the kernel factory and the row tables."""
-    source: str
+    """The translated algorithm: the calls in order, each (callable, rows it reads and the
+    row it writes, last), and the sizes of the four row tables."""
+    calls: list[tuple[Callable[..., Any], tuple[Ref, ...]]]
     n_inputs: int                    # input rows (all nonzeros of all inputs)
     constants: list[float]           # one row per distinct constant
     n_registers: int
     n_outputs: int                   # output rows (all nonzeros of all outputs)
     constant_outputs: list[tuple[int, int]]   # (output row, constant row) filled once
-    n_ufunc_calls: int
 
 
 class _Translator:
-    """One pass over the algorithm: values (SSA), lifetimes, registers, source lines."""
+    """One pass over the algorithm: values (SSA), lifetimes, registers, calls."""
 
     def __init__(self, function: ca.Function) -> None:
         self.fn = function
@@ -110,6 +117,8 @@ class _Translator:
         self.out_offsets = np.cumsum([0] + [function.nnz_out(i)
                                             for i in range(function.n_out())])
         self.instructions = self._read()
+        self.constants: list[float] = []
+        self._const_rows: dict[str, int] = {}
 
     def _read(self) -> list[tuple[int, list[int], list[int], float]]:
         fn = self.fn
@@ -121,6 +130,14 @@ class _Translator:
                         float(const)))
         return out
 
+    def constant(self, value: float) -> Ref:
+        """The row of constant ``value`` (one per distinct bit pattern)."""
+        key = float(value).hex()
+        if key not in self._const_rows:
+            self._const_rows[key] = len(self.constants)
+            self.constants.append(float(value))
+        return ("k", self._const_rows[key])
+
     def values(self) -> tuple[list[tuple], list[int], dict[int, list[int]]]:
         """SSA form: per instruction (op, operand value ids, result value id); the last use of
         each value (instruction index, -1 if unused) and each value's output rows."""
@@ -128,135 +145,88 @@ class _Translator:
         steps: list[tuple] = []
         last: list[int] = []
         outputs: dict[int, list[int]] = {}
-        self.kinds: list[tuple[str, Any]] = []   # ("x", row) | ("k", value) | ("op", None)
+        self.homes: list[Ref | None] = []        # inputs and constants have theirs already
         for i, (op, ins, outs, const) in enumerate(self.instructions):
             if op == ca.OP_OUTPUT:
                 v = slot[ins[0]]
-                row = int(self.out_offsets[outs[0]]) + outs[1]
-                outputs.setdefault(v, []).append(row)
+                outputs.setdefault(v, []).append(int(self.out_offsets[outs[0]]) + outs[1])
                 last[v] = max(last[v], i)
                 steps.append((op, [v], -1))
                 continue
+            operands: list[int] = []
+            home: Ref | None = None
             if op == ca.OP_INPUT:
-                operands: list[int] = []
-                kind: tuple[str, Any] = ("x", int(self.in_offsets[ins[0]]) + ins[1])
+                home = ("x", int(self.in_offsets[ins[0]]) + ins[1])
             elif op == ca.OP_CONST:
-                operands, kind = [], ("k", const)
+                home = self.constant(const)
             else:
-                operands, kind = [slot[s] for s in ins], ("op", None)
+                operands = [slot[s] for s in ins]
             for v in operands:
                 last[v] = i
-            new = len(self.kinds)
-            self.kinds.append(kind)
+            slot[outs[0]] = len(self.homes)
+            steps.append((op, operands, len(self.homes)))
+            self.homes.append(home)
             last.append(-1)
-            slot[outs[0]] = new
-            steps.append((op, operands, new))
         return steps, last, outputs
 
     def translate(self) -> _Program:
-        """The kernel factory's source and the row tables."""
+        """The calls with their rows: registers taken from a free list (the most recently
+        freed first) after the operands' last use, output values written in place."""
         steps, last, outputs = self.values()
-        const_rows: dict[str, int] = {}
-        constants: list[float] = []
-        home: dict[int, str] = {}
-        for v, (kind, data) in enumerate(self.kinds):
-            if kind == "x":
-                home[v] = f"x{data}"
-            elif kind == "k":
-                key = float(data).hex()
-                if key not in const_rows:
-                    const_rows[key] = len(constants)
-                    constants.append(float(data))
-                home[v] = f"k{const_rows[key]}"
+        home = self.homes
         free: list[int] = []
         n_registers = 0
-        lines: list[str] = []
+        calls: list[tuple[Callable[..., Any], tuple[Ref, ...]]] = []
         written: set[int] = set()
         constant_outputs: list[tuple[int, int]] = []
         for i, (op, operands, result) in enumerate(steps):
             if op == ca.OP_OUTPUT:
-                self._output(operands[0], outputs, home, written, lines, constant_outputs)
+                for row in outputs[operands[0]]:
+                    if row in written:
+                        continue
+                    written.add(row)
+                    src = home[operands[0]]
+                    assert src is not None
+                    if src[0] == "k":                   # filled once with the buffers
+                        constant_outputs.append((row, src[1]))
+                    else:                               # an input, or a second output row
+                        calls.append((np.copyto, (("y", row), src)))
                 continue
             if op in (ca.OP_INPUT, ca.OP_CONST):
                 continue
             for v in set(operands):
-                if last[v] == i and home[v][0] == "w":
-                    free.append(int(home[v][1:]))
+                ref = home[v]
+                if last[v] == i and ref is not None and ref[0] == "w":
+                    free.append(ref[1])
             if last[result] < 0 and result not in outputs:
                 continue                                  # dead value
             if result in outputs:
-                row = outputs[result][0]
-                home[result] = f"y{row}"
-                written.add(row)
+                home[result] = ("y", outputs[result][0])
+                written.add(outputs[result][0])
             else:
                 if not free:
                     free.append(n_registers)
                     n_registers += 1
-                home[result] = f"w{free.pop()}"
-            lines.append(self._line(op, [home[v] for v in operands], home[result]))
-        return _Program(_factory_source(lines),
-                        int(self.in_offsets[-1]), constants, n_registers,
-                        int(self.out_offsets[-1]), constant_outputs, len(lines))
+                home[result] = ("w", free.pop())
+            args = [home[v] for v in operands]
+            calls.append(self._call(op, args, home[result]))      # type: ignore[arg-type]
+        return _Program(calls, int(self.in_offsets[-1]), self.constants, n_registers,
+                        int(self.out_offsets[-1]), constant_outputs)
 
-    def _output(self, v: int, outputs: dict[int, list[int]], home: dict[int, str],
-                written: set[int], lines: list[str],
-                constant_outputs: list[tuple[int, int]]) -> None:
-        """Rows of value ``v`` not yet written: a copy (input or second output of a value)
-        or a constant row filled once when the buffers are made."""
-        for row in outputs[v]:
-            if row in written:
-                continue
-            written.add(row)
-            src = home[v]
-            if src[0] == "k":
-                constant_outputs.append((row, int(src[1:])))
-            else:
-                lines.append(f"copyto(y{row}, {src})")
-
-    @staticmethod
-    def _line(op: int, args: list[str], out: str) -> str:
+    def _call(self, op: int, args: list[Ref], out: Any) -> tuple[Callable[..., Any],
+                                                              tuple[Ref, ...]]:
         if op in _UFUNCS:
-            return f"{_UFUNCS[op][1]}({', '.join(args)}, {out})"
+            return getattr(np, _UFUNCS[op][1]), (*args, out)
         a = args[0]
         if op == ca.OP_SQ:
-            return f"multiply({a}, {a}, {out})"
+            return np.multiply, (a, a, out)
         if op == ca.OP_TWICE:
-            return f"add({a}, {a}, {out})"
+            return np.add, (a, a, out)
         if op == ca.OP_INV:
-            return f"divide(1.0, {a}, {out})"
+            return np.divide, (self.constant(1.0), a, out)
         if op == ca.OP_IF_ELSE_ZERO:
-            return f"if_else_zero({a}, {args[1]}, {out})"
+            return _if_else_zero, (a, args[1], out)
         raise InvalidInputError(f"vectorized: opcode {op} is not supported")
-
-
-def _factory_source(lines: list[str]) -> str:
-    """Source of ``factory(X, K, W, Y)`` returning ``kernel()`` bound to the rows."""
-    names = sorted({tok for line in lines for tok in _row_names(line)}, key=_row_order)
-    groups: dict[str, list[str]] = {"x": [], "k": [], "w": [], "y": []}
-    for nm in names:
-        groups[nm[0]].append(nm)
-    head = ["def factory(X, K, W, Y):"]
-    for letter, array in (("x", "X"), ("k", "K"), ("w", "W"), ("y", "Y")):
-        for nm in groups[letter]:
-            head.append(f"    {nm} = {array}[{nm[1:]}]")
-    head.append("    def kernel():")
-    body = [f"        {line}" for line in lines] or ["        pass"]
-    return "\n".join(head + body + ["    return kernel", ""])
-
-
-def _row_names(line: str) -> list[str]:
-    inner = line[line.index("(") + 1:-1]
-    return [tok.strip() for tok in inner.split(",")
-            if tok.strip()[:1] in ("x", "k", "w", "y") and tok.strip()[1:].isdigit()]
-
-
-def _row_order(name: str) -> tuple[str, int]:
-    return name[0], int(name[1:])
-
-
-_NAMESPACE: dict[str, Any] = {name: getattr(np, name) for _, name in _UFUNCS.values()}
-_NAMESPACE.update(multiply=np.multiply, add=np.add, divide=np.divide, copyto=np.copyto,
-                  if_else_zero=_if_else_zero)
 
 
 class VectorizedFunction:
@@ -280,20 +250,22 @@ class VectorizedFunction:
                 f"vectorized: {function.name()} is not an SX Function with dense inputs and "
                 "outputs made of supported instructions")
         self.function = function
-        program, self._factory = entry
-        self._program = program
+        program = self._program = entry
         self.n_registers = program.n_registers
-        self.n_calls = program.n_ufunc_calls
+        self.n_calls = len(program.calls)
         rows = program.n_inputs + len(program.constants) + program.n_registers
         self.chunk = int(chunk) if chunk is not None else default_chunk(rows)
         if self.chunk < 1:
             raise InvalidInputError(f"vectorized: chunk must be >= 1, got {chunk}")
         self._in_sizes = [function.nnz_in(i) for i in range(function.n_in())]
         self._out_sizes = [function.nnz_out(i) for i in range(function.n_out())]
-        self._kernels: dict[int, tuple[Callable[[], None], np.ndarray, np.ndarray]] = {}
+        self._kernels: dict[int, tuple[list[tuple[Callable[..., Any], tuple[np.ndarray, ...]]],
+                                       np.ndarray, np.ndarray]] = {}
 
-    def _kernel(self, c: int) -> tuple[Callable[[], None], np.ndarray, np.ndarray]:
-        """The kernel for chunks of c points, with its input and output buffers (cached)."""
+    def _kernel(self, c: int) -> tuple[list[tuple[Callable[..., Any], tuple[np.ndarray, ...]]],
+                                       np.ndarray, np.ndarray]:
+        """The calls bound to the rows of chunks of c points, with the input and output
+        buffers (cached for the last few chunk lengths)."""
         hit = self._kernels.get(c)
         if hit is not None:
             return hit
@@ -306,7 +278,9 @@ class VectorizedFunction:
         y = np.zeros((max(p.n_outputs, 1), c))
         for row, const in p.constant_outputs:
             y[row] = k[const]
-        entry = (self._factory(x, k, w, y), x, y)
+        rows = {"x": list(x), "k": list(k), "w": list(w), "y": list(y)}
+        bound = [(f, tuple(rows[letter][i] for letter, i in refs)) for f, refs in p.calls]
+        entry = (bound, x, y)
         if len(self._kernels) >= 4:
             self._kernels.clear()
         self._kernels[c] = entry
@@ -317,13 +291,14 @@ class VectorizedFunction:
         if len(arrays) != len(self._in_sizes):
             raise DimensionError(f"vectorized {self.function.name()}: expected "
                                  f"{len(self._in_sizes)} arrays, got {len(arrays)}")
-        ins = [np.asarray(a, dtype=float).reshape(a.shape[0] if np.ndim(a) else 1, -1)
-               for a in arrays]
-        k = ins[0].shape[0]
-        for a, size in zip(ins, self._in_sizes):
-            if a.shape != (k, size):
+        given = [np.asarray(a, dtype=float) for a in arrays]
+        k = given[0].shape[0] if given and given[0].ndim else 1
+        ins = []
+        for a, size in zip(given, self._in_sizes):
+            if a.ndim not in (1, 2) or a.shape[0] != k or a.size != k * size:
                 raise DimensionError(f"vectorized {self.function.name()}: expected ({k}, "
                                      f"{size}) arrays, got {a.shape}")
+            ins.append(a.reshape(k, size))
         results = [np.empty((k, size)) for size in self._out_sizes]
         step = self.chunk
         n_chunks = -(-k // step) if k else 0
@@ -336,7 +311,8 @@ class VectorizedFunction:
             for a, size in zip(ins, self._in_sizes):
                 x[row:row + size] = a[start:stop].T
                 row += size
-            kernel()
+            for f, rows in kernel:
+                f(*rows)
             row = 0
             for res, size in zip(results, self._out_sizes):
                 res[start:stop] = y[row:row + size].T
@@ -357,31 +333,24 @@ def default_chunk(rows: int, budget_bytes: int = 8 << 20) -> int:
     return int(min(2048, max(512, c // 64 * 64)))
 
 
-_Factory = Callable[..., Callable[[], None]]
-_CACHE: dict[int, tuple[ca.Function, tuple[_Program, _Factory] | None]] = {}
+_CACHE: dict[int, tuple[ca.Function, _Program | None]] = {}
 _CACHE_SIZE = 64
 
 
-def _translated(function: ca.Function) -> tuple[_Program, _Factory] | None:
-    """The translated program of ``function`` and its kernel factory, or None when
-    ``vectorizable`` refuses it; cached per Function (translating the Panda's RNEA
-    derivatives takes ~0.1 s). The cache holds the Function itself, so its key (the address
-    of CasADi's shared node, ``hash(function)``) cannot be taken by another Function while
-    the entry lives."""
+def _translated(function: ca.Function) -> _Program | None:
+    """The translated program of ``function``, or None when ``vectorizable`` refuses it;
+    cached per Function (translating the Panda's RNEA derivatives takes ~0.07 s). The cache
+    holds the Function itself, so its key (the address of CasADi's shared node,
+    ``hash(function)``) cannot be taken by another Function while the entry lives."""
     key = hash(function)
     hit = _CACHE.get(key)
     if hit is not None:
         return hit[1]
-    entry: tuple[_Program, _Factory] | None = None
-    if vectorizable(function):
-        program = _Translator(function).translate()
-        namespace = dict(_NAMESPACE)
-        exec(compile(program.source, f"<vectorized {function.name()}>", "exec"), namespace)
-        entry = (program, namespace["factory"])
+    program = _Translator(function).translate() if vectorizable(function) else None
     if len(_CACHE) >= _CACHE_SIZE:
         _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[key] = (function, entry)
-    return entry
+    _CACHE[key] = (function, program)
+    return program
 
 
 def vectorized_or_none(function: ca.Function,
