@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 
 from solvers.errors import DimensionError, InvalidInputError
-from solvers.vectorized import vectorized_or_none
+from solvers.vectorized import VectorizedFunction, is_translated, vectorized_or_none
 
 
 def _bind(buffer: Any, kind: str, i: int, arr: np.ndarray) -> None:
@@ -97,6 +97,13 @@ Functions (136 to 5,859 instructions, 2-core Xeon), the evaluator took 0.3x-0.6x
 time at K = 256 and up to 10x more at K = 8 (its ~0.3 µs per instruction is shared by the K
 points)."""
 
+VECTORIZE_FIRST_CALL_K = 4096
+"""Below this many points a ``BatchFunction`` whose Function is not yet translated makes its
+first call on the VM and translates for the second: the translation (6-10 µs per VM
+instruction, measured: 60 ms against the VM's 38 ms for a first call of the Panda's RNEA
+derivatives at K = 1000) is repaid within one call only from about K = 4000 (the evaluator
+saves ~2 ns per instruction and point)."""
+
 
 def _shaped_batch(flat: np.ndarray, k: int, r: int, c: int) -> np.ndarray:
     """K outputs of shape (r, c) from their column-major nonzeros, point after point: (K,)
@@ -114,28 +121,35 @@ class BatchFunction:
     Two engines, the same numbers: for an SX Function (not JIT-compiled) with K >=
     ``VECTORIZE_MIN_K`` points and serial evaluation, the vectorised evaluator of
     ``solvers.vectorized`` (each instruction one numpy ufunc over a chunk of points, 3-8x
-    faster than the VM on the robot Functions at K = 10,000); otherwise ``Function.map`` bound
-    to buffers (CasADi's VM, or the compiled code of a JIT Function). ``vectorize`` True or
-    False forces the choice (True still keeps the VM for a Function the evaluator cannot
-    translate, e.g. one calling another Function). A (K, n) C-ordered numpy array has exactly
+    faster than the VM on the robot Functions at K = 10,000; below
+    ``VECTORIZE_FIRST_CALL_K`` points the first call of a Function not yet translated runs on
+    the VM); otherwise ``Function.map`` bound to buffers (CasADi's VM, or the compiled code of
+    a JIT Function). ``vectorize`` True or False forces the choice from the first call (True
+    still keeps the VM for a Function the evaluator cannot translate, e.g. one calling
+    another Function). A (K, n) C-ordered numpy array has exactly
     the memory layout of the n x K column-major CasADi matrix the mapped Function takes, so
     inputs are bound without transposing. Outputs are fresh arrays: (K, k) for column
     outputs, (K, rows, cols) for matrices, (K,) for scalars.
 
     Attributes:
         base: the Function; k: the number of points.
-        vectorized: the ``VectorizedFunction`` used, or None when the VM map is.
+        vectorized: the ``VectorizedFunction`` used, or None while the VM map is.
     """
 
     def __init__(self, function: ca.Function, k: int, parallelization: str = "serial",
                  threads: int = 2, vectorize: bool | None = None) -> None:
         self.k = k
         self.base = function
-        if vectorize is None:
-            vectorize = parallelization == "serial" and k >= VECTORIZE_MIN_K
-        self.vectorized = vectorized_or_none(function) if vectorize else None
-        if self.vectorized is not None:
-            return
+        self.vectorized: VectorizedFunction | None = None
+        self._deferred = False             # VM for the first call, the evaluator after it
+        self._vm_calls = 0
+        if vectorize is None and parallelization == "serial" and k >= VECTORIZE_MIN_K:
+            self._deferred = k < VECTORIZE_FIRST_CALL_K and not is_translated(function)
+            vectorize = not self._deferred
+        if vectorize:
+            self.vectorized = vectorized_or_none(function)
+            if self.vectorized is not None:
+                return
         if parallelization == "thread":
             self.mapped = function.map(k, "thread", threads)
         else:
@@ -145,6 +159,9 @@ class BatchFunction:
     def __call__(self, *arrays: np.ndarray) -> Any:
         """Evaluate at (K, n_i) arrays, one per input of the base Function."""
         f = self.base
+        if self._deferred and self._vm_calls:
+            self._deferred = False
+            self.vectorized = vectorized_or_none(f)
         if self.vectorized is not None:
             flats = self.vectorized(*arrays)
             res = [_shaped_batch(flat, self.k, f.size1_out(i), f.size2_out(i))
@@ -162,6 +179,7 @@ class BatchFunction:
             _bind(self._buffer, "res", i, flat)
             outs.append((flat, r, c))
         self._eval()
+        self._vm_calls += 1
         res = [_shaped_batch(flat, self.k, r, c) for flat, r, c in outs]
         del keep
         return res[0] if len(res) == 1 else tuple(res)

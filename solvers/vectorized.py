@@ -353,6 +353,12 @@ def _translated(function: ca.Function) -> _Program | None:
     return program
 
 
+def is_translated(function: ca.Function) -> bool:
+    """True when ``function``'s translation (or refusal) is cached: a ``VectorizedFunction``
+    of it costs no translation."""
+    return hash(function) in _CACHE
+
+
 def vectorized_or_none(function: ca.Function,
                        chunk: int | None = None) -> VectorizedFunction | None:
     """A ``VectorizedFunction`` of ``function``, or None when ``vectorizable`` refuses it

@@ -15,7 +15,7 @@ import pytest
 
 from models.floating import load_floating
 from models.robots import puma560
-from solvers.buffers import VECTORIZE_MIN_K, BatchFunction
+from solvers.buffers import VECTORIZE_FIRST_CALL_K, VECTORIZE_MIN_K, BatchFunction
 from tests.robot_files import urdf_path
 
 RNG = np.random.default_rng(11)
@@ -38,15 +38,30 @@ def shapes_function() -> ca.Function:
 
 def test_the_evaluator_is_chosen_from_the_threshold_for_serial_sx_functions():
     fn = shapes_function()
-    assert BatchFunction(fn, VECTORIZE_MIN_K).vectorized is not None
+    assert BatchFunction(fn, VECTORIZE_FIRST_CALL_K).vectorized is not None   # translates
+    assert BatchFunction(fn, VECTORIZE_MIN_K).vectorized is not None          # cached now
     assert BatchFunction(fn, VECTORIZE_MIN_K - 1).vectorized is None
     assert BatchFunction(fn, 10 * VECTORIZE_MIN_K, "thread").vectorized is None
     assert BatchFunction(fn, 10 * VECTORIZE_MIN_K, "unroll").vectorized is None
     assert BatchFunction(fn, 3, vectorize=True).vectorized is not None
-    assert BatchFunction(fn, 10 * VECTORIZE_MIN_K, vectorize=False).vectorized is None
+    assert BatchFunction(fn, 10 * VECTORIZE_FIRST_CALL_K, vectorize=False).vectorized is None
     mx = ca.MX.sym("x", 3)
-    assert BatchFunction(ca.Function("m", [mx], [ca.sin(mx)]), 1000,
+    assert BatchFunction(ca.Function("m", [mx], [ca.sin(mx)]), 10 * VECTORIZE_FIRST_CALL_K,
                          vectorize=True).vectorized is None
+
+
+def test_a_small_batch_of_a_new_function_translates_after_its_first_call():
+    fn = shapes_function()                          # a new Function: nothing translated
+    k = VECTORIZE_MIN_K
+    x, y = RNG.normal(size=(k, 3)), RNG.normal(size=(k, 2))
+    batch = BatchFunction(fn, k)
+    assert batch.vectorized is None
+    first = batch(x, y)                             # on the VM
+    assert batch.vectorized is None
+    second = batch(x, y)                            # translated, on the evaluator
+    assert batch.vectorized is not None
+    for a, b in zip(first, second):
+        close(b, a)
 
 
 @pytest.mark.parametrize("k", [1, 7, VECTORIZE_MIN_K, 3000])
@@ -78,7 +93,7 @@ def test_chain_batch_both_engines_agree():
     q, qd, qdd = (RNG.uniform(-np.pi, np.pi, (k, 6)) for _ in range(3))
     for name, args in (("rnea", (q, qd, qdd)), ("mass_matrix", (q,)), ("fk", (q,)),
                        ("rnea_derivatives", (q, qd, qdd)), ("kinetic_energy", (q, qd))):
-        ours = chain.batch(name, *args)
+        ours = chain.batch(name, *args, vectorize=True)
         vm = chain.batch(name, *args, vectorize=False)
         for o, r in zip(*((v,) if isinstance(v, np.ndarray) else v for v in (ours, vm))):
             close(o, r)
@@ -93,8 +108,9 @@ def test_floating_batch_both_engines_agree():
     q = np.hstack([RNG.normal(size=(k, 3)), quat / np.linalg.norm(quat, axis=1, keepdims=True),
                    RNG.uniform(-1, 1, (k, fb.n))])
     u, tau = RNG.normal(size=(k, fb.nu)), RNG.normal(size=(k, fb.n))
-    close(fb.batch("forward_dynamics", q, u, tau),
+    close(fb.batch("forward_dynamics", q, u, tau, vectorize=True),
           fb.batch("forward_dynamics", q, u, tau, vectorize=False))
-    close(fb.batch("mass_matrix", q), fb.batch("mass_matrix", q, vectorize=False))
+    close(fb.batch("mass_matrix", q, vectorize=True), fb.batch("mass_matrix", q,
+                                                               vectorize=False))
     one = fb.batch("forward_dynamics", q[:1], u[:1], tau[:1])         # below the threshold
     close(one[0], np.asarray(fb.function("forward_dynamics")(q[0], u[0], tau[0])).ravel())
