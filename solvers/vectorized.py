@@ -34,6 +34,9 @@ import numpy as np
 
 from solvers.errors import DimensionError, InvalidInputError
 
+__all__ = ["SUPPORTED_OPCODES", "VectorizedFunction", "default_chunk", "is_translated",
+           "vectorizable", "vectorized_or_none"]
+
 # opcode -> (number of operands, numpy ufunc name); the ufunc computes the same IEEE
 # operation as CasADi's casadi_math for float64 (comparisons and logic write 1.0 / 0.0).
 _UFUNCS: dict[int, tuple[int, str]] = {}
@@ -90,7 +93,7 @@ def vectorizable(function: ca.Function) -> bool:
     return all(op in SUPPORTED_OPCODES for op in ids)
 
 
-Ref = tuple[str, int]
+_Ref = tuple[str, int]
 """A row of a chunk's buffers: ("x", input nonzero), ("k", constant), ("w", register) or
 ("y", output nonzero)."""
 
@@ -99,7 +102,7 @@ Ref = tuple[str, int]
 class _Program:
     """The translated algorithm: the calls in order, each (callable, rows it reads and the
     row it writes, last), and the sizes of the four row tables."""
-    calls: list[tuple[Callable[..., Any], tuple[Ref, ...]]]
+    calls: list[tuple[Callable[..., Any], tuple[_Ref, ...]]]
     n_inputs: int                    # input rows (all nonzeros of all inputs)
     constants: list[float]           # one row per distinct constant
     n_registers: int
@@ -130,7 +133,7 @@ class _Translator:
                         float(const)))
         return out
 
-    def constant(self, value: float) -> Ref:
+    def constant(self, value: float) -> _Ref:
         """The row of constant ``value`` (one per distinct bit pattern)."""
         key = float(value).hex()
         if key not in self._const_rows:
@@ -145,7 +148,7 @@ class _Translator:
         steps: list[tuple] = []
         last: list[int] = []
         outputs: dict[int, list[int]] = {}
-        self.homes: list[Ref | None] = []        # inputs and constants have theirs already
+        self.homes: list[_Ref | None] = []        # inputs and constants have theirs already
         for i, (op, ins, outs, const) in enumerate(self.instructions):
             if op == ca.OP_OUTPUT:
                 v = slot[ins[0]]
@@ -154,7 +157,7 @@ class _Translator:
                 steps.append((op, [v], -1))
                 continue
             operands: list[int] = []
-            home: Ref | None = None
+            home: _Ref | None = None
             if op == ca.OP_INPUT:
                 home = ("x", int(self.in_offsets[ins[0]]) + ins[1])
             elif op == ca.OP_CONST:
@@ -176,7 +179,7 @@ class _Translator:
         home = self.homes
         free: list[int] = []
         n_registers = 0
-        calls: list[tuple[Callable[..., Any], tuple[Ref, ...]]] = []
+        calls: list[tuple[Callable[..., Any], tuple[_Ref, ...]]] = []
         written: set[int] = set()
         constant_outputs: list[tuple[int, int]] = []
         for i, (op, operands, result) in enumerate(steps):
@@ -213,8 +216,8 @@ class _Translator:
         return _Program(calls, int(self.in_offsets[-1]), self.constants, n_registers,
                         int(self.out_offsets[-1]), constant_outputs)
 
-    def _call(self, op: int, args: list[Ref], out: Any) -> tuple[Callable[..., Any],
-                                                              tuple[Ref, ...]]:
+    def _call(self, op: int, args: list[_Ref], out: Any) -> tuple[Callable[..., Any],
+                                                              tuple[_Ref, ...]]:
         if op in _UFUNCS:
             return getattr(np, _UFUNCS[op][1]), (*args, out)
         a = args[0]
