@@ -129,7 +129,8 @@ class BatchFunction:
     another Function). A (K, n) C-ordered numpy array has exactly
     the memory layout of the n x K column-major CasADi matrix the mapped Function takes, so
     inputs are bound without transposing. Outputs are fresh arrays: (K, k) for column
-    outputs, (K, rows, cols) for matrices, (K,) for scalars.
+    outputs, (K, rows, cols) for matrices, (K,) for scalars (the evaluator's are views of
+    Fortran-ordered blocks, the VM's C-ordered; the same values).
 
     Attributes:
         base: the Function; k: the number of points.

@@ -237,7 +237,10 @@ class VectorizedFunction:
 
     ``vf(*arrays)``: one (K, nnz_in_i) float array per input (time-major: row k is point k),
     returns a list of (K, nnz_out_j) arrays, each row the output's nonzeros in CasADi's
-    column-major order. Raises ``InvalidInputError`` for a Function ``vectorizable`` refuses.
+    column-major order. The results are transposed views of one fresh (nnz_out, K) block
+    (Fortran-ordered): a chunk's output rows are copied into it block-wise, 0.19 µs per
+    point for the floating Solo12's 324-entry M against 0.45-0.53 µs for a transposing copy
+    into C order. Raises ``InvalidInputError`` for a Function ``vectorizable`` refuses.
 
     Attributes:
         function: the wrapped SX Function.
@@ -302,7 +305,7 @@ class VectorizedFunction:
                 raise DimensionError(f"vectorized {self.function.name()}: expected ({k}, "
                                      f"{size}) arrays, got {a.shape}")
             ins.append(a.reshape(k, size))
-        results = [np.empty((k, size)) for size in self._out_sizes]
+        block = np.empty((sum(self._out_sizes), k))    # output nonzeros x points
         step = self.chunk
         n_chunks = -(-k // step) if k else 0
         if n_chunks:
@@ -316,11 +319,9 @@ class VectorizedFunction:
                 row += size
             for f, rows in kernel:
                 f(*rows)
-            row = 0
-            for res, size in zip(results, self._out_sizes):
-                res[start:stop] = y[row:row + size].T
-                row += size
-        return results
+            block[:, start:stop] = y[:block.shape[0]]
+        offsets = np.cumsum([0] + self._out_sizes)
+        return [block[a:b].T for a, b in zip(offsets[:-1], offsets[1:])]
 
     def __repr__(self) -> str:
         return (f"VectorizedFunction({self.function.name()}, chunk={self.chunk}, "
