@@ -317,8 +317,9 @@ class VectorizedFunction:
             for a, size in zip(ins, self._in_sizes):
                 x[row:row + size] = a[start:stop].T
                 row += size
-            for f, rows in kernel:
-                f(*rows)
+            with np.errstate(all="ignore"):        # inf and NaN, silently, as the VM
+                for f, rows in kernel:
+                    f(*rows)
             block[:, start:stop] = y[:block.shape[0]]
         offsets = np.cumsum([0] + self._out_sizes)
         return [block[a:b].T for a, b in zip(offsets[:-1], offsets[1:])]

@@ -11,6 +11,8 @@ operations; the robot Functions use only + - * / sqrt sin cos and agree bit for 
 
 from __future__ import annotations
 
+import warnings
+
 import casadi as ca
 import numpy as np
 import pinocchio as pin
@@ -229,6 +231,16 @@ def test_batched_floating_mass_matrix_matches_pinocchio():
         m = pin.crba(model, pdata, qp)
         np.testing.assert_allclose(mass[i], t.T @ (np.triu(m) + np.triu(m, 1).T) @ t,
                                    atol=1e-10)
+
+
+def test_overflow_division_by_zero_and_invalid_values_give_the_vms_inf_and_nan_silently():
+    x = ca.SX.sym("x")
+    fn = ca.Function("edge", [x], [ca.vertcat(ca.exp(x), 1 / x, ca.sqrt(x), ca.log(x),
+                                              x * 1e308)])
+    pts = np.array([[1000.0], [0.0], [-1.0], [-0.0], [np.inf], [-np.inf], [np.nan]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")             # no RuntimeWarning from numpy either
+        assert_same_as_vm(fn, [pts], chunk=3)
 
 
 # ------------------------------------------------------------------ refusals and errors
