@@ -139,6 +139,9 @@ class BatchFunction:
 
     def __init__(self, function: ca.Function, k: int, parallelization: str = "serial",
                  threads: int = 2, vectorize: bool | None = None) -> None:
+        if vectorize not in (None, True, False):
+            raise InvalidInputError(f"vectorize: expected None, True or False, got "
+                                    f"{vectorize!r}")
         self.k = k
         self.base = function
         self.vectorized: VectorizedFunction | None = None

@@ -16,6 +16,7 @@ import pytest
 from models.floating import load_floating
 from models.robots import puma560
 from solvers.buffers import VECTORIZE_FIRST_CALL_K, VECTORIZE_MIN_K, BatchFunction
+from solvers.errors import InvalidInputError
 from tests.robot_files import urdf_path
 
 RNG = np.random.default_rng(11)
@@ -114,3 +115,9 @@ def test_floating_batch_both_engines_agree():
                                                                vectorize=False))
     one = fb.batch("forward_dynamics", q[:1], u[:1], tau[:1])         # below the threshold
     close(one[0], np.asarray(fb.function("forward_dynamics")(q[0], u[0], tau[0])).ravel())
+
+
+def test_a_vectorize_flag_that_is_not_a_bool_gets_the_toolbox_error():
+    with pytest.raises(InvalidInputError, match=r"vectorize: expected None, True or False, "
+                                                r"got 'yes'"):
+        puma560().batch("fk", np.zeros((3, 6)), vectorize="yes")
