@@ -277,6 +277,9 @@ class FloatingBase:
         names: tuple[str, ...] = tuple(a for a in arg.split(",") if a) if arg else ()
         if head in ("contact_jacobian", "contact_drift", "constrained", "impact"):
             names = self._contact_set(names)
+        if head == "impact" and not names:
+            raise InvalidInputError(f"{self.name}: 'impact:<c1,c2,..>' needs the contacts that "
+                                    f"touch down, from {list(self.contacts)}; got {key!r}")
         ins: list[tuple[str, SX]]
         if head == "rnea":
             ins, outs, onames = [("q", q), ("u", u), ("du", du)], [self._rnea(rel, u, du)], ["h"]

@@ -270,6 +270,9 @@ def test_symbols_model_and_errors():
         FloatingBase(tree)
     with pytest.raises(InvalidInputError, match="KinematicTree"):
         FloatingBase("solo")  # type: ignore[arg-type]
+    for key in ("impact", "impact:"):      # an impact needs the contacts that touch down
+        with pytest.raises(InvalidInputError, match="needs the contacts"):
+            fb.function(key)
 
 
 def test_contact_damping_decays_contact_velocity_exponentially():
