@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from p3_problem import P3_AMAX, P3_VMAX, P3_WAYPOINTS  # P3 of benchmarks/PROBLEMS.md
 from scipy.interpolate import CubicSpline
+from topp_implementations import passes_implementation  # noqa: F401 (kernel and numpy runs)
 
 from models.chain import SerialChain
 from models.friction import JointFriction
@@ -20,22 +21,12 @@ from ocp.timing import (
     JointVelocityLimit,
     LimitBase,
     TimingInfeasibleError,
-    kernel,
     parametrize,
     time_optimal,
     time_optimal_nlp,
 )
 from ocp.timing.paths import FunctionPath, SplinePath
 from solvers.errors import DimensionError, InvalidInputError
-
-
-@pytest.fixture(autouse=True, params=["kernel", "numpy"])
-def passes_implementation(request, monkeypatch):
-    """Every test runs with the compiled TOPP kernel (where a compiler is found) and with the
-    numpy passes it replaces (ocp.timing.kernel: the same results)."""
-    if request.param == "numpy":
-        monkeypatch.setattr(kernel, "library", lambda: None)
-    return request.param
 
 
 def line(q0: np.ndarray, q1: np.ndarray) -> FunctionPath:

@@ -12,22 +12,14 @@ import pytest
 from p3_problem import P3_AMAX, P3_VMAX, P3_WAYPOINTS  # P3 of benchmarks/PROBLEMS.md
 from scipy.interpolate import CubicSpline
 from scipy.optimize import linprog
+from topp_implementations import passes_implementation  # noqa: F401 (kernel and numpy runs)
 
-from ocp.timing import kernel, parametrize
+from ocp.timing import parametrize
 from ocp.timing.parametrize import make_grid
 from ocp.timing.passes import ReachabilityPasses
 from ocp.timing.paths import FunctionPath, SplinePath
 from ocp.timing.polygons import stage_lines, x_range
 from solvers.errors import InvalidInputError
-
-
-@pytest.fixture(autouse=True, params=["kernel", "numpy"])
-def passes_implementation(request, monkeypatch):
-    """Every test runs with the compiled TOPP kernel (where a compiler is found) and with the
-    numpy passes it replaces (ocp.timing.kernel: the same results)."""
-    if request.param == "numpy":
-        monkeypatch.setattr(kernel, "library", lambda: None)
-    return request.param
 
 
 def random_stages(seed: int, n_stages: int = 40, n_rows: int = 12):
