@@ -46,6 +46,10 @@ __all__ = ["COARSE", "FrozenResult", "end_terms", "frozen_speed_lp"]
 
 COARSE = 400
 """Grids of more points start from the solution on a coarser grid (``frozen_speed_lp``)."""
+TANGENT = True
+EXTRAPOLATE = True
+COARSE_TOL = 1e-2
+DEBUG = False
 STRIDE = 4
 """The coarser grid: every STRIDE-th point (measured on the 1,000-point P3 grid: 2 and 3 were
 no faster)."""
@@ -127,15 +131,16 @@ def _mean_speed(sd_bar: np.ndarray) -> np.ndarray:
 def _jerk_entries(d: np.ndarray, terms: list[tuple[JerkTerms, JerkTerms]],
                   jerk: Sequence[ThirdOrderLimit], sd_bar: np.ndarray, mean: np.ndarray,
                   y_prev: np.ndarray | None,
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int, np.ndarray]:
     """The frozen rows D1 j_i + ṡ̄_e (3 D2 a_e + D3 x_e) of every limit at both ends e of
     every interval, j_i = (Δ_i / h_i) (a_{i+1} - a_i) / Δ_i the interval's s⃛ (rows in
     [-1, 1]), then the cut rows of the norm limits (in [-inf, 1]), over y = (x, a): as
-    (row, column, value) entries (duplicates add up), the number of jerk and of cut rows."""
+    (row, column, value) entries (duplicates add up), the number of jerk and of cut rows, and
+    the end node e of every row (n_jerk + n_cut,)."""
     N = d.size
     k = np.arange(N)
     slope_of = mean / d
-    rows, cols, vals = [], [], []
+    rows, cols, vals, jerk_node, cut_node = [], [], [], [], []
     n_jerk = sum(2 * ends[0][0].shape[1] * N for ends in terms)
     n_cut = 0
     base = 0
@@ -151,6 +156,7 @@ def _jerk_entries(d: np.ndarray, terms: list[tuple[JerkTerms, JerkTerms]],
             rows.append(idx)
             cols.append(col)
             vals.append(val)
+            jerk_node.append(np.repeat(e, r))
             if lim.norm and y_prev is not None:
                 v = np.bincount(idx - base, val * y_prev[col], N * r).reshape(N, r)
                 size = np.linalg.norm(v, axis=1, keepdims=True)
@@ -158,9 +164,11 @@ def _jerk_entries(d: np.ndarray, terms: list[tuple[JerkTerms, JerkTerms]],
                 rows.append(n_jerk + n_cut * N + (idx - base) // r)
                 cols.append(col)
                 vals.append(val * direction[idx - base])
+                cut_node.append(e)
                 n_cut += 1
             base += N * r
-    return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), n_jerk, n_cut * N
+    return (np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), n_jerk,
+            n_cut * N, np.concatenate(jerk_node + cut_node))
 
 
 class _Pattern:
@@ -214,6 +222,32 @@ def _crash_basis(N: int, rows: int) -> tuple[np.ndarray, np.ndarray]:
     return cols, status
 
 
+def _tangent_rows(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n_jerk: int,
+                  n_cut: int, node: np.ndarray, x_bar: np.ndarray,
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The third-order rows of ``_jerk_entries`` with the tangent of their right side.
+
+    A row ṡ̄_e L in [-1, 1] (L the bracket of the module doc) stands for |L| <= 1 / √x_e,
+    whose right side is convex in x_e: its tangent at x̄_e, (3/2 - x_e / (2 x̄_e)) / √x̄_e,
+    lies below it, so ṡ̄_e L + x_e / (2 x̄_e) <= 3/2 and ṡ̄_e L - x_e / (2 x̄_e) >= -3/2
+    are conservative and exact to first order at x̄ (a Newton step on the rows that bind).
+    Rows at a node at rest (x̄_e = 0) keep [-1, 1]. Returns the (row, column, value)
+    entries of the upper rows (n_jerk jerk rows, then the n_cut cuts) and of the lower rows
+    (jerk), and their lower and upper sides (2 n_jerk + n_cut,)."""
+    scale = 1e-9 * max(float(np.max(x_bar)), 1e-300)
+    xb = x_bar[node]
+    c = np.where(xb > scale, 0.5 / np.maximum(xb, scale), 0.0)
+    bound = np.where(c > 0, 1.5, 1.0)
+    m = n_jerk + n_cut
+    low = rows < n_jerk
+    out_rows = np.concatenate([rows, np.arange(m), m + rows[low], m + np.arange(n_jerk)])
+    out_cols = np.concatenate([cols, node, cols[low], node[:n_jerk]])
+    out_vals = np.concatenate([vals, c, vals[low], -c[:n_jerk]])
+    lo = np.concatenate([np.full(m, -np.inf), -bound[:n_jerk]])
+    hi = np.concatenate([bound, np.full(n_jerk, np.inf)])
+    return out_rows, out_cols, out_vals, lo, hi
+
+
 def _next_speed(frozen: np.ndarray, speed: np.ndarray,
                 history: tuple[np.ndarray, np.ndarray] | None,
                 ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
@@ -246,7 +280,7 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         pick = np.unique(np.append(np.arange(0, grid.size, STRIDE), grid.size - 1))
         est = None if x_estimate is None else x_estimate[pick]
         rough = frozen_speed_lp(path, grid[pick], limits, jerk, x_top[pick], est, max_iter,
-                                tol, coarse)
+                                max(tol, COARSE_TOL) if TANGENT else tol, coarse)
         start = (np.minimum(np.interp(grid, grid[pick], rough.x), x_top),
                  np.interp(grid, grid[pick], rough.a))
     d = np.diff(grid)
@@ -281,21 +315,32 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
     solver = WarmLP()
     fixed = sp.vstack([_dynamics(d, factor), S2]).tocoo()      # the rows that do not change
     pattern = None
+    last_step = np.inf
     while fine < max_iter:
         fine += 1
         iterations += 1
-        j_rows, j_cols, j_vals, n_jerk, n_cut = _jerk_entries(d, terms, jerk, sd_bar, mean, y)
+        j_rows, j_cols, j_vals, n_jerk, n_cut, node = _jerk_entries(d, terms, jerk, sd_bar,
+                                                                     mean, y)
+        if TANGENT:
+            j_rows, j_cols, j_vals, j_lo, j_hi = _tangent_rows(j_rows, j_cols, j_vals, n_jerk,
+                                                               n_cut, node, x)
+        else:
+            j_lo = np.concatenate([-np.ones(n_jerk), np.full(n_cut, -np.inf)])
+            j_hi = np.ones(n_jerk + n_cut)
         if pattern is None or pattern.entries != fixed.nnz + j_rows.size:
             pattern = _Pattern(np.concatenate([fixed.row, fixed.shape[0] + j_rows]),
                                np.concatenate([fixed.col, j_cols]),
-                               (fixed.shape[0] + n_jerk + n_cut, 2 * nodes))
+                               (fixed.shape[0] + j_lo.size, 2 * nodes))
         A = pattern.matrix(np.concatenate([fixed.data, j_vals]))
-        lo = np.concatenate([np.zeros(N), np.full(S2.shape[0], -np.inf), -np.ones(n_jerk),
-                             np.full(n_cut, -np.inf)])
-        hi = np.concatenate([np.zeros(N), s2_hi, np.ones(n_jerk + n_cut)])
+        lo = np.concatenate([np.zeros(N), np.full(S2.shape[0], -np.inf), j_lo])
+        hi = np.concatenate([np.zeros(N), s2_hi, j_hi])
         xs = np.maximum(x, 1e-6 * np.max(x))
         cost = np.concatenate([-0.25 * span * xs ** -1.5, np.zeros(nodes)])
         position, kind = _row_labels(N, s2_node, s2_kind, terms, n_cut // N)
+        if TANGENT:
+            jerk_rows = slice(N + S2.shape[0], N + S2.shape[0] + n_jerk)
+            position = np.concatenate([position, position[jerk_rows]])
+            kind = np.concatenate([kind, kind[jerk_rows]])
         if fine == 1:
             solver.seed(*_crash_basis(N, A.shape[0]))
         y, rounds = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05),
@@ -304,10 +349,16 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         y_ref = y
         x = np.maximum(y[:nodes], 0.0)
         step = np.max(np.abs(np.sqrt(x) - sd_bar)) / max(np.max(np.sqrt(x)), 1e-300)
-        sd_bar, history = _next_speed(sd_bar, np.sqrt(x), history)
+        if TANGENT:
+            sd_bar = np.sqrt(x)
+        else:
+            sd_bar, history = _next_speed(sd_bar, np.sqrt(x), history)
         mean = _mean_speed(sd_bar)
-        if step < tol:
+        if DEBUG: print("  N", N, "it", fine, "step", f"{step:.2e}", "rounds", rounds, "pivots", solver.pivots)
+        rate = step / last_step if TANGENT and EXTRAPOLATE and fine > 1 else 1.0
+        if step < tol or (rate < 0.5 and step * rate / (1.0 - rate) < tol):
             break
+        last_step = step
     third = slice(N + S2.shape[0], A.shape[0])
     active = np.zeros(N, bool)
     on_bound = near_bounds(A[third] @ y, lo[third], hi[third], 1e-6)
