@@ -1,6 +1,6 @@
 """The jerk solver's linear algebra against independent solvers: the warm-started working-set
 LPs (``ocp.timing.jerk.lp``) against scipy's interior-point LP on the full problem, the
-crash basis of the first frozen-speed LP, and the banded normal-equation solve of the exact
+crash basis of the first LP, the tangent rows against the exact 1/√x bound, and the banded normal-equation solve of the exact
 profile against a dense solve."""
 
 import numpy as np
@@ -9,7 +9,7 @@ import scipy.sparse as sp
 from scipy.optimize import linprog
 
 from ocp.timing.jerk import exact
-from ocp.timing.jerk.frozen import _crash_basis, _dynamics, _Pattern
+from ocp.timing.jerk.frozen import _crash_basis, _dynamics, _Pattern, _tangent_rows
 from ocp.timing.jerk.lp import WarmLP, near_bounds
 
 
@@ -142,3 +142,34 @@ def test_fixed_pattern_assembly_equals_scipy_coo():
         ours = pattern.matrix(vals).toarray()
         ref = sp.coo_matrix((vals, (rows, cols)), shape=(45, 25)).toarray()
         assert np.allclose(ours, ref, rtol=1e-14, atol=1e-14)
+
+
+def test_tangent_rows_are_conservative_and_exact_to_first_order():
+    """A third-order row ṡ̄_e L stands for |L| <= 1/√x_e, i.e. |ṡ̄_e L| <= √(x̄_e / x_e): the
+    tangent rows' bound on ṡ̄_e L, read from the assembled rows at a = 0, never exceeds that
+    (for every x > 0, both sides), equals it at x = x̄ and has its slope there (central
+    differences, step 1e-6 x̄: error O(h²) ~ 1e-12, tolerance 1e-7); a node at rest keeps
+    [-1, 1]."""
+    m = 5
+    x_bar = np.array([0.0, 0.3, 1.0, 2.5, 7.0])
+    rows, cols, vals = np.arange(m), m + np.arange(m), np.ones(m)    # row r: L-part = a_r
+    r, c, v, lo, hi = _tangent_rows(rows, cols, vals, m, 0, np.arange(m), x_bar)
+    M = sp.csr_matrix((v, (r, c)), shape=(2 * m, 2 * m))
+
+    def caps(x):
+        """(upper, lower) bound on a_r = ṡ̄_e L implied by the rows at the given x."""
+        off = M @ np.concatenate([x, np.zeros(m)])
+        return hi[:m] - off[:m], lo[m:] - off[m:]
+
+    for scale in (0.01, 0.2, 0.9, 1.0, 1.1, 2.0, 2.9):
+        x = np.maximum(scale * x_bar, 1e-300)
+        up, dn = caps(x)
+        exact = np.sqrt(x_bar[1:] / x[1:])
+        assert np.all(up[1:] <= exact * (1 + 1e-12)) and np.all(dn[1:] >= -exact * (1 + 1e-12))
+        assert up[0] == 1.0 and dn[0] == -1.0
+    up, dn = caps(x_bar)
+    np.testing.assert_allclose(up[1:], 1.0, rtol=1e-12)
+    np.testing.assert_allclose(dn[1:], -1.0, rtol=1e-12)
+    h = 1e-6 * x_bar
+    slope = (caps(x_bar + h)[0] - caps(x_bar - h)[0])[1:] / (2 * h[1:])
+    np.testing.assert_allclose(slope, -0.5 / x_bar[1:], rtol=1e-7)   # d√(x̄/x)/dx at x̄

@@ -11,19 +11,21 @@ every third-order quantity (``ocp.timing.limits.jerk``) at an end e of the inter
 is linear in (x, a) once the speeds ṡ_e and the mean speeds Δ_i / h_i are frozen at values
 ṡ̄ (the structure that the sequential line-search method of "A sequential approach for speed
 planning under jerk constraints", arXiv:2105.15095, 2021, exploits for vehicles; here each
-step is one sparse LP over a robot path, and the step is a damped fixed-point update, not a
-line search). The second-order limits are the node rows of ``ocp.timing.rows`` (linear in
-(a, x)). Each iteration solves the LP that maximises the linearised time gain Σ w_i x_i
-(HiGHS, over a working set of its rows, warm-started from the last LP's basis:
-``ocp.timing.jerk.lp``; the first LP of a grid from the dual-feasible basis at the
-second-order optimum, ``_crash_basis``), then moves ṡ̄ toward √x
-by a per-node secant step to the fixed point ṡ̄ = √x (the plain substitution oscillates
-where the jerk limits act, the frozen problem answering a rise with a fall; measured on the
-P3 path: 6 to 7 iterations to 1e-5, superlinear at the end). Grids of more than ``COARSE``
-points start from the solution on every ``STRIDE``-th point. The first ṡ̄ is the second-order
-optimum, above every jerk-limited speed, so the first LP is conservative. A norm limit
-(tool jerk) adds to its per-axis box, at each sample, the cut along the direction of its
-value at the previous iterate.
+step is one sparse LP over a robot path). Written as |L| <= 1 / √x_e (L the bracket divided
+by ṡ_e), the right side is convex in x_e, so its tangent at the last iterate lies below it:
+each LP imposes the tangent (``_tangent_rows``), a conservative linearisation that is exact to
+first order there, so that the iteration is a Newton step on the rows that bind (measured on
+the P3 path at 1,000 points: steps 3.4e-3, 8.4e-4, 4.7e-4, 2.0e-5 in ṡ, against 6 iterations
+to 8e-6 of the previous fixed-point update with the speeds frozen). The second-order limits
+are the node rows of ``ocp.timing.rows`` (linear in (a, x)). Each iteration solves the LP
+that maximises the linearised time gain Σ w_i x_i (HiGHS, over a working set of its rows,
+warm-started from the last LP's basis: ``ocp.timing.jerk.lp``; the first LP of a grid from
+the dual-feasible basis at the second-order optimum, ``_crash_basis``), then takes ṡ̄ = √x;
+it stops when the step, or the distance left estimated from the last two steps' rate, is
+below the tolerance. Grids of more than ``COARSE`` points start from the solution on every
+``STRIDE``-th point (to ``COARSE_TOL``). The first ṡ̄ is the second-order optimum. A norm
+limit (tool jerk) adds to its per-axis box, at each sample, the cut along the direction of
+its value at the previous iterate (with the same tangent).
 """
 
 from __future__ import annotations
@@ -46,10 +48,9 @@ __all__ = ["COARSE", "FrozenResult", "end_terms", "frozen_speed_lp"]
 
 COARSE = 400
 """Grids of more points start from the solution on a coarser grid (``frozen_speed_lp``)."""
-TANGENT = True
-EXTRAPOLATE = True
 COARSE_TOL = 1e-2
-DEBUG = False
+"""The tolerance of the coarse grid's iteration (relative step in ṡ): the fine grid starts
+3e-3 away from its own solution whatever the coarse one's accuracy (measured on the P3 path)."""
 STRIDE = 4
 """The coarser grid: every STRIDE-th point (measured on the 1,000-point P3 grid: 2 and 3 were
 no faster)."""
@@ -248,28 +249,13 @@ def _tangent_rows(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n_jerk: 
     return out_rows, out_cols, out_vals, lo, hi
 
 
-def _next_speed(frozen: np.ndarray, speed: np.ndarray,
-                history: tuple[np.ndarray, np.ndarray] | None,
-                ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
-    """The next frozen speeds from the frozen ones and the LP's √x, per node: the secant
-    estimate of the fixed point of ṡ̄ -> √x from the previous pair, its slope -β clipped to
-    β in [0, 3] (0: a node the frozen speed does not move, e.g. on a velocity limit, where
-    the LP's value is taken; the jerk-limited nodes answer a rise with a fall); the first
-    step takes β = 1/2 (ṡ̄ <- ṡ̄^(1/3) √x^(2/3) to first order)."""
-    beta = np.full(frozen.size, 0.5)
-    if history is not None:
-        d_frozen, d_speed = frozen - history[0], speed - history[1]
-        known = np.abs(d_frozen) > 1e-12 * (1.0 + np.abs(frozen))
-        beta[known] = np.clip(-d_speed[known] / d_frozen[known], 0.0, 3.0)
-    return frozen + (speed - frozen) / (1.0 + beta), (frozen, speed)
-
-
 def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
                     jerk: Sequence[ThirdOrderLimit], x_top: np.ndarray,
                     x_estimate: np.ndarray | None, max_iter: int = 12, tol: float = 1e-5,
                     coarse: int = COARSE) -> FrozenResult:
     """The iteration of the module doc from the second-order optimum x_top (N+1,), 1/s²,
-    until ṡ̄ moves by less than ``tol`` relative to max √x (at most ``max_iter`` LPs).
+    until ṡ̄ moves, or is estimated to have left to move, by less than ``tol`` relative to
+    max √x (at most ``max_iter`` LPs).
 
     A grid of more than ``coarse`` points is first solved on every 4th point (recursively)
     and the fine iteration starts from that solution, interpolated: most iterations then run
@@ -280,7 +266,7 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         pick = np.unique(np.append(np.arange(0, grid.size, STRIDE), grid.size - 1))
         est = None if x_estimate is None else x_estimate[pick]
         rough = frozen_speed_lp(path, grid[pick], limits, jerk, x_top[pick], est, max_iter,
-                                max(tol, COARSE_TOL) if TANGENT else tol, coarse)
+                                max(tol, COARSE_TOL), coarse)
         start = (np.minimum(np.interp(grid, grid[pick], rough.x), x_top),
                  np.interp(grid, grid[pick], rough.a))
     d = np.diff(grid)
@@ -310,7 +296,6 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
     iterations = lps = 0
     if start is not None:
         iterations, lps = rough.iterations, rough.lps
-    history: tuple[np.ndarray, np.ndarray] | None = None
     fine = 0
     solver = WarmLP()
     fixed = sp.vstack([_dynamics(d, factor), S2]).tocoo()      # the rows that do not change
@@ -321,12 +306,8 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         iterations += 1
         j_rows, j_cols, j_vals, n_jerk, n_cut, node = _jerk_entries(d, terms, jerk, sd_bar,
                                                                      mean, y)
-        if TANGENT:
-            j_rows, j_cols, j_vals, j_lo, j_hi = _tangent_rows(j_rows, j_cols, j_vals, n_jerk,
-                                                               n_cut, node, x)
-        else:
-            j_lo = np.concatenate([-np.ones(n_jerk), np.full(n_cut, -np.inf)])
-            j_hi = np.ones(n_jerk + n_cut)
+        j_rows, j_cols, j_vals, j_lo, j_hi = _tangent_rows(j_rows, j_cols, j_vals, n_jerk,
+                                                           n_cut, node, x)
         if pattern is None or pattern.entries != fixed.nnz + j_rows.size:
             pattern = _Pattern(np.concatenate([fixed.row, fixed.shape[0] + j_rows]),
                                np.concatenate([fixed.col, j_cols]),
@@ -337,10 +318,9 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         xs = np.maximum(x, 1e-6 * np.max(x))
         cost = np.concatenate([-0.25 * span * xs ** -1.5, np.zeros(nodes)])
         position, kind = _row_labels(N, s2_node, s2_kind, terms, n_cut // N)
-        if TANGENT:
-            jerk_rows = slice(N + S2.shape[0], N + S2.shape[0] + n_jerk)
-            position = np.concatenate([position, position[jerk_rows]])
-            kind = np.concatenate([kind, kind[jerk_rows]])
+        jerk_rows = slice(N + S2.shape[0], N + S2.shape[0] + n_jerk)   # the lower sides'
+        position = np.concatenate([position, position[jerk_rows]])
+        kind = np.concatenate([kind, kind[jerk_rows]])
         if fine == 1:
             solver.seed(*_crash_basis(N, A.shape[0]))
         y, rounds = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05),
@@ -349,13 +329,10 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         y_ref = y
         x = np.maximum(y[:nodes], 0.0)
         step = np.max(np.abs(np.sqrt(x) - sd_bar)) / max(np.max(np.sqrt(x)), 1e-300)
-        if TANGENT:
-            sd_bar = np.sqrt(x)
-        else:
-            sd_bar, history = _next_speed(sd_bar, np.sqrt(x), history)
+        sd_bar = np.sqrt(x)
         mean = _mean_speed(sd_bar)
-        if DEBUG: print("  N", N, "it", fine, "step", f"{step:.2e}", "rounds", rounds, "pivots", solver.pivots)
-        rate = step / last_step if TANGENT and EXTRAPOLATE and fine > 1 else 1.0
+        # linear-rate estimate of the distance left to the fixed point (quadratic at the end)
+        rate = step / last_step if fine > 1 else 1.0
         if step < tol or (rate < 0.5 and step * rate / (1.0 - rate) < tol):
             break
         last_step = step
