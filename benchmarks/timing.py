@@ -335,7 +335,7 @@ def jerk_section(grids: list[int], no_nlp: bool, repeat: int = 3) -> None:
     for n_points in grids:
         for method in ("slp", "nlp"):
             res, st = _jerk_run(path, n_points, method, repeat if method == "slp" else 1)
-            iters = (f"{res.stats['lp_iterations']} frozen-speed iterations, "
+            iters = (f"{res.stats['lp_iterations']} SLP iterations (tangent rows), "
                      f"{res.stats['lps']} LPs, {res.stats['lp_pivots']} simplex pivots"
                      if method == "slp"
                      else f"{res.stats['ocp_iterations']} IPOPT iterations")

@@ -1,6 +1,6 @@
 """Jerk-limited time-optimal path parametrisation (third-order TOPP).
 
-* ``parametrize_jerk``: from the TOPP-RA optimum, sequential LPs in ṡ² with frozen speeds
+* ``parametrize_jerk``: from the TOPP-RA optimum, sequential LPs in ṡ² (tangent jerk rows)
   (``frozen``, ``lp``; the default) and the exact constant-jerk profile nearest to them
   (``exact``), or IPOPT on the OCP in (s, ṡ, s̈; s⃛) (``problem``); then the exact fine-grid
   check of every limit (jerk and tool jerk included) and its correction (``check``), giving a

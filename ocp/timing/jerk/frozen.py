@@ -59,7 +59,7 @@ no faster)."""
 @dataclass
 class FrozenResult:
     """The path-domain solution: x = ṡ² (N+1,) in 1/s², a = s̈ (N+1,) in 1/s², the number of
-    frozen-speed iterations, of LPs solved (working-set rounds) and of simplex pivots
+    sequential-LP iterations, of LPs solved (working-set rounds) and of simplex pivots
     (coarse grids included), and per interval (N,) whether a third-order limit is on its
     bound there."""
 
