@@ -1,7 +1,7 @@
 """The jerk solver's linear algebra against independent solvers: the warm-started working-set
 LPs (``ocp.timing.jerk.lp``) against scipy's interior-point LP on the full problem, the
-crash basis of the first LP, the tangent rows against the exact 1/√x bound, and the banded normal-equation solve of the exact
-profile against a dense solve."""
+crash basis of the first LP, the tangent rows against the exact 1/√x bound, and the banded
+normal-equation solve of the exact profile against a dense solve."""
 
 import numpy as np
 import pytest

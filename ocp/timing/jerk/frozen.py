@@ -48,6 +48,9 @@ __all__ = ["COARSE", "FrozenResult", "end_terms", "frozen_speed_lp"]
 
 COARSE = 400
 """Grids of more points start from the solution on a coarser grid (``frozen_speed_lp``)."""
+END_ROWS = 2
+"""The rows of the first and last END_ROWS intervals are in every LP's working set (measured
+on the P3 path: without them the second LP of each grid needs a second working-set round)."""
 COARSE_TOL = 1e-2
 """The tolerance of the coarse grid's iteration (relative step in ṡ): the fine grid starts
 3e-3 away from its own solution whatever the coarse one's accuracy (measured on the P3 path)."""
@@ -323,8 +326,10 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         kind = np.concatenate([kind, kind[jerk_rows]])
         if fine == 1:
             solver.seed(*_crash_basis(N, A.shape[0]))
-        y, rounds = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05),
-                                 position, kind)
+        # the rows next to the rests always: their end-interval factors move most per step
+        ends = (position < END_ROWS) | (position >= N - END_ROWS)
+        y, rounds = solver.solve(cost, A, lo, hi, lb, ub,
+                                 near_bounds(A @ y_ref, lo, hi, 0.05) | ends, position, kind)
         lps += rounds
         y_ref = y
         x = np.maximum(y[:nodes], 0.0)
