@@ -101,6 +101,10 @@ class WarmLP:
         basis.col_status = _STATUS[self._cols].tolist()
         basis.row_status = _STATUS[self._rows[work]].tolist()
         basis.valid = True
+        # a true basis (as many basic as rows, regular: HiGHS's own, rows added basic, basic
+        # rows dropped; or the caller's seed): not "alien", so HiGHS factors it once in run()
+        # instead of checking and repairing it first (measured: 1.2 of ~3.5 ms per warm LP)
+        basis.alien = False
         return basis
 
     def _record(self, work: np.ndarray, y: np.ndarray, lb: np.ndarray, ub: np.ndarray,
