@@ -3,13 +3,21 @@ LPs (``ocp.timing.jerk.lp``) against scipy's interior-point LP on the full probl
 crash basis of the first LP, the tangent rows against the exact 1/√x bound, and the banded
 normal-equation solve of the exact profile against a dense solve."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
 from ocp.timing.jerk import exact
-from ocp.timing.jerk.frozen import _crash_basis, _dynamics, _Pattern, _tangent_rows
+from ocp.timing.jerk.frozen import (
+    _crash_basis,
+    _dynamics,
+    _jerk_entries,
+    _stack_rows,
+    _tangent_rows,
+)
 from ocp.timing.jerk.lp import WarmLP, near_bounds
 
 
@@ -131,17 +139,43 @@ def test_banded_normal_solve_matches_dense_solve():
     assert np.allclose(y, dense, rtol=1e-10, atol=1e-10 * np.max(np.abs(dense)))
 
 
-def test_fixed_pattern_assembly_equals_scipy_coo():
-    """The per-iteration CSR assembly (duplicates summed) equals scipy's COO -> CSR, for two
-    sets of values on one pattern."""
-    rng = np.random.default_rng(11)
-    rows, cols = rng.integers(0, 40, 500), rng.integers(0, 25, 500)
-    pattern = _Pattern(rows, cols, (45, 25))
-    for _ in range(2):
-        vals = rng.normal(size=500)
-        ours = pattern.matrix(vals).toarray()
-        ref = sp.coo_matrix((vals, (rows, cols)), shape=(45, 25)).toarray()
-        assert np.allclose(ours, ref, rtol=1e-14, atol=1e-14)
+def test_jerk_rows_equal_the_third_derivative_formula():
+    """The assembled third-order rows at a random y = (x, a) equal D1 j_i + ṡ̄_e (3 D2 a_e +
+    D3 x_e) evaluated per row (j_i = (Δ_i / h_i)(a_{i+1} - a_i) / Δ_i), and a norm limit's
+    cut rows equal the direction-weighted sum of its rows at the previous iterate (both to
+    rounding, 1e-12)."""
+    rng = np.random.default_rng(5)
+    N, r = 7, 3
+    d = rng.uniform(0.05, 0.2, N)
+    sd_bar, y = rng.uniform(0.1, 2.0, N + 1), rng.normal(size=2 * N + 2)
+    mean = 0.5 * (sd_bar[:-1] + sd_bar[1:])
+    terms = [tuple(tuple(rng.normal(size=(N, r)) for _ in range(3)) for _ in range(2))
+             for _ in range(2)]
+    jerk = [SimpleNamespace(norm=False), SimpleNamespace(norm=True)]
+    y_prev = rng.normal(size=2 * N + 2)
+    cols, vals, n_jerk, n_cut, node = _jerk_entries(d, terms, jerk, sd_bar, mean, y_prev)
+    assert (n_jerk, n_cut) == (2 * 2 * N * r, 2 * N)
+    A = _stack_rows(sp.csr_matrix((0, 2 * N + 2)), cols, vals)
+    x, a = y[:N + 1], y[N + 1:]
+    x_prev, a_prev = y_prev[:N + 1], y_prev[N + 1:]
+    k = np.arange(N)
+    expected, cuts = [], []
+    for lim_terms, lim in zip(terms, jerk):
+        for side, (d1, d2, d3) in enumerate(lim_terms):
+            e = k + side
+
+            def row(xv, av, d1=d1, d2=d2, d3=d3, e=e):
+                jk = (mean / d * (av[k + 1] - av[k]))[:, None]
+                return d1 * jk + sd_bar[e][:, None] * (3 * d2 * av[e][:, None]
+                                                      + d3 * xv[e][:, None])
+            expected.append(row(x, a).ravel())
+            if lim.norm:
+                v = row(x_prev, a_prev)
+                w = v / np.linalg.norm(v, axis=1, keepdims=True)
+                cuts.append(np.sum(w * row(x, a), axis=1))
+    np.testing.assert_allclose(A @ y, np.concatenate(expected + cuts), rtol=1e-12, atol=1e-12)
+    assert np.array_equal(node[:N * r], np.repeat(k, r))
+    assert np.array_equal(node[N * r:2 * N * r], np.repeat(k + 1, r))
 
 
 def test_tangent_rows_are_conservative_and_exact_to_first_order():
@@ -152,9 +186,13 @@ def test_tangent_rows_are_conservative_and_exact_to_first_order():
     [-1, 1]."""
     m = 5
     x_bar = np.array([0.0, 0.3, 1.0, 2.5, 7.0])
-    rows, cols, vals = np.arange(m), m + np.arange(m), np.ones(m)    # row r: L-part = a_r
-    r, c, v, lo, hi = _tangent_rows(rows, cols, vals, m, 0, np.arange(m), x_bar)
-    M = sp.csr_matrix((v, (r, c)), shape=(2 * m, 2 * m))
+    # row r: a_r (the L part) and 0 x_r (the entry the tangent adds to); the first column is
+    # a_r with zero weight (rows have three entries)
+    cols = np.column_stack([m + np.arange(m), m + np.arange(m), np.arange(m)])
+    cols[:, 0] = (cols[:, 1] + 1 - m) % m + m
+    vals = np.column_stack([np.zeros(m), np.ones(m), np.zeros(m)])
+    c, v, lo, hi = _tangent_rows(cols, vals, m, np.arange(m), x_bar)
+    M = _stack_rows(sp.csr_matrix((0, 2 * m)), c, v)
 
     def caps(x):
         """(upper, lower) bound on a_r = ṡ̄_e L implied by the rows at the given x."""

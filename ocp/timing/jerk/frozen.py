@@ -135,61 +135,52 @@ def _mean_speed(sd_bar: np.ndarray) -> np.ndarray:
 def _jerk_entries(d: np.ndarray, terms: list[tuple[JerkTerms, JerkTerms]],
                   jerk: Sequence[ThirdOrderLimit], sd_bar: np.ndarray, mean: np.ndarray,
                   y_prev: np.ndarray | None,
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int, np.ndarray]:
+                  ) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
     """The frozen rows D1 j_i + ṡ̄_e (3 D2 a_e + D3 x_e) of every limit at both ends e of
     every interval, j_i = (Δ_i / h_i) (a_{i+1} - a_i) / Δ_i the interval's s⃛ (rows in
-    [-1, 1]), then the cut rows of the norm limits (in [-inf, 1]), over y = (x, a): as
-    (row, column, value) entries (duplicates add up), the number of jerk and of cut rows, and
-    the end node e of every row (n_jerk + n_cut,)."""
+    [-1, 1]), then the cut rows of the norm limits (in [-inf, 1]), over y = (x, a). Every row
+    has three entries, on a_{i+1}, a_i and x_e: returns their columns and values (M, 3), the
+    number of jerk and of cut rows (M = n_jerk + n_cut) and the end node e of every row."""
     N = d.size
     k = np.arange(N)
     slope_of = mean / d
-    rows, cols, vals, jerk_node, cut_node = [], [], [], [], []
-    n_jerk = sum(2 * ends[0][0].shape[1] * N for ends in terms)
-    n_cut = 0
-    base = 0
+    cols, vals, nodes = [], [], []
+    cut_cols, cut_vals, cut_nodes = [], [], []
     for lim, ends in zip(jerk, terms):
         for side, (d1, d2, d3) in enumerate(ends):
             e = k + side
             se = sd_bar[e][:, None]
             r = d1.shape[1]
             slope = d1 * slope_of[:, None]
-            idx = np.tile(base + np.arange(N * r), 4)
-            col = np.concatenate([np.repeat(c, r) for c in (N + 2 + k, N + 1 + k, N + 1 + e, e)])
-            val = np.concatenate([v.ravel() for v in (slope, -slope, 3 * se * d2, se * d3)])
-            rows.append(idx)
-            cols.append(col)
-            vals.append(val)
-            jerk_node.append(np.repeat(e, r))
+            rate = 3 * se * d2                                  # on a_e: a_{i+1} or a_i
+            val = np.stack([slope + rate if side else slope,
+                            -slope if side else rate - slope, se * d3], axis=-1)  # (N, r, 3)
+            col = np.broadcast_to(np.stack([N + 2 + k, N + 1 + k, e], axis=-1)[:, None, :],
+                                  (N, r, 3))
+            cols.append(col.reshape(-1, 3))
+            vals.append(val.reshape(-1, 3))
+            nodes.append(np.repeat(e, r))
             if lim.norm and y_prev is not None:
-                v = np.bincount(idx - base, val * y_prev[col], N * r).reshape(N, r)
+                v = np.einsum("krc,krc->kr", val, y_prev[col])
                 size = np.linalg.norm(v, axis=1, keepdims=True)
-                direction = np.where(size > 1e-9, v / np.maximum(size, 1e-300), 0.0).ravel()
-                rows.append(n_jerk + n_cut * N + (idx - base) // r)
-                cols.append(col)
-                vals.append(val * direction[idx - base])
-                cut_node.append(e)
-                n_cut += 1
-            base += N * r
-    return (np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), n_jerk,
-            n_cut * N, np.concatenate(jerk_node + cut_node))
+                direction = np.where(size > 1e-9, v / np.maximum(size, 1e-300), 0.0)
+                cut_cols.append(col[:, 0, :])
+                cut_vals.append(np.einsum("kr,krc->kc", direction, val))
+                cut_nodes.append(e)
+    n_jerk = sum(c.shape[0] for c in cols)
+    n_cut = sum(c.shape[0] for c in cut_cols)
+    return (np.concatenate(cols + cut_cols), np.concatenate(vals + cut_vals), n_jerk, n_cut,
+            np.concatenate(nodes + cut_nodes))
 
 
-class _Pattern:
-    """CSR assembly of (row, column, value) entries of a fixed pattern: the sorted distinct
-    positions once, then every matrix by one sum of the values per position."""
-
-    def __init__(self, rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> None:
-        key = rows.astype(np.int64) * shape[1] + cols
-        unique, self.inverse = np.unique(key, return_inverse=True)
-        self.indices = (unique % shape[1]).astype(np.int32)
-        self.indptr = np.searchsorted(unique // shape[1], np.arange(shape[0] + 1)).astype(
-            np.int32)
-        self.entries, self.shape = rows.size, shape
-
-    def matrix(self, vals: np.ndarray) -> sp.csr_matrix:
-        data = np.bincount(self.inverse, vals, self.indices.size)
-        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+def _stack_rows(fixed: sp.csr_matrix, cols: np.ndarray, vals: np.ndarray) -> sp.csr_matrix:
+    """The CSR matrix of the rows of ``fixed`` and below them rows of three entries each,
+    columns ``cols`` and values ``vals`` (M, 3) (distinct columns per row)."""
+    m = cols.shape[0]
+    indptr = np.concatenate([fixed.indptr, fixed.nnz + 3 * np.arange(1, m + 1)])
+    return sp.csr_matrix((np.concatenate([fixed.data, vals.ravel()]),
+                          np.concatenate([fixed.indices, cols.ravel()]), indptr),
+                         shape=(fixed.shape[0] + m, fixed.shape[1]))
 
 
 def _row_labels(N: int, s2_node: np.ndarray, s2_kind: np.ndarray,
@@ -226,30 +217,30 @@ def _crash_basis(N: int, rows: int) -> tuple[np.ndarray, np.ndarray]:
     return cols, status
 
 
-def _tangent_rows(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n_jerk: int,
-                  n_cut: int, node: np.ndarray, x_bar: np.ndarray,
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The third-order rows of ``_jerk_entries`` with the tangent of their right side.
+def _tangent_rows(cols: np.ndarray, vals: np.ndarray, n_jerk: int, node: np.ndarray,
+                  x_bar: np.ndarray,
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The third-order rows of ``_jerk_entries`` (columns and values (M, 3), the third entry
+    on x_e) with the tangent of their right side.
 
     A row ṡ̄_e L in [-1, 1] (L the bracket of the module doc) stands for |L| <= 1 / √x_e,
     whose right side is convex in x_e: its tangent at x̄_e, (3/2 - x_e / (2 x̄_e)) / √x̄_e,
     lies below it, so ṡ̄_e L + x_e / (2 x̄_e) <= 3/2 and ṡ̄_e L - x_e / (2 x̄_e) >= -3/2
-    are conservative and exact to first order at x̄ (a Newton step on the rows that bind).
-    Rows at a node at rest (x̄_e = 0) keep [-1, 1]. Returns the (row, column, value)
-    entries of the upper rows (n_jerk jerk rows, then the n_cut cuts) and of the lower rows
-    (jerk), and their lower and upper sides (2 n_jerk + n_cut,)."""
+    are conservative and exact to first order at x̄ (a Newton step on the rows that bind;
+    the mean speeds of the intervals stay frozen). Rows at a node at rest (x̄_e = 0) keep
+    [-1, 1]. Returns the columns and values of the upper rows (the n_jerk jerk rows, then
+    the cuts) and of the lower rows (jerk), and their lower and upper sides
+    (M + n_jerk,)."""
     scale = 1e-9 * max(float(np.max(x_bar)), 1e-300)
     xb = x_bar[node]
     c = np.where(xb > scale, 0.5 / np.maximum(xb, scale), 0.0)
     bound = np.where(c > 0, 1.5, 1.0)
-    m = n_jerk + n_cut
-    low = rows < n_jerk
-    out_rows = np.concatenate([rows, np.arange(m), m + rows[low], m + np.arange(n_jerk)])
-    out_cols = np.concatenate([cols, node, cols[low], node[:n_jerk]])
-    out_vals = np.concatenate([vals, c, vals[low], -c[:n_jerk]])
-    lo = np.concatenate([np.full(m, -np.inf), -bound[:n_jerk]])
+    upper, lower = vals.copy(), vals[:n_jerk].copy()
+    upper[:, 2] += c
+    lower[:, 2] -= c[:n_jerk]
+    lo = np.concatenate([np.full(node.size, -np.inf), -bound[:n_jerk]])
     hi = np.concatenate([bound, np.full(n_jerk, np.inf)])
-    return out_rows, out_cols, out_vals, lo, hi
+    return (np.concatenate([cols, cols[:n_jerk]]), np.concatenate([upper, lower]), lo, hi)
 
 
 def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
@@ -301,21 +292,14 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         iterations, lps = rough.iterations, rough.lps
     fine = 0
     solver = WarmLP()
-    fixed = sp.vstack([_dynamics(d, factor), S2]).tocoo()      # the rows that do not change
-    pattern = None
+    fixed = sp.vstack([_dynamics(d, factor), S2]).tocsr()      # the rows that do not change
     last_step = np.inf
     while fine < max_iter:
         fine += 1
         iterations += 1
-        j_rows, j_cols, j_vals, n_jerk, n_cut, node = _jerk_entries(d, terms, jerk, sd_bar,
-                                                                     mean, y)
-        j_rows, j_cols, j_vals, j_lo, j_hi = _tangent_rows(j_rows, j_cols, j_vals, n_jerk,
-                                                           n_cut, node, x)
-        if pattern is None or pattern.entries != fixed.nnz + j_rows.size:
-            pattern = _Pattern(np.concatenate([fixed.row, fixed.shape[0] + j_rows]),
-                               np.concatenate([fixed.col, j_cols]),
-                               (fixed.shape[0] + j_lo.size, 2 * nodes))
-        A = pattern.matrix(np.concatenate([fixed.data, j_vals]))
+        j_cols, j_vals, n_jerk, n_cut, node = _jerk_entries(d, terms, jerk, sd_bar, mean, y)
+        j_cols, j_vals, j_lo, j_hi = _tangent_rows(j_cols, j_vals, n_jerk, node, x)
+        A = _stack_rows(fixed, j_cols, j_vals)
         lo = np.concatenate([np.zeros(N), np.full(S2.shape[0], -np.inf), j_lo])
         hi = np.concatenate([np.zeros(N), s2_hi, j_hi])
         xs = np.maximum(x, 1e-6 * np.max(x))
