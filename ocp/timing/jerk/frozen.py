@@ -11,19 +11,21 @@ every third-order quantity (``ocp.timing.limits.jerk``) at an end e of the inter
 is linear in (x, a) once the speeds ṡ_e and the mean speeds Δ_i / h_i are frozen at values
 ṡ̄ (the structure that the sequential line-search method of "A sequential approach for speed
 planning under jerk constraints", arXiv:2105.15095, 2021, exploits for vehicles; here each
-step is one sparse LP over a robot path, and the step is a damped fixed-point update, not a
-line search). The second-order limits are the node rows of ``ocp.timing.rows`` (linear in
-(a, x)). Each iteration solves the LP that maximises the linearised time gain Σ w_i x_i
-(HiGHS, over a working set of its rows, warm-started from the last LP's basis:
-``ocp.timing.jerk.lp``; the first LP of a grid from the dual-feasible basis at the
-second-order optimum, ``_crash_basis``), then moves ṡ̄ toward √x
-by a per-node secant step to the fixed point ṡ̄ = √x (the plain substitution oscillates
-where the jerk limits act, the frozen problem answering a rise with a fall; measured on the
-P3 path: 6 to 7 iterations to 1e-5, superlinear at the end). Grids of more than ``COARSE``
-points start from the solution on every ``STRIDE``-th point. The first ṡ̄ is the second-order
-optimum, above every jerk-limited speed, so the first LP is conservative. A norm limit
-(tool jerk) adds to its per-axis box, at each sample, the cut along the direction of its
-value at the previous iterate.
+step is one sparse LP over a robot path). Written as |L| <= 1 / √x_e (L the bracket divided
+by ṡ_e), the right side is convex in x_e, so its tangent at the last iterate lies below it:
+each LP imposes the tangent (``_tangent_rows``), a conservative linearisation that is exact to
+first order there, so that the iteration is a Newton step on the rows that bind (measured on
+the P3 path at 1,000 points: steps 3.4e-3, 8.4e-4, 4.7e-4, 2.0e-5 in ṡ, against 6 iterations
+to 8e-6 of the previous fixed-point update with the speeds frozen). The second-order limits
+are the node rows of ``ocp.timing.rows`` (linear in (a, x)). Each iteration solves the LP
+that maximises the linearised time gain Σ w_i x_i (HiGHS, over a working set of its rows,
+warm-started from the last LP's basis: ``ocp.timing.jerk.lp``; the first LP of a grid from
+the dual-feasible basis at the second-order optimum, ``_crash_basis``), then takes ṡ̄ = √x;
+it stops when the step, or the distance left estimated from the last two steps' rate, is
+below the tolerance. Grids of more than ``COARSE`` points start from the solution on every
+``STRIDE``-th point (to ``COARSE_TOL``). The first ṡ̄ is the second-order optimum. A norm
+limit (tool jerk) adds to its per-axis box, at each sample, the cut along the direction of
+its value at the previous iterate (with the same tangent).
 """
 
 from __future__ import annotations
@@ -46,6 +48,12 @@ __all__ = ["COARSE", "FrozenResult", "end_terms", "frozen_speed_lp"]
 
 COARSE = 400
 """Grids of more points start from the solution on a coarser grid (``frozen_speed_lp``)."""
+END_ROWS = 2
+"""The rows of the first and last END_ROWS intervals are in every LP's working set (measured
+on the P3 path: without them the second LP of each grid needs a second working-set round)."""
+COARSE_TOL = 1e-2
+"""The tolerance of the coarse grid's iteration (relative step in ṡ): the fine grid starts
+3e-3 away from its own solution whatever the coarse one's accuracy (measured on the P3 path)."""
 STRIDE = 4
 """The coarser grid: every STRIDE-th point (measured on the 1,000-point P3 grid: 2 and 3 were
 no faster)."""
@@ -54,7 +62,7 @@ no faster)."""
 @dataclass
 class FrozenResult:
     """The path-domain solution: x = ṡ² (N+1,) in 1/s², a = s̈ (N+1,) in 1/s², the number of
-    frozen-speed iterations, of LPs solved (working-set rounds) and of simplex pivots
+    sequential-LP iterations, of LPs solved (working-set rounds) and of simplex pivots
     (coarse grids included), and per interval (N,) whether a third-order limit is on its
     bound there."""
 
@@ -127,57 +135,52 @@ def _mean_speed(sd_bar: np.ndarray) -> np.ndarray:
 def _jerk_entries(d: np.ndarray, terms: list[tuple[JerkTerms, JerkTerms]],
                   jerk: Sequence[ThirdOrderLimit], sd_bar: np.ndarray, mean: np.ndarray,
                   y_prev: np.ndarray | None,
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
+                  ) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
     """The frozen rows D1 j_i + ṡ̄_e (3 D2 a_e + D3 x_e) of every limit at both ends e of
     every interval, j_i = (Δ_i / h_i) (a_{i+1} - a_i) / Δ_i the interval's s⃛ (rows in
-    [-1, 1]), then the cut rows of the norm limits (in [-inf, 1]), over y = (x, a): as
-    (row, column, value) entries (duplicates add up), the number of jerk and of cut rows."""
+    [-1, 1]), then the cut rows of the norm limits (in [-inf, 1]), over y = (x, a). Every row
+    has three entries, on a_{i+1}, a_i and x_e: returns their columns and values (M, 3), the
+    number of jerk and of cut rows (M = n_jerk + n_cut) and the end node e of every row."""
     N = d.size
     k = np.arange(N)
     slope_of = mean / d
-    rows, cols, vals = [], [], []
-    n_jerk = sum(2 * ends[0][0].shape[1] * N for ends in terms)
-    n_cut = 0
-    base = 0
+    cols, vals, nodes = [], [], []
+    cut_cols, cut_vals, cut_nodes = [], [], []
     for lim, ends in zip(jerk, terms):
         for side, (d1, d2, d3) in enumerate(ends):
             e = k + side
             se = sd_bar[e][:, None]
             r = d1.shape[1]
             slope = d1 * slope_of[:, None]
-            idx = np.tile(base + np.arange(N * r), 4)
-            col = np.concatenate([np.repeat(c, r) for c in (N + 2 + k, N + 1 + k, N + 1 + e, e)])
-            val = np.concatenate([v.ravel() for v in (slope, -slope, 3 * se * d2, se * d3)])
-            rows.append(idx)
-            cols.append(col)
-            vals.append(val)
+            rate = 3 * se * d2                                  # on a_e: a_{i+1} or a_i
+            val = np.stack([slope + rate if side else slope,
+                            -slope if side else rate - slope, se * d3], axis=-1)  # (N, r, 3)
+            col = np.broadcast_to(np.stack([N + 2 + k, N + 1 + k, e], axis=-1)[:, None, :],
+                                  (N, r, 3))
+            cols.append(col.reshape(-1, 3))
+            vals.append(val.reshape(-1, 3))
+            nodes.append(np.repeat(e, r))
             if lim.norm and y_prev is not None:
-                v = np.bincount(idx - base, val * y_prev[col], N * r).reshape(N, r)
+                v = np.einsum("krc,krc->kr", val, y_prev[col])
                 size = np.linalg.norm(v, axis=1, keepdims=True)
-                direction = np.where(size > 1e-9, v / np.maximum(size, 1e-300), 0.0).ravel()
-                rows.append(n_jerk + n_cut * N + (idx - base) // r)
-                cols.append(col)
-                vals.append(val * direction[idx - base])
-                n_cut += 1
-            base += N * r
-    return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), n_jerk, n_cut * N
+                direction = np.where(size > 1e-9, v / np.maximum(size, 1e-300), 0.0)
+                cut_cols.append(col[:, 0, :])
+                cut_vals.append(np.einsum("kr,krc->kc", direction, val))
+                cut_nodes.append(e)
+    n_jerk = sum(c.shape[0] for c in cols)
+    n_cut = sum(c.shape[0] for c in cut_cols)
+    return (np.concatenate(cols + cut_cols), np.concatenate(vals + cut_vals), n_jerk, n_cut,
+            np.concatenate(nodes + cut_nodes))
 
 
-class _Pattern:
-    """CSR assembly of (row, column, value) entries of a fixed pattern: the sorted distinct
-    positions once, then every matrix by one sum of the values per position."""
-
-    def __init__(self, rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> None:
-        key = rows.astype(np.int64) * shape[1] + cols
-        unique, self.inverse = np.unique(key, return_inverse=True)
-        self.indices = (unique % shape[1]).astype(np.int32)
-        self.indptr = np.searchsorted(unique // shape[1], np.arange(shape[0] + 1)).astype(
-            np.int32)
-        self.entries, self.shape = rows.size, shape
-
-    def matrix(self, vals: np.ndarray) -> sp.csr_matrix:
-        data = np.bincount(self.inverse, vals, self.indices.size)
-        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+def _stack_rows(fixed: sp.csr_matrix, cols: np.ndarray, vals: np.ndarray) -> sp.csr_matrix:
+    """The CSR matrix of the rows of ``fixed`` and below them rows of three entries each,
+    columns ``cols`` and values ``vals`` (M, 3) (distinct columns per row)."""
+    m = cols.shape[0]
+    indptr = np.concatenate([fixed.indptr, fixed.nnz + 3 * np.arange(1, m + 1)])
+    return sp.csr_matrix((np.concatenate([fixed.data, vals.ravel()]),
+                          np.concatenate([fixed.indices, cols.ravel()]), indptr),
+                         shape=(fixed.shape[0] + m, fixed.shape[1]))
 
 
 def _row_labels(N: int, s2_node: np.ndarray, s2_kind: np.ndarray,
@@ -214,20 +217,30 @@ def _crash_basis(N: int, rows: int) -> tuple[np.ndarray, np.ndarray]:
     return cols, status
 
 
-def _next_speed(frozen: np.ndarray, speed: np.ndarray,
-                history: tuple[np.ndarray, np.ndarray] | None,
-                ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
-    """The next frozen speeds from the frozen ones and the LP's √x, per node: the secant
-    estimate of the fixed point of ṡ̄ -> √x from the previous pair, its slope -β clipped to
-    β in [0, 3] (0: a node the frozen speed does not move, e.g. on a velocity limit, where
-    the LP's value is taken; the jerk-limited nodes answer a rise with a fall); the first
-    step takes β = 1/2 (ṡ̄ <- ṡ̄^(1/3) √x^(2/3) to first order)."""
-    beta = np.full(frozen.size, 0.5)
-    if history is not None:
-        d_frozen, d_speed = frozen - history[0], speed - history[1]
-        known = np.abs(d_frozen) > 1e-12 * (1.0 + np.abs(frozen))
-        beta[known] = np.clip(-d_speed[known] / d_frozen[known], 0.0, 3.0)
-    return frozen + (speed - frozen) / (1.0 + beta), (frozen, speed)
+def _tangent_rows(cols: np.ndarray, vals: np.ndarray, n_jerk: int, node: np.ndarray,
+                  x_bar: np.ndarray,
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The third-order rows of ``_jerk_entries`` (columns and values (M, 3), the third entry
+    on x_e) with the tangent of their right side.
+
+    A row ṡ̄_e L in [-1, 1] (L the bracket of the module doc) stands for |L| <= 1 / √x_e,
+    whose right side is convex in x_e: its tangent at x̄_e, (3/2 - x_e / (2 x̄_e)) / √x̄_e,
+    lies below it, so ṡ̄_e L + x_e / (2 x̄_e) <= 3/2 and ṡ̄_e L - x_e / (2 x̄_e) >= -3/2
+    are conservative and exact to first order at x̄ (a Newton step on the rows that bind;
+    the mean speeds of the intervals stay frozen). Rows at a node at rest (x̄_e = 0) keep
+    [-1, 1]. Returns the columns and values of the upper rows (the n_jerk jerk rows, then
+    the cuts) and of the lower rows (jerk), and their lower and upper sides
+    (M + n_jerk,)."""
+    scale = 1e-9 * max(float(np.max(x_bar)), 1e-300)
+    xb = x_bar[node]
+    c = np.where(xb > scale, 0.5 / np.maximum(xb, scale), 0.0)
+    bound = np.where(c > 0, 1.5, 1.0)
+    upper, lower = vals.copy(), vals[:n_jerk].copy()
+    upper[:, 2] += c
+    lower[:, 2] -= c[:n_jerk]
+    lo = np.concatenate([np.full(node.size, -np.inf), -bound[:n_jerk]])
+    hi = np.concatenate([bound, np.full(n_jerk, np.inf)])
+    return (np.concatenate([cols, cols[:n_jerk]]), np.concatenate([upper, lower]), lo, hi)
 
 
 def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
@@ -235,7 +248,8 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
                     x_estimate: np.ndarray | None, max_iter: int = 12, tol: float = 1e-5,
                     coarse: int = COARSE) -> FrozenResult:
     """The iteration of the module doc from the second-order optimum x_top (N+1,), 1/s²,
-    until ṡ̄ moves by less than ``tol`` relative to max √x (at most ``max_iter`` LPs).
+    until ṡ̄ moves, or is estimated to have left to move, by less than ``tol`` relative to
+    max √x (at most ``max_iter`` LPs).
 
     A grid of more than ``coarse`` points is first solved on every 4th point (recursively)
     and the fine iteration starts from that solution, interpolated: most iterations then run
@@ -246,7 +260,7 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         pick = np.unique(np.append(np.arange(0, grid.size, STRIDE), grid.size - 1))
         est = None if x_estimate is None else x_estimate[pick]
         rough = frozen_speed_lp(path, grid[pick], limits, jerk, x_top[pick], est, max_iter,
-                                tol, coarse)
+                                max(tol, COARSE_TOL), coarse)
         start = (np.minimum(np.interp(grid, grid[pick], rough.x), x_top),
                  np.interp(grid, grid[pick], rough.a))
     d = np.diff(grid)
@@ -276,38 +290,41 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
     iterations = lps = 0
     if start is not None:
         iterations, lps = rough.iterations, rough.lps
-    history: tuple[np.ndarray, np.ndarray] | None = None
     fine = 0
     solver = WarmLP()
-    fixed = sp.vstack([_dynamics(d, factor), S2]).tocoo()      # the rows that do not change
-    pattern = None
+    fixed = sp.vstack([_dynamics(d, factor), S2]).tocsr()      # the rows that do not change
+    last_step = np.inf
     while fine < max_iter:
         fine += 1
         iterations += 1
-        j_rows, j_cols, j_vals, n_jerk, n_cut = _jerk_entries(d, terms, jerk, sd_bar, mean, y)
-        if pattern is None or pattern.entries != fixed.nnz + j_rows.size:
-            pattern = _Pattern(np.concatenate([fixed.row, fixed.shape[0] + j_rows]),
-                               np.concatenate([fixed.col, j_cols]),
-                               (fixed.shape[0] + n_jerk + n_cut, 2 * nodes))
-        A = pattern.matrix(np.concatenate([fixed.data, j_vals]))
-        lo = np.concatenate([np.zeros(N), np.full(S2.shape[0], -np.inf), -np.ones(n_jerk),
-                             np.full(n_cut, -np.inf)])
-        hi = np.concatenate([np.zeros(N), s2_hi, np.ones(n_jerk + n_cut)])
+        j_cols, j_vals, n_jerk, n_cut, node = _jerk_entries(d, terms, jerk, sd_bar, mean, y)
+        j_cols, j_vals, j_lo, j_hi = _tangent_rows(j_cols, j_vals, n_jerk, node, x)
+        A = _stack_rows(fixed, j_cols, j_vals)
+        lo = np.concatenate([np.zeros(N), np.full(S2.shape[0], -np.inf), j_lo])
+        hi = np.concatenate([np.zeros(N), s2_hi, j_hi])
         xs = np.maximum(x, 1e-6 * np.max(x))
         cost = np.concatenate([-0.25 * span * xs ** -1.5, np.zeros(nodes)])
         position, kind = _row_labels(N, s2_node, s2_kind, terms, n_cut // N)
+        jerk_rows = slice(N + S2.shape[0], N + S2.shape[0] + n_jerk)   # the lower sides'
+        position = np.concatenate([position, position[jerk_rows]])
+        kind = np.concatenate([kind, kind[jerk_rows]])
         if fine == 1:
             solver.seed(*_crash_basis(N, A.shape[0]))
-        y, rounds = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05),
-                                 position, kind)
+        # the rows next to the rests always: their end-interval factors move most per step
+        ends = (position < END_ROWS) | (position >= N - END_ROWS)
+        y, rounds = solver.solve(cost, A, lo, hi, lb, ub,
+                                 near_bounds(A @ y_ref, lo, hi, 0.05) | ends, position, kind)
         lps += rounds
         y_ref = y
         x = np.maximum(y[:nodes], 0.0)
         step = np.max(np.abs(np.sqrt(x) - sd_bar)) / max(np.max(np.sqrt(x)), 1e-300)
-        sd_bar, history = _next_speed(sd_bar, np.sqrt(x), history)
+        sd_bar = np.sqrt(x)
         mean = _mean_speed(sd_bar)
-        if step < tol:
+        # linear-rate estimate of the distance left to the fixed point (quadratic at the end)
+        rate = step / last_step if fine > 1 else 1.0
+        if step < tol or (rate < 0.5 and step * rate / (1.0 - rate) < tol):
             break
+        last_step = step
     third = slice(N + S2.shape[0], A.shape[0])
     active = np.zeros(N, bool)
     on_bound = near_bounds(A[third] @ y, lo[third], hi[third], 1e-6)
