@@ -42,6 +42,16 @@
 #else
 #define RQ_RESTRICT
 #endif
+/* The hot kernels built twice, for AVX2 and for the baseline ISA, the CPU's choice made once at
+ * load time (GCC's function multiversioning through an ifunc: x86-64 ELF only). No FMA in the
+ * AVX2 clone (no contraction), and no reduction is vectorised (no -ffast-math): both clones
+ * give the same numbers, bit for bit. Define RQ_NO_CLONES to build the baseline alone. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
+    defined(__linux__) && !defined(RQ_NO_CLONES)
+#define RQ_HOT __attribute__((target_clones("avx2", "default")))
+#else
+#define RQ_HOT
+#endif
 #define RQ_CAT2(a, b) a##b
 #define RQ_CAT(a, b) RQ_CAT2(a, b)
 #define RQ_FN(suffix) RQ_CAT(RQ_NAME, suffix)
@@ -210,6 +220,31 @@ static void rq_chol_solve(const double *L, double *x, int n) {
     }
 }
 
+/* X = (L L^T)^-1 X for the NU x NX matrix X (column-major) and the factor L of rq_chol: each
+ * column's operations in rq_chol_solve's order (the same numbers), the columns interleaved
+ * (independent chains instead of one chain of dependent multiply-adds per column). */
+static void rq_chol_solve_columns(const double *RQ_RESTRICT L, double *RQ_RESTRICT X) {
+    int i, c, j;
+    for (i = 0; i < NU; ++i) {
+        double s[NX];
+        for (j = 0; j < NX; ++j) s[j] = X[i + NU * j];
+        for (c = 0; c < i; ++c) {
+            double l = L[i + NU * c];
+            for (j = 0; j < NX; ++j) s[j] -= l * X[c + NU * j];
+        }
+        for (j = 0; j < NX; ++j) X[i + NU * j] = s[j] * L[i + NU * i];
+    }
+    for (i = NU - 1; i >= 0; --i) {
+        double s[NX];
+        for (j = 0; j < NX; ++j) s[j] = X[i + NU * j];
+        for (c = i + 1; c < NU; ++c) {
+            double l = L[c + NU * i];
+            for (j = 0; j < NX; ++j) s[j] -= l * X[c + NU * j];
+        }
+        for (j = 0; j < NX; ++j) X[i + NU * j] = s[j] * L[i + NU * i];
+    }
+}
+
 /* The transposes [A_k B_k]^T (NW x NX) of every stage, once per solve (the products of the
  * factorisation are then column updates, which the compiler vectorises). */
 static void rq_transpose_dynamics(rq_problem *pb) {
@@ -222,7 +257,7 @@ static void rq_transpose_dynamics(rq_problem *pb) {
 }
 
 /* PAB = P_{k+1} [A B] (NX x NW): column updates of constant length (vectorised). */
-static void rq_pab(const double *RQ_RESTRICT Pn, const double *RQ_RESTRICT A,
+RQ_HOT static void rq_pab(const double *RQ_RESTRICT Pn, const double *RQ_RESTRICT A,
                    const double *RQ_RESTRICT B, double *RQ_RESTRICT PAB) {
     int i, j, a;
     for (j = 0; j < NW; ++j) {
@@ -239,8 +274,8 @@ static void rq_pab(const double *RQ_RESTRICT Pn, const double *RQ_RESTRICT A,
 
 /* F += [A B]^T PAB (NW x NW): the full matrix, measured cheaper than its lower triangle
  * alone (loops of constant length vectorise; only the lower triangle is read). */
-static void rq_f_update(const double *RQ_RESTRICT ABT, const double *RQ_RESTRICT PAB,
-                        double *RQ_RESTRICT F) {
+RQ_HOT static void rq_f_update(const double *RQ_RESTRICT ABT, const double *RQ_RESTRICT PAB,
+                               double *RQ_RESTRICT F) {
     int i, j, a;
     for (j = 0; j < NW; ++j) {
         double acc[NW];
@@ -257,7 +292,7 @@ static void rq_f_update(const double *RQ_RESTRICT ABT, const double *RQ_RESTRICT
  * predictor and the corrector share it): backwards from P_N, with F = Ht + [A B]^T P_{k+1}
  * [A B] (lower triangle), the factor L_k of Fuu, K_k = -Fuu^-1 Fux and
  * P_k = Fxx + Fux^T K_k. -1 when a stage's Fuu is not positive definite. */
-static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk) {
+RQ_HOT static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk) {
     int k, i, j, a, q;
     for (q = 0; q < NT; ++q) wk->sig[q] = z->lam[q] * wk->inv_t[q];
     rq_hess(pb->HN, pb->CN, wk->sig + NI * RQ_N, NX, RQ_NGN, wk->P + NX * NX * RQ_N);
@@ -274,10 +309,8 @@ static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk) {
         for (j = 0; j < NX; ++j)
             for (i = 0; i < NU; ++i) Fux[i + NU * j] = F[NX + i + NW * j];
         if (rq_chol(L, NU)) return -1;
-        for (j = 0; j < NX; ++j) {          /* K = -Fuu^-1 Fux */
-            for (i = 0; i < NU; ++i) K[i + NU * j] = -Fux[i + NU * j];
-            rq_chol_solve(L, K + NU * j, NU);
-        }
+        for (j = 0; j < NU * NX; ++j) K[j] = -Fux[j];
+        rq_chol_solve_columns(L, K);        /* K = -Fuu^-1 Fux */
         for (j = 0; j < NX; ++j)            /* P = Fxx + Fux^T K, lower, then mirrored */
             for (i = j; i < NX; ++i) {
                 double s = F[i + NW * j];
