@@ -62,6 +62,8 @@ typedef struct {            /* the QP in stage form */
     double C[RQ_NG * NW * RQ_N + 1], CN[RQ_NGN * NX + 1];
     double h[NT];           /* [ub; -lb; ug; -lg] per stage, then the terminal stage */
     unsigned char mask[NT]; /* finite rows (|h| < RQ_BIG) */
+    int act[NT + 1];        /* the finite rows in order: the loops over rows visit these only */
+    int stage_act[RQ_N + 2];   /* stage k's finite rows: act[stage_act[k] .. stage_act[k+1]) */
     double ABT[NW * NX * RQ_N];   /* [A_k B_k]^T */
     double scale;
     int n_act;
@@ -154,12 +156,13 @@ static void rq_gaps(const rq_problem *pb, const rq_point *z, double *d) {
  * grad0 = H w + g of every stage (the terminal stage last): what the residual and both
  * Newton directions of an iteration share. */
 static void rq_prepare(const rq_problem *pb, const rq_point *z, rq_work *wk) {
-    int k, q;
+    int k, q, a;
     rq_gaps(pb, z, wk->d);
     rq_gw_all(pb, z->W, z->XN, wk->gw);
-    for (q = 0; q < NT; ++q) {
-        wk->rt[q] = pb->mask[q] ? pb->h[q] - wk->gw[q] - z->t[q] : 0.0;
-        wk->inv_t[q] = pb->mask[q] ? 1.0 / z->t[q] : 0.0;    /* one division per row */
+    for (a = 0; a < pb->n_act; ++a) {  /* the other rows' entries stay 0 (rq_solve) */
+        q = pb->act[a];
+        wk->rt[q] = pb->h[q] - wk->gw[q] - z->t[q];
+        wk->inv_t[q] = 1.0 / z->t[q];    /* one division per row */
     }
     for (k = 0; k < RQ_N; ++k) {
         rq_mv(pb->H + NW * NW * k, z->W + NW * k, NW, NW, wk->grad0 + NW * k, 0);
@@ -294,7 +297,7 @@ RQ_HOT static void rq_f_update(const double *RQ_RESTRICT ABT, const double *RQ_R
  * P_k = Fxx + Fux^T K_k. -1 when a stage's Fuu is not positive definite. */
 RQ_HOT static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk) {
     int k, i, j, a, q;
-    for (q = 0; q < NT; ++q) wk->sig[q] = z->lam[q] * wk->inv_t[q];
+    for (q = 0; q < pb->n_act; ++q) wk->sig[pb->act[q]] = z->lam[pb->act[q]] * wk->inv_t[pb->act[q]];
     rq_hess(pb->HN, pb->CN, wk->sig + NI * RQ_N, NX, RQ_NGN, wk->P + NX * NX * RQ_N);
     for (k = RQ_N - 1; k >= 0; --k) {
         const double *A = pb->A + NX * NX * k, *B = pb->B + NX * NU * k;
@@ -321,23 +324,20 @@ RQ_HOT static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk
     return 0;
 }
 
-/* gh = grad0 + G^T (lam + (rc - lam rt) / t) of one stage, with rc = smu - t lam - corr
- * (finite rows) stored; n entries, ng rows, offset o into the NT vectors. */
+/* gh = grad0 + G^T (lam + (rc - lam rt) / t) of stage k, with rc = smu - t lam - corr
+ * (finite rows) stored; n entries, ng rows (the other rows' rc stay 0: rq_solve). */
 static void rq_stage_gradient(const rq_problem *pb, const rq_point *z, rq_work *wk,
-                              const double *grad0, const double *C, int n, int ng, int o,
+                              const double *grad0, const double *C, int n, int ng, int k,
                               double smu, const double *corr, double *gh) {
-    int i, ni = 2 * n + 2 * ng;
+    int i, a, ni = 2 * n + 2 * ng;
     double v[NIMAX];
-    for (i = 0; i < ni; ++i) {
-        int q = o + i;
-        if (pb->mask[q]) {
-            double lam = z->lam[q], t = z->t[q];
-            double rc = smu - t * lam - (corr ? corr[q] : 0.0);
-            wk->rc[q] = rc;
-            v[i] = lam + (rc - lam * wk->rt[q]) * wk->inv_t[q];
-        } else {
-            wk->rc[q] = v[i] = 0.0;
-        }
+    for (i = 0; i < ni; ++i) v[i] = 0.0;
+    for (a = pb->stage_act[k]; a < pb->stage_act[k + 1]; ++a) {
+        int q = pb->act[a];
+        double lam = z->lam[q], t = z->t[q];
+        double rc = smu - t * lam - (corr ? corr[q] : 0.0);
+        wk->rc[q] = rc;
+        v[q - NI * k] = lam + (rc - lam * wk->rt[q]) * wk->inv_t[q];
     }
     memcpy(gh, grad0, sizeof(double) * n);
     rq_gtv(v, C, n, ng, gh);
@@ -350,13 +350,13 @@ static void rq_direction(const rq_problem *pb, const rq_point *z, rq_work *wk, r
                          double smu, const double *corr) {
     int k, i, j;
     double dx[NX], gdw[NIMAX];
-    rq_stage_gradient(pb, z, wk, wk->grad0 + NW * RQ_N, pb->CN, NX, RQ_NGN, NI * RQ_N, smu,
+    rq_stage_gradient(pb, z, wk, wk->grad0 + NW * RQ_N, pb->CN, NX, RQ_NGN, RQ_N, smu,
                       corr, wk->p + NX * RQ_N);
     for (k = RQ_N - 1; k >= 0; --k) {
         const double *Fux = wk->Fux + NU * NX * k;
         double *p = wk->p + NX * k, *kk = wk->k + NU * k, *f = wk->f;
         rq_stage_gradient(pb, z, wk, wk->grad0 + NW * k, pb->C + RQ_NG * NW * k, NW, RQ_NG,
-                          NI * k, smu, corr, f);
+                          k, smu, corr, f);
         rq_mv(wk->P + NX * NX * (k + 1), wk->d + NX * k, NX, NX, wk->tmp, 0);
         for (i = 0; i < NX; ++i) wk->tmp[i] += wk->p[NX * (k + 1) + i];
         rq_mv(pb->ABT + NW * NX * k, wk->tmp, NW, NX, f, 1);   /* f += [A B]^T tmp */
@@ -381,19 +381,16 @@ static void rq_direction(const rq_problem *pb, const rq_point *z, rq_work *wk, r
         rq_mv(pb->B + NX * NU * k, dw + NX, NX, NU, dx, 1);
         for (i = 0; i < NX; ++i) dx[i] += wk->d[NX * k + i];
     }
-    for (k = 0; k <= RQ_N; ++k) {       /* slack and multiplier steps */
-        int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, ni = 2 * n + 2 * ng;
+    for (k = 0; k <= RQ_N; ++k) {       /* slack and multiplier steps (finite rows; the */
+        int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, a;   /* others stay 0) */
+        if (pb->stage_act[k] == pb->stage_act[k + 1]) continue;
         rq_gx(k < RQ_N ? st->dW + NW * k : st->dXN, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN,
               n, ng, gdw);
-        for (i = 0; i < ni; ++i) {
-            int q = NI * k + i;
-            if (pb->mask[q]) {
-                st->dt[q] = wk->rt[q] - gdw[i];
-                st->dl[q] = (z->lam[q] * gdw[i] + wk->rc[q] - z->lam[q] * wk->rt[q]) *
-                            wk->inv_t[q];
-            } else {
-                st->dt[q] = st->dl[q] = 0.0;
-            }
+        for (a = pb->stage_act[k]; a < pb->stage_act[k + 1]; ++a) {
+            int q = pb->act[a];
+            i = q - NI * k;
+            st->dt[q] = wk->rt[q] - gdw[i];
+            st->dl[q] = (z->lam[q] * gdw[i] + wk->rc[q] - z->lam[q] * wk->rt[q]) * wk->inv_t[q];
         }
     }
 }
@@ -427,7 +424,9 @@ static double rq_residual(const rq_problem *pb, const rq_point *z, rq_work *wk) 
         int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, ni = 2 * n + 2 * ng;
         int o = NI * k;
         memcpy(grad, wk->grad0 + NW * k, sizeof(double) * n);
-        for (i = 0; i < ni; ++i) v[i] = pb->mask[o + i] ? z->lam[o + i] : 0.0;
+        for (i = 0; i < ni; ++i) v[i] = 0.0;
+        for (i = pb->stage_act[k]; i < pb->stage_act[k + 1]; ++i)
+            v[pb->act[i] - o] = z->lam[pb->act[i]];
         rq_gtv(v, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN, n, ng, grad);
         if (k < RQ_N) {
             rq_mv(pb->ABT + NW * NX * k, z->pi + NX * (k + 1), NW, NX, grad, 1);
@@ -447,16 +446,17 @@ static double rq_mu(const rq_problem *pb, const double *t, const double *lam) {
     int q;
     double s = 0.0;
     if (!pb->n_act) return 0.0;
-    for (q = 0; q < NT; ++q) if (pb->mask[q]) s += t[q] * lam[q];
+    for (q = 0; q < pb->n_act; ++q) s += t[pb->act[q]] * lam[pb->act[q]];
     return s / pb->n_act;
 }
 
 /* The largest step in (0, 1] keeping t and lam positive, times fraction. */
-static double rq_step_length(const double *t, const double *dt, const double *lam,
-                             const double *dl, double fraction) {
-    int q;
+static double rq_step_length(const rq_problem *pb, const double *t, const double *dt,
+                             const double *lam, const double *dl, double fraction) {
+    int a;
     double rt = INFINITY, rl = INFINITY, alpha = 1.0;
-    for (q = 0; q < NT; ++q) {     /* -v/dv < r  <=>  -v > r dv for dv < 0: few divisions */
+    for (a = 0; a < pb->n_act; ++a) {  /* -v/dv < r <=> -v > r dv for dv < 0: few divisions */
+        int q = pb->act[a];     /* (the other rows do not move: dt = dl = 0) */
         if (dt[q] < 0 && -t[q] > rt * dt[q]) rt = -t[q] / dt[q];
         if (dl[q] < 0 && -lam[q] > rl * dl[q]) rl = -lam[q] / dl[q];
     }
@@ -468,11 +468,12 @@ static double rq_step_length(const double *t, const double *dt, const double *la
 /* alpha shortened (by 0.8, at most 30 times) until t lam >= RQ_GAMMA mean(t lam). */
 static double rq_neighbourhood(const rq_problem *pb, const double *t, const double *dt,
                                const double *lam, const double *dl, double alpha) {
-    int it, q;
+    int it, a;
     if (!pb->n_act) return alpha;
     for (it = 0; it < 30; ++it) {
         double lo = INFINITY, sum = 0.0;
-        for (q = 0; q < NT; ++q) if (pb->mask[q]) {
+        for (a = 0; a < pb->n_act; ++a) {
+            int q = pb->act[a];
             double prod = (t[q] + alpha * dt[q]) * (lam[q] + alpha * dl[q]);
             sum += prod;
             if (prod < lo) lo = prod;
@@ -530,10 +531,18 @@ static void rq_solve(rq_memory *m) {
     double big = 0.0;
     pb->n_act = 0;
     for (q = 0; q < NT; ++q) {
+        if (q % NI == 0 && q / NI <= RQ_N) pb->stage_act[q / NI] = pb->n_act;
         pb->mask[q] = fabs(pb->h[q]) < RQ_BIG;
-        pb->n_act += pb->mask[q];
+        if (pb->mask[q]) pb->act[pb->n_act++] = q;
         if (pb->mask[q] && fabs(pb->h[q]) > big) big = fabs(pb->h[q]);
     }
+    pb->stage_act[RQ_N + 1] = pb->n_act;
+    memset(m->wk.rt, 0, sizeof m->wk.rt);      /* the entries of the rows that do not exist: */
+    memset(m->wk.inv_t, 0, sizeof m->wk.inv_t);    /* never written in the iterations */
+    memset(m->wk.rc, 0, sizeof m->wk.rc);
+    memset(m->wk.sig, 0, sizeof m->wk.sig);
+    memset(st->dt, 0, sizeof st->dt);
+    memset(st->dl, 0, sizeof st->dl);
     big = rq_absmax(pb->g, NW * RQ_N, big);
     big = rq_absmax(pb->gN, NX, big);
     pb->scale = 1.0 + big;
@@ -557,22 +566,28 @@ static void rq_solve(rq_memory *m) {
         residual = res > mu || res != res ? res : mu;
         if (residual < m->residual) { m->residual = residual; best_it = it; m->best = *z; }
         if (residual <= RQ_TOL || it == RQ_MAX_ITER || it - best_it > RQ_STALL) break;
-        a_aff = rq_step_length(z->t, st->dt, z->lam, st->dl, 1.0);
+        a_aff = rq_step_length(pb, z->t, st->dt, z->lam, st->dl, 1.0);
         mu_aff = 0.0;
         if (pb->n_act) {
-            for (q = 0; q < NT; ++q) if (pb->mask[q])
+            for (i = 0; i < pb->n_act; ++i) {
+                q = pb->act[i];
                 mu_aff += (z->t[q] + a_aff * st->dt[q]) * (z->lam[q] + a_aff * st->dl[q]);
+            }
             mu_aff /= pb->n_act;
         }
         sigma = mu > 0 ? pow(mu_aff / mu, 3) : 0.0;
         target = sigma * mu > RQ_KEEP_MU * res ? sigma * mu : RQ_KEEP_MU * res;
-        for (q = 0; q < NT; ++q) corr[q] = st->dt[q] * st->dl[q];
+        for (i = 0; i < pb->n_act; ++i) corr[pb->act[i]] = st->dt[pb->act[i]] * st->dl[pb->act[i]];
         rq_direction(pb, z, &m->wk, st, target, corr);  /* the corrector, same factors */
         alpha = rq_neighbourhood(pb, z->t, st->dt, z->lam, st->dl,
-                                 rq_step_length(z->t, st->dt, z->lam, st->dl, RQ_FRACTION));
+                                 rq_step_length(pb, z->t, st->dt, z->lam, st->dl, RQ_FRACTION));
         for (i = 0; i < NW * RQ_N; ++i) z->W[i] += alpha * st->dW[i];
         for (i = 0; i < NX; ++i) z->XN[i] += alpha * st->dXN[i];
-        for (q = 0; q < NT; ++q) { z->t[q] += alpha * st->dt[q]; z->lam[q] += alpha * st->dl[q]; }
+        for (i = 0; i < pb->n_act; ++i) {   /* the other rows do not move */
+            q = pb->act[i];
+            z->t[q] += alpha * st->dt[q];
+            z->lam[q] += alpha * st->dl[q];
+        }
         for (i = 0; i < NX * (RQ_N + 1); ++i) z->pi[i] += alpha * (st->pi[i] - z->pi[i]);
     }
     m->iterations = it > RQ_MAX_ITER ? RQ_MAX_ITER : it;
