@@ -9,6 +9,7 @@ against independent solvers, and its fallback without a compiler.
   (active set) and OSQP, with CasADi's multiplier conventions, by both implementations; the
   quadrotor's thrusts sit on their lower bound with zero multipliers, so agreement to 1e-7
   needs the final active-set step;
+* the AVX2 clones of the C kernels and the baseline build give the same bits;
 * without a C compiler (``find_compiler`` monkeypatched to None) the default is the CasADi
   implementation, with the same answers; ``implementation="c"`` is then refused by name.
 """
@@ -48,6 +49,24 @@ def test_c_and_casadi_implementations_agree(seed):
     np.testing.assert_allclose(c.lam_upper - c.lam_lower, v.lam_upper - v.lam_lower,
                                atol=1e-5)
 
+
+
+@needs_cc
+@pytest.mark.parametrize("sizes", [(15, 4, 2, 1), (8, 13, 4, 0)])
+def test_the_avx2_and_the_baseline_builds_give_the_same_bits(monkeypatch, sizes):
+    # riccati_ipm.c builds its factorisation kernels twice (AVX2 and the baseline ISA, chosen
+    # at load time on x86-64 Linux) and promises the same numbers from both: no FMA, no
+    # reordered reduction. The library built without the clones (RQ_NO_CLONES) must agree
+    # bit for bit with the default one, on row-constrained and on quadrotor-sized QPs.
+    N, nx, nu, ng = sizes
+    d = _random_ocp_qp(np.random.default_rng(7), N, nx, nu, ng)
+    cloned = RiccatiQP(N, nx, nu, ng, implementation="c").solve(**d)
+    monkeypatch.setattr(riccati_c, "FLAGS", (*riccati_c.FLAGS, "-DRQ_NO_CLONES"))
+    baseline = RiccatiQP(N, nx, nu, ng, implementation="c").solve(**d)
+    assert cloned.success and baseline.success
+    assert cloned.iterations == baseline.iterations
+    for name in ("x", "u", "pi", "lam_lower", "lam_upper"):
+        np.testing.assert_array_equal(getattr(cloned, name), getattr(baseline, name))
 
 def _osqp(qp):
     """The sparse QP in ``qp``'s buffers solved by OSQP polished at 1e-12."""
