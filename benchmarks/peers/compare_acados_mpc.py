@@ -13,6 +13,7 @@ peer's time. Per-step wall time of the Python calls of a step (set x0 and the re
 solve, get u) and acados' own ``time_tot``.
 
 Run: python benchmarks/peers/compare_acados_mpc.py [--no-quad] [--no-p2] [--rounds 2]
+[--exported-only] (of ours only the exported C step with the Riccati solver)
 """
 
 from __future__ import annotations
@@ -141,12 +142,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-p2", action="store_true")
     parser.add_argument("--no-jit", action="store_true")
     parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--exported-only", action="store_true",
+                        help="of ours, only the exported C step with the Riccati solver")
     args = parser.parse_args(argv)
     jit = () if args.no_jit else ("-jit",)
     if not args.no_p2:
         tools = {n: bench.P2_TOOLS[n] for n in ("rti-daqp", *("rti-daqp" + j for j in jit),
                                                 "rti-riccati", "rti-qrqp-sparse-exported-c")}
         tools["rti-riccati-sparse-exported-c"] = lambda: bench.p2_exported_c("riccati")
+        if args.exported_only:
+            tools = {"rti-riccati-sparse-exported-c": tools["rti-riccati-sparse-exported-c"]}
         ours = run_round_robin(tools, cp.P2_STEPS, args.rounds)
         table(f"P2 cart-pole MPC, {cp.P2_STEPS} steps", ours, acados(p2_case()))
     if not args.no_quad:
@@ -155,6 +160,8 @@ def main(argv: list[str] | None = None) -> int:
                  "rti-qrqp-sparse-exported-c")
         tools = {n: (lambda fn=bench.QUAD_TOOLS[n]: fn(case)) for n in names}
         tools["rti-riccati-sparse-exported-c"] = lambda: bench.quad_exported_c(case, "riccati")
+        if args.exported_only:
+            tools = {"rti-riccati-sparse-exported-c": tools["rti-riccati-sparse-exported-c"]}
         ours = run_round_robin(tools, bench.QUAD_STEPS, args.rounds)
         table(f"quadrotor figure-eight (nx = 13), {bench.QUAD_STEPS} steps", ours,
               acados(quad_case(case)))
