@@ -275,12 +275,14 @@ RQ_HOT static void rq_pab(const double *RQ_RESTRICT Pn, const double *RQ_RESTRIC
     }
 }
 
-/* F += [A B]^T PAB (NW x NW): the full matrix, measured cheaper than its lower triangle
- * alone (loops of constant length vectorise; only the lower triangle is read). */
+/* F += [A B]^T PAB (NW x NW) where read (the lower triangle): the x columns whole (loops of
+ * constant length vectorise: measured cheaper than their lower part alone, and than a block
+ * split of them), of the u columns their u rows only (B^T P B; the rest is above the
+ * diagonal). */
 RQ_HOT static void rq_f_update(const double *RQ_RESTRICT ABT, const double *RQ_RESTRICT PAB,
                                double *RQ_RESTRICT F) {
     int i, j, a;
-    for (j = 0; j < NW; ++j) {
+    for (j = 0; j < NX; ++j) {
         double acc[NW];
         for (i = 0; i < NW; ++i) acc[i] = F[i + NW * j];
         for (a = 0; a < NX; ++a) {
@@ -288,6 +290,15 @@ RQ_HOT static void rq_f_update(const double *RQ_RESTRICT ABT, const double *RQ_R
             for (i = 0; i < NW; ++i) acc[i] += ABT[i + NW * a] * v;
         }
         for (i = 0; i < NW; ++i) F[i + NW * j] = acc[i];
+    }
+    for (j = NX; j < NW; ++j) {
+        double acc[NU];
+        for (i = 0; i < NU; ++i) acc[i] = F[NX + i + NW * j];
+        for (a = 0; a < NX; ++a) {
+            double v = PAB[a + NX * j];
+            for (i = 0; i < NU; ++i) acc[i] += ABT[NX + i + NW * a] * v;
+        }
+        for (i = 0; i < NU; ++i) F[NX + i + NW * j] = acc[i];
     }
 }
 
