@@ -302,6 +302,27 @@ RQ_HOT static void rq_f_update(const double *RQ_RESTRICT ABT, const double *RQ_R
     }
 }
 
+/* P = Fxx + Fux^T K (NX x NX): whole columns of constant length (vectorised; each entry's
+ * sum in the order a = 0, 1, ...), the lower triangle kept and mirrored (exactly symmetric). */
+RQ_HOT static void rq_schur(const double *RQ_RESTRICT F, const double *RQ_RESTRICT Fux,
+                            const double *RQ_RESTRICT K, double *RQ_RESTRICT P) {
+    int i, j, a;
+    double FuxT[NX * NU];
+    for (a = 0; a < NU; ++a)
+        for (i = 0; i < NX; ++i) FuxT[i + NX * a] = Fux[a + NU * i];
+    for (j = 0; j < NX; ++j) {
+        double acc[NX];
+        for (i = 0; i < NX; ++i) acc[i] = F[i + NW * j];
+        for (a = 0; a < NU; ++a) {
+            double v = K[a + NU * j];
+            for (i = 0; i < NX; ++i) acc[i] += FuxT[i + NX * a] * v;
+        }
+        for (i = 0; i < NX; ++i) P[i + NX * j] = acc[i];
+    }
+    for (j = 0; j < NX; ++j)
+        for (i = j + 1; i < NX; ++i) P[j + NX * i] = P[i + NX * j];
+}
+
 /* The Riccati factorisation of the Newton matrix at z (it depends on lam / t only, so the
  * predictor and the corrector share it): backwards from P_N, with F = Ht + [A B]^T P_{k+1}
  * [A B] (lower triangle), the factor L_k of Fuu, K_k = -Fuu^-1 Fux and
@@ -325,12 +346,7 @@ RQ_HOT static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk
         if (rq_chol(L, NU)) return -1;
         for (j = 0; j < NU * NX; ++j) K[j] = -Fux[j];
         rq_chol_solve_columns(L, K);        /* K = -Fuu^-1 Fux */
-        for (j = 0; j < NX; ++j)            /* P = Fxx + Fux^T K, lower, then mirrored */
-            for (i = j; i < NX; ++i) {
-                double s = F[i + NW * j];
-                for (a = 0; a < NU; ++a) s += Fux[a + NU * i] * K[a + NU * j];
-                P[i + NX * j] = P[j + NX * i] = s;
-            }
+        rq_schur(F, Fux, K, P);
     }
     return 0;
 }
