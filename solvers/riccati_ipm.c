@@ -431,14 +431,28 @@ static int rq_newton(const rq_problem *pb, const rq_point *z, rq_work *wk, rq_st
     return 0;
 }
 
-/* max(m, max |v_i|), NaN when an entry is NaN. */
+/* max(m, max |v_i|), NaN when an entry is NaN. Four independent running maxima (a max is
+ * exact in any order: the same result without one chain of dependent compares). */
 static double rq_absmax(const double *v, int n, double m) {
     int i, nan = 0;
-    for (i = 0; i < n; ++i) {
+    double r[4];
+    r[0] = r[1] = r[2] = r[3] = m;
+    for (i = 0; i + 4 <= n; i += 4) {
+        int l;
+        for (l = 0; l < 4; ++l) {
+            double a = fabs(v[i + l]);
+            nan |= a != a;
+            r[l] = a > r[l] ? a : r[l];
+        }
+    }
+    for (; i < n; ++i) {
         double a = fabs(v[i]);
         nan |= a != a;
-        m = a > m ? a : m;
+        r[0] = a > r[0] ? a : r[0];
     }
+    r[0] = r[1] > r[0] ? r[1] : r[0];
+    r[2] = r[3] > r[2] ? r[3] : r[2];
+    m = r[2] > r[0] ? r[2] : r[0];
     return nan ? NAN : m;
 }
 
