@@ -1,9 +1,9 @@
 """The C implementation of ``solvers.riccati``'s structured QP solver: the same interior point
 (Mehrotra predictor-corrector, Riccati Newton steps, best iterate, final active-set step) in
-hand-written C (``riccati_ipm.c`` and ``riccati_abi.c`` of this package), compiled with the
-problem's sizes as constants by ``solvers.jit.compile_library`` (cached on disk) and loaded as a
-``casadi.external`` Function, so Python calls it through ``solvers.buffers`` and CasADi's
-generated code calls it by name (``ocp.mpc.export``).
+hand-written C (``riccati_dense.c``, ``riccati_ipm.c`` and ``riccati_abi.c`` of this package),
+compiled with the problem's sizes as constants by ``solvers.jit.compile_library`` (cached on
+disk) and loaded as a ``casadi.external`` Function, so Python calls it through
+``solvers.buffers`` and CasADi's generated code calls it by name (``ocp.mpc.export``).
 
 Two front-ends of one solver:
 
@@ -32,7 +32,7 @@ from solvers.names import casadi_identifier
 
 FLAGS = ("-O2",)
 """Compiler flags of the solver's library (portable code: no ``-march=native``)."""
-SOURCES = ("riccati_ipm.c", "riccati_abi.c")
+SOURCES = ("riccati_dense.c", "riccati_ipm.c", "riccati_abi.c")
 """The C files of the solver, in this package, concatenated after the generated prelude."""
 STAGE_INPUTS = ("H", "g", "HN", "gN", "A", "B", "c", "x0", "lb", "ub", "lbN", "ubN", "C", "lg",
                 "ug", "CN", "lgN", "ugN")

@@ -54,7 +54,7 @@ def test_c_and_casadi_implementations_agree(seed):
 @needs_cc
 @pytest.mark.parametrize("sizes", [(15, 4, 2, 1), (8, 13, 4, 0)])
 def test_the_avx2_and_the_baseline_builds_give_the_same_bits(monkeypatch, sizes):
-    # riccati_ipm.c builds its factorisation kernels twice (AVX2 and the baseline ISA, chosen
+    # riccati_dense.c builds its factorisation kernels twice (AVX2 and the baseline ISA, chosen
     # at load time on x86-64 Linux) and promises the same numbers from both: no FMA, no
     # reordered reduction. The library built without the clones (RQ_NO_CLONES) must agree
     # bit for bit with the default one, on row-constrained and on quadrotor-sized QPs.
