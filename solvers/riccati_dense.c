@@ -29,11 +29,12 @@
 #define RQ_RESTRICT
 #endif
 /* The hot kernels built twice, for AVX2 and for the baseline ISA, the CPU's choice made once at
- * load time (GCC's function multiversioning through an ifunc: x86-64 ELF only). No FMA in the
- * AVX2 clone (no contraction), and no reduction is vectorised (no -ffast-math): both clones
- * give the same numbers, bit for bit. Define RQ_NO_CLONES to build the baseline alone. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
-    defined(__linux__) && !defined(RQ_NO_CLONES)
+ * load time (GCC's function multiversioning through an ifunc: GCC 8 or later, x86-64 Linux with
+ * glibc only; elsewhere the baseline alone). No FMA in the AVX2 clone (no contraction), and no
+ * reduction is vectorised (no -ffast-math): both clones give the same numbers, bit for bit.
+ * Define RQ_NO_CLONES to build the baseline alone. */
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 8 && defined(__x86_64__) && \
+    defined(__ELF__) && defined(__linux__) && defined(__GLIBC__) && !defined(RQ_NO_CLONES)
 #define RQ_HOT __attribute__((target_clones("avx2", "default")))
 #else
 #define RQ_HOT
