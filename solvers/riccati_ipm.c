@@ -11,37 +11,12 @@
  * stage by stage: M_k[i + rows * j]. The entry points have CasADi's external ABI
  * (name(arg, res, iw, w, mem), name_work, name_sparsity_in, ...): casadi.external loads the
  * library and generated code (MPC.export_c) calls it alike. All memory is the caller's w. */
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("O3", "unroll-loops")   /* measured: 1.4x -O2 (small fixed-size loops) */
-#endif
-#include <math.h>
-#include <string.h>
-
-#ifndef casadi_real
-#define casadi_real double
-#endif
-#ifndef casadi_int
-#define casadi_int long long int
-#endif
-
-#define NX RQ_NX
-#define NU RQ_NU
-#define NW (RQ_NX + RQ_NU)
-#define NI (2 * NW + 2 * RQ_NG)
-#define NIN (2 * RQ_NX + 2 * RQ_NGN)
-#define NT (RQ_N * NI + NIN)
-#define NIMAX (NI > NIN ? NI : NIN)
 #define RQ_BIG 1e19
 #define RQ_FRACTION 0.995
 #define RQ_KEEP_MU 1e-2
 #define RQ_STALL 6
 #define RQ_GAMMA 1e-3
 #define RQ_POLISH_SLACK 1e-10
-#if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 199901L
-#define RQ_RESTRICT restrict
-#else
-#define RQ_RESTRICT
-#endif
 #define RQ_CAT2(a, b) a##b
 #define RQ_CAT(a, b) RQ_CAT2(a, b)
 #define RQ_FN(suffix) RQ_CAT(RQ_NAME, suffix)
@@ -52,6 +27,8 @@ typedef struct {            /* the QP in stage form */
     double C[RQ_NG * NW * RQ_N + 1], CN[RQ_NGN * NX + 1];
     double h[NT];           /* [ub; -lb; ug; -lg] per stage, then the terminal stage */
     unsigned char mask[NT]; /* finite rows (|h| < RQ_BIG) */
+    int act[NT + 1];        /* the finite rows in order: the loops over rows visit these only */
+    int stage_act[RQ_N + 2];   /* stage k's finite rows: act[stage_act[k] .. stage_act[k+1]) */
     double ABT[NW * NX * RQ_N];   /* [A_k B_k]^T */
     double scale;
     int n_act;
@@ -82,41 +59,7 @@ typedef struct {
     double residual;
 } rq_memory;
 
-/* ------------------------------------------------------------------ small helpers */
-/* y = G x for one stage's rows [x; -x; C x; -C x] (n entries of x, ng rows of C). */
-static void rq_gx(const double *x, const double *C, int n, int ng, double *y) {
-    int i, j;
-    for (i = 0; i < n; ++i) { y[i] = x[i]; y[n + i] = -x[i]; }
-    for (i = 0; i < ng; ++i) {
-        double s = 0.0;
-        for (j = 0; j < n; ++j) s += C[i + ng * j] * x[j];
-        y[2 * n + i] = s;
-        y[2 * n + ng + i] = -s;
-    }
-}
-
-/* y += G^T v for one stage. */
-static void rq_gtv(const double *v, const double *C, int n, int ng, double *y) {
-    int i, j;
-    for (i = 0; i < n; ++i) y[i] += v[i] - v[n + i];
-    for (i = 0; i < ng; ++i) {
-        double s = v[2 * n + i] - v[2 * n + ng + i];
-        if (s != 0.0)
-            for (j = 0; j < n; ++j) y[j] += C[i + ng * j] * s;
-    }
-}
-
-/* y = M x (y += M x when add); M rows x cols. */
-static void rq_mv(const double *RQ_RESTRICT M, const double *RQ_RESTRICT x, int rows, int cols,
-                  double *RQ_RESTRICT y, int add) {
-    int i, j;
-    if (!add) for (i = 0; i < rows; ++i) y[i] = 0.0;
-    for (j = 0; j < cols; ++j) {
-        double xj = x[j];
-        for (i = 0; i < rows; ++i) y[i] += M[i + rows * j] * xj;
-    }
-}
-
+/* ------------------------------------------------------------------ stage helpers */
 static const double *rq_x(const rq_point *z, int k) { return k < RQ_N ? z->W + NW * k : z->XN; }
 
 /* G w of every stage into out (NT). */
@@ -144,12 +87,13 @@ static void rq_gaps(const rq_problem *pb, const rq_point *z, double *d) {
  * grad0 = H w + g of every stage (the terminal stage last): what the residual and both
  * Newton directions of an iteration share. */
 static void rq_prepare(const rq_problem *pb, const rq_point *z, rq_work *wk) {
-    int k, q;
+    int k, q, a;
     rq_gaps(pb, z, wk->d);
     rq_gw_all(pb, z->W, z->XN, wk->gw);
-    for (q = 0; q < NT; ++q) {
-        wk->rt[q] = pb->mask[q] ? pb->h[q] - wk->gw[q] - z->t[q] : 0.0;
-        wk->inv_t[q] = pb->mask[q] ? 1.0 / z->t[q] : 0.0;    /* one division per row */
+    for (a = 0; a < pb->n_act; ++a) {  /* the other rows' entries stay 0 (rq_solve) */
+        q = pb->act[a];
+        wk->rt[q] = pb->h[q] - wk->gw[q] - z->t[q];
+        wk->inv_t[q] = 1.0 / z->t[q];    /* one division per row */
     }
     for (k = 0; k < RQ_N; ++k) {
         rq_mv(pb->H + NW * NW * k, z->W + NW * k, NW, NW, wk->grad0 + NW * k, 0);
@@ -157,57 +101,6 @@ static void rq_prepare(const rq_problem *pb, const rq_point *z, rq_work *wk) {
     }
     rq_mv(pb->HN, z->XN, NX, NX, wk->grad0 + NW * RQ_N, 0);
     for (q = 0; q < NX; ++q) wk->grad0[NW * RQ_N + q] += pb->gN[q];
-}
-
-/* out = H + G^T diag(sig) G of one stage (n entries, ng rows). */
-static void rq_hess(const double *H, const double *C, const double *sig, int n, int ng,
-                    double *out) {
-    int i, a, b;
-    memcpy(out, H, sizeof(double) * n * n);
-    for (i = 0; i < n; ++i) out[i + n * i] += sig[i] + sig[n + i];
-    for (i = 0; i < ng; ++i) {
-        double s = sig[2 * n + i] + sig[2 * n + ng + i];
-        if (s == 0.0) continue;
-        for (b = 0; b < n; ++b) {
-            double cb = C[i + ng * b] * s;
-            if (cb != 0.0)
-                for (a = 0; a < n; ++a) out[a + n * b] += C[i + ng * a] * cb;
-        }
-    }
-}
-
-/* Cholesky factor (lower) of the n x n M in place, its diagonal stored inverted (the
- * solves multiply); -1 unless positive definite. */
-static int rq_chol(double *M, int n) {
-    int i, j, c;
-    for (j = 0; j < n; ++j) {
-        double s = M[j + n * j], inv;
-        for (c = 0; c < j; ++c) s -= M[j + n * c] * M[j + n * c];
-        if (!(s > 0.0)) return -1;
-        inv = 1.0 / sqrt(s);
-        M[j + n * j] = inv;
-        for (i = j + 1; i < n; ++i) {
-            double v = M[i + n * j];
-            for (c = 0; c < j; ++c) v -= M[i + n * c] * M[j + n * c];
-            M[i + n * j] = v * inv;
-        }
-    }
-    return 0;
-}
-
-/* x = (L L^T)^-1 x for the factor of rq_chol (n x n, inverted diagonal). */
-static void rq_chol_solve(const double *L, double *x, int n) {
-    int i, c;
-    for (i = 0; i < n; ++i) {
-        double s = x[i];
-        for (c = 0; c < i; ++c) s -= L[i + n * c] * x[c];
-        x[i] = s * L[i + n * i];
-    }
-    for (i = n - 1; i >= 0; --i) {
-        double s = x[i];
-        for (c = i + 1; c < n; ++c) s -= L[c + n * i] * x[c];
-        x[i] = s * L[i + n * i];
-    }
 }
 
 /* The transposes [A_k B_k]^T (NW x NX) of every stage, once per solve (the products of the
@@ -221,45 +114,13 @@ static void rq_transpose_dynamics(rq_problem *pb) {
                                                            : pb->B[NX * NU * k + a + NX * (i - NX)];
 }
 
-/* PAB = P_{k+1} [A B] (NX x NW): column updates of constant length (vectorised). */
-static void rq_pab(const double *RQ_RESTRICT Pn, const double *RQ_RESTRICT A,
-                   const double *RQ_RESTRICT B, double *RQ_RESTRICT PAB) {
-    int i, j, a;
-    for (j = 0; j < NW; ++j) {
-        const double *col = j < NX ? A + NX * j : B + NX * (j - NX);
-        double acc[NX];
-        for (i = 0; i < NX; ++i) acc[i] = 0.0;
-        for (a = 0; a < NX; ++a) {
-            double v = col[a];
-            for (i = 0; i < NX; ++i) acc[i] += Pn[i + NX * a] * v;
-        }
-        for (i = 0; i < NX; ++i) PAB[i + NX * j] = acc[i];
-    }
-}
-
-/* F += [A B]^T PAB (NW x NW): the full matrix, measured cheaper than its lower triangle
- * alone (loops of constant length vectorise; only the lower triangle is read). */
-static void rq_f_update(const double *RQ_RESTRICT ABT, const double *RQ_RESTRICT PAB,
-                        double *RQ_RESTRICT F) {
-    int i, j, a;
-    for (j = 0; j < NW; ++j) {
-        double acc[NW];
-        for (i = 0; i < NW; ++i) acc[i] = F[i + NW * j];
-        for (a = 0; a < NX; ++a) {
-            double v = PAB[a + NX * j];
-            for (i = 0; i < NW; ++i) acc[i] += ABT[i + NW * a] * v;
-        }
-        for (i = 0; i < NW; ++i) F[i + NW * j] = acc[i];
-    }
-}
-
 /* The Riccati factorisation of the Newton matrix at z (it depends on lam / t only, so the
  * predictor and the corrector share it): backwards from P_N, with F = Ht + [A B]^T P_{k+1}
  * [A B] (lower triangle), the factor L_k of Fuu, K_k = -Fuu^-1 Fux and
  * P_k = Fxx + Fux^T K_k. -1 when a stage's Fuu is not positive definite. */
-static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk) {
+RQ_HOT static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk) {
     int k, i, j, a, q;
-    for (q = 0; q < NT; ++q) wk->sig[q] = z->lam[q] * wk->inv_t[q];
+    for (q = 0; q < pb->n_act; ++q) wk->sig[pb->act[q]] = z->lam[pb->act[q]] * wk->inv_t[pb->act[q]];
     rq_hess(pb->HN, pb->CN, wk->sig + NI * RQ_N, NX, RQ_NGN, wk->P + NX * NX * RQ_N);
     for (k = RQ_N - 1; k >= 0; --k) {
         const double *A = pb->A + NX * NX * k, *B = pb->B + NX * NU * k;
@@ -274,37 +135,27 @@ static int rq_factor(const rq_problem *pb, const rq_point *z, rq_work *wk) {
         for (j = 0; j < NX; ++j)
             for (i = 0; i < NU; ++i) Fux[i + NU * j] = F[NX + i + NW * j];
         if (rq_chol(L, NU)) return -1;
-        for (j = 0; j < NX; ++j) {          /* K = -Fuu^-1 Fux */
-            for (i = 0; i < NU; ++i) K[i + NU * j] = -Fux[i + NU * j];
-            rq_chol_solve(L, K + NU * j, NU);
-        }
-        for (j = 0; j < NX; ++j)            /* P = Fxx + Fux^T K, lower, then mirrored */
-            for (i = j; i < NX; ++i) {
-                double s = F[i + NW * j];
-                for (a = 0; a < NU; ++a) s += Fux[a + NU * i] * K[a + NU * j];
-                P[i + NX * j] = P[j + NX * i] = s;
-            }
+        for (j = 0; j < NU * NX; ++j) K[j] = -Fux[j];
+        rq_chol_solve_columns(L, K);        /* K = -Fuu^-1 Fux */
+        rq_schur(F, Fux, K, P);
     }
     return 0;
 }
 
-/* gh = grad0 + G^T (lam + (rc - lam rt) / t) of one stage, with rc = smu - t lam - corr
- * (finite rows) stored; n entries, ng rows, offset o into the NT vectors. */
+/* gh = grad0 + G^T (lam + (rc - lam rt) / t) of stage k, with rc = smu - t lam - corr
+ * (finite rows) stored; n entries, ng rows (the other rows' rc stay 0: rq_solve). */
 static void rq_stage_gradient(const rq_problem *pb, const rq_point *z, rq_work *wk,
-                              const double *grad0, const double *C, int n, int ng, int o,
+                              const double *grad0, const double *C, int n, int ng, int k,
                               double smu, const double *corr, double *gh) {
-    int i, ni = 2 * n + 2 * ng;
+    int i, a, ni = 2 * n + 2 * ng;
     double v[NIMAX];
-    for (i = 0; i < ni; ++i) {
-        int q = o + i;
-        if (pb->mask[q]) {
-            double lam = z->lam[q], t = z->t[q];
-            double rc = smu - t * lam - (corr ? corr[q] : 0.0);
-            wk->rc[q] = rc;
-            v[i] = lam + (rc - lam * wk->rt[q]) * wk->inv_t[q];
-        } else {
-            wk->rc[q] = v[i] = 0.0;
-        }
+    for (i = 0; i < ni; ++i) v[i] = 0.0;
+    for (a = pb->stage_act[k]; a < pb->stage_act[k + 1]; ++a) {
+        int q = pb->act[a];
+        double lam = z->lam[q], t = z->t[q];
+        double rc = smu - t * lam - (corr ? corr[q] : 0.0);
+        wk->rc[q] = rc;
+        v[q - NI * k] = lam + (rc - lam * wk->rt[q]) * wk->inv_t[q];
     }
     memcpy(gh, grad0, sizeof(double) * n);
     rq_gtv(v, C, n, ng, gh);
@@ -317,13 +168,13 @@ static void rq_direction(const rq_problem *pb, const rq_point *z, rq_work *wk, r
                          double smu, const double *corr) {
     int k, i, j;
     double dx[NX], gdw[NIMAX];
-    rq_stage_gradient(pb, z, wk, wk->grad0 + NW * RQ_N, pb->CN, NX, RQ_NGN, NI * RQ_N, smu,
+    rq_stage_gradient(pb, z, wk, wk->grad0 + NW * RQ_N, pb->CN, NX, RQ_NGN, RQ_N, smu,
                       corr, wk->p + NX * RQ_N);
     for (k = RQ_N - 1; k >= 0; --k) {
         const double *Fux = wk->Fux + NU * NX * k;
         double *p = wk->p + NX * k, *kk = wk->k + NU * k, *f = wk->f;
         rq_stage_gradient(pb, z, wk, wk->grad0 + NW * k, pb->C + RQ_NG * NW * k, NW, RQ_NG,
-                          NI * k, smu, corr, f);
+                          k, smu, corr, f);
         rq_mv(wk->P + NX * NX * (k + 1), wk->d + NX * k, NX, NX, wk->tmp, 0);
         for (i = 0; i < NX; ++i) wk->tmp[i] += wk->p[NX * (k + 1) + i];
         rq_mv(pb->ABT + NW * NX * k, wk->tmp, NW, NX, f, 1);   /* f += [A B]^T tmp */
@@ -348,19 +199,16 @@ static void rq_direction(const rq_problem *pb, const rq_point *z, rq_work *wk, r
         rq_mv(pb->B + NX * NU * k, dw + NX, NX, NU, dx, 1);
         for (i = 0; i < NX; ++i) dx[i] += wk->d[NX * k + i];
     }
-    for (k = 0; k <= RQ_N; ++k) {       /* slack and multiplier steps */
-        int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, ni = 2 * n + 2 * ng;
+    for (k = 0; k <= RQ_N; ++k) {       /* slack and multiplier steps (finite rows; the */
+        int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, a;   /* others stay 0) */
+        if (pb->stage_act[k] == pb->stage_act[k + 1]) continue;
         rq_gx(k < RQ_N ? st->dW + NW * k : st->dXN, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN,
               n, ng, gdw);
-        for (i = 0; i < ni; ++i) {
-            int q = NI * k + i;
-            if (pb->mask[q]) {
-                st->dt[q] = wk->rt[q] - gdw[i];
-                st->dl[q] = (z->lam[q] * gdw[i] + wk->rc[q] - z->lam[q] * wk->rt[q]) *
-                            wk->inv_t[q];
-            } else {
-                st->dt[q] = st->dl[q] = 0.0;
-            }
+        for (a = pb->stage_act[k]; a < pb->stage_act[k + 1]; ++a) {
+            int q = pb->act[a];
+            i = q - NI * k;
+            st->dt[q] = wk->rt[q] - gdw[i];
+            st->dl[q] = (z->lam[q] * gdw[i] + wk->rc[q] - z->lam[q] * wk->rt[q]) * wk->inv_t[q];
         }
     }
 }
@@ -374,17 +222,6 @@ static int rq_newton(const rq_problem *pb, const rq_point *z, rq_work *wk, rq_st
     return 0;
 }
 
-/* max(m, max |v_i|), NaN when an entry is NaN. */
-static double rq_absmax(const double *v, int n, double m) {
-    int i, nan = 0;
-    for (i = 0; i < n; ++i) {
-        double a = fabs(v[i]);
-        nan |= a != a;
-        m = a > m ? a : m;
-    }
-    return nan ? NAN : m;
-}
-
 /* max |stationarity|, |dynamics|, |x_0 - x0|, |h - G w - t| at z (rq_prepare done there;
  * NaN propagates). */
 static double rq_residual(const rq_problem *pb, const rq_point *z, rq_work *wk) {
@@ -394,7 +231,9 @@ static double rq_residual(const rq_problem *pb, const rq_point *z, rq_work *wk) 
         int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN, ni = 2 * n + 2 * ng;
         int o = NI * k;
         memcpy(grad, wk->grad0 + NW * k, sizeof(double) * n);
-        for (i = 0; i < ni; ++i) v[i] = pb->mask[o + i] ? z->lam[o + i] : 0.0;
+        for (i = 0; i < ni; ++i) v[i] = 0.0;
+        for (i = pb->stage_act[k]; i < pb->stage_act[k + 1]; ++i)
+            v[pb->act[i] - o] = z->lam[pb->act[i]];
         rq_gtv(v, k < RQ_N ? pb->C + RQ_NG * NW * k : pb->CN, n, ng, grad);
         if (k < RQ_N) {
             rq_mv(pb->ABT + NW * NX * k, z->pi + NX * (k + 1), NW, NX, grad, 1);
@@ -414,16 +253,17 @@ static double rq_mu(const rq_problem *pb, const double *t, const double *lam) {
     int q;
     double s = 0.0;
     if (!pb->n_act) return 0.0;
-    for (q = 0; q < NT; ++q) if (pb->mask[q]) s += t[q] * lam[q];
+    for (q = 0; q < pb->n_act; ++q) s += t[pb->act[q]] * lam[pb->act[q]];
     return s / pb->n_act;
 }
 
 /* The largest step in (0, 1] keeping t and lam positive, times fraction. */
-static double rq_step_length(const double *t, const double *dt, const double *lam,
-                             const double *dl, double fraction) {
-    int q;
+static double rq_step_length(const rq_problem *pb, const double *t, const double *dt,
+                             const double *lam, const double *dl, double fraction) {
+    int a;
     double rt = INFINITY, rl = INFINITY, alpha = 1.0;
-    for (q = 0; q < NT; ++q) {     /* -v/dv < r  <=>  -v > r dv for dv < 0: few divisions */
+    for (a = 0; a < pb->n_act; ++a) {  /* -v/dv < r <=> -v > r dv for dv < 0: few divisions */
+        int q = pb->act[a];     /* (the other rows do not move: dt = dl = 0) */
         if (dt[q] < 0 && -t[q] > rt * dt[q]) rt = -t[q] / dt[q];
         if (dl[q] < 0 && -lam[q] > rl * dl[q]) rl = -lam[q] / dl[q];
     }
@@ -435,11 +275,12 @@ static double rq_step_length(const double *t, const double *dt, const double *la
 /* alpha shortened (by 0.8, at most 30 times) until t lam >= RQ_GAMMA mean(t lam). */
 static double rq_neighbourhood(const rq_problem *pb, const double *t, const double *dt,
                                const double *lam, const double *dl, double alpha) {
-    int it, q;
+    int it, a;
     if (!pb->n_act) return alpha;
     for (it = 0; it < 30; ++it) {
         double lo = INFINITY, sum = 0.0;
-        for (q = 0; q < NT; ++q) if (pb->mask[q]) {
+        for (a = 0; a < pb->n_act; ++a) {
+            int q = pb->act[a];
             double prod = (t[q] + alpha * dt[q]) * (lam[q] + alpha * dl[q]);
             sum += prod;
             if (prod < lo) lo = prod;
@@ -497,10 +338,18 @@ static void rq_solve(rq_memory *m) {
     double big = 0.0;
     pb->n_act = 0;
     for (q = 0; q < NT; ++q) {
+        if (q % NI == 0 && q / NI <= RQ_N) pb->stage_act[q / NI] = pb->n_act;
         pb->mask[q] = fabs(pb->h[q]) < RQ_BIG;
-        pb->n_act += pb->mask[q];
+        if (pb->mask[q]) pb->act[pb->n_act++] = q;
         if (pb->mask[q] && fabs(pb->h[q]) > big) big = fabs(pb->h[q]);
     }
+    pb->stage_act[RQ_N + 1] = pb->n_act;
+    memset(m->wk.rt, 0, sizeof m->wk.rt);      /* the entries of the rows that do not exist: */
+    memset(m->wk.inv_t, 0, sizeof m->wk.inv_t);    /* never written in the iterations */
+    memset(m->wk.rc, 0, sizeof m->wk.rc);
+    memset(m->wk.sig, 0, sizeof m->wk.sig);
+    memset(st->dt, 0, sizeof st->dt);
+    memset(st->dl, 0, sizeof st->dl);
     big = rq_absmax(pb->g, NW * RQ_N, big);
     big = rq_absmax(pb->gN, NX, big);
     pb->scale = 1.0 + big;
@@ -524,22 +373,28 @@ static void rq_solve(rq_memory *m) {
         residual = res > mu || res != res ? res : mu;
         if (residual < m->residual) { m->residual = residual; best_it = it; m->best = *z; }
         if (residual <= RQ_TOL || it == RQ_MAX_ITER || it - best_it > RQ_STALL) break;
-        a_aff = rq_step_length(z->t, st->dt, z->lam, st->dl, 1.0);
+        a_aff = rq_step_length(pb, z->t, st->dt, z->lam, st->dl, 1.0);
         mu_aff = 0.0;
         if (pb->n_act) {
-            for (q = 0; q < NT; ++q) if (pb->mask[q])
+            for (i = 0; i < pb->n_act; ++i) {
+                q = pb->act[i];
                 mu_aff += (z->t[q] + a_aff * st->dt[q]) * (z->lam[q] + a_aff * st->dl[q]);
+            }
             mu_aff /= pb->n_act;
         }
         sigma = mu > 0 ? pow(mu_aff / mu, 3) : 0.0;
         target = sigma * mu > RQ_KEEP_MU * res ? sigma * mu : RQ_KEEP_MU * res;
-        for (q = 0; q < NT; ++q) corr[q] = st->dt[q] * st->dl[q];
+        for (i = 0; i < pb->n_act; ++i) corr[pb->act[i]] = st->dt[pb->act[i]] * st->dl[pb->act[i]];
         rq_direction(pb, z, &m->wk, st, target, corr);  /* the corrector, same factors */
         alpha = rq_neighbourhood(pb, z->t, st->dt, z->lam, st->dl,
-                                 rq_step_length(z->t, st->dt, z->lam, st->dl, RQ_FRACTION));
+                                 rq_step_length(pb, z->t, st->dt, z->lam, st->dl, RQ_FRACTION));
         for (i = 0; i < NW * RQ_N; ++i) z->W[i] += alpha * st->dW[i];
         for (i = 0; i < NX; ++i) z->XN[i] += alpha * st->dXN[i];
-        for (q = 0; q < NT; ++q) { z->t[q] += alpha * st->dt[q]; z->lam[q] += alpha * st->dl[q]; }
+        for (i = 0; i < pb->n_act; ++i) {   /* the other rows do not move */
+            q = pb->act[i];
+            z->t[q] += alpha * st->dt[q];
+            z->lam[q] += alpha * st->dl[q];
+        }
         for (i = 0; i < NX * (RQ_N + 1); ++i) z->pi[i] += alpha * (st->pi[i] - z->pi[i]);
     }
     m->iterations = it > RQ_MAX_ITER ? RQ_MAX_ITER : it;
