@@ -190,6 +190,23 @@ def test_refusals():
         mpc_cartpole.controller(qp_solver="riccati", soft_states=["q1"])
 
 
+def _osqp(qp):
+    """The sparse QP in ``qp``'s buffers solved by OSQP polished at 1e-12."""
+    a = qp.args
+    H, A = sp.csc_matrix(qp.H), sp.csc_matrix(qp.A)
+    n, big = a["g"].size, 1e30
+    solver = osqp.OSQP()
+    solver.setup(P=sp.triu(H, format="csc"), q=a["g"].copy(),
+                 A=sp.vstack([A, sp.eye(n)], format="csc"),
+                 l=np.maximum(np.concatenate([a["lba"], a["lbx"]]), -big),
+                 u=np.minimum(np.concatenate([a["uba"], a["ubx"]]), big),
+                 eps_abs=1e-12, eps_rel=1e-12, max_iter=200000, polishing=True, verbose=False)
+    ref = solver.solve()
+    assert ref.info.status == "solved"
+    return ref.x
+
+
+
 def _quadrotor_mpc(**options):
     """The figure-eight tracking MPC of the quadrotor example (nx = 13, nu = 4, N = 20) whose
     first step solves one QP (from the hover guess), without a QP fallback."""
@@ -224,19 +241,9 @@ def test_riccati_quadrotor_step_equals_condensed_osqp_and_kkt():
     qp = riccati.engine.conic
     a, z = qp.args, qp.res["x"].copy()
     H, A = sp.csc_matrix(qp.H), sp.csc_matrix(qp.A)
-    n = z.size
-    big = 1e30
-    solver = osqp.OSQP()
-    solver.setup(P=sp.triu(H, format="csc"), q=a["g"].copy(),
-                 A=sp.vstack([A, sp.eye(n)], format="csc"),
-                 l=np.maximum(np.concatenate([a["lba"], a["lbx"]]), -big),
-                 u=np.minimum(np.concatenate([a["uba"], a["ubx"]]), big),
-                 eps_abs=1e-12, eps_rel=1e-12, max_iter=200000, polishing=True, verbose=False)
-    ref = solver.solve()
-    assert ref.info.status == "solved"
     # OSQP polished at 1e-12 and the polished interior point: both at the vertex, 1e-7 in the
     # scaled QP variables (O(1))
-    np.testing.assert_allclose(z, ref.x, atol=1e-7)
+    np.testing.assert_allclose(z, _osqp(qp), atol=1e-7)
     # KKT recomputed here with numpy in CasADi's conventions: H z + g + Aᵀλ_a + λ_x = 0,
     # bounds held, each multiplier's sign matching its active side (1e-8: the method's 1e-9
     # relative residual times max|g|)

@@ -17,11 +17,9 @@ against independent solvers, and its fallback without a compiler.
 from __future__ import annotations
 
 import numpy as np
-import osqp
 import pytest
-import scipy.sparse as sp
 from examples_loader import load_example
-from test_riccati import _quadrotor_mpc, _random_ocp_qp
+from test_riccati import _osqp, _quadrotor_mpc, _random_ocp_qp
 
 import solvers.riccati_c as riccati_c
 from ocp.errors import InvalidInputError
@@ -68,20 +66,12 @@ def test_the_avx2_and_the_baseline_builds_give_the_same_bits(monkeypatch, sizes)
     for name in ("x", "u", "pi", "lam_lower", "lam_upper"):
         np.testing.assert_array_equal(getattr(cloned, name), getattr(baseline, name))
 
-def _osqp(qp):
-    """The sparse QP in ``qp``'s buffers solved by OSQP polished at 1e-12."""
-    a = qp.args
-    H, A = sp.csc_matrix(qp.H), sp.csc_matrix(qp.A)
-    n, big = a["g"].size, 1e30
-    solver = osqp.OSQP()
-    solver.setup(P=sp.triu(H, format="csc"), q=a["g"].copy(),
-                 A=sp.vstack([A, sp.eye(n)], format="csc"),
-                 l=np.maximum(np.concatenate([a["lba"], a["lbx"]]), -big),
-                 u=np.minimum(np.concatenate([a["uba"], a["ubx"]]), big),
-                 eps_abs=1e-12, eps_rel=1e-12, max_iter=200000, polishing=True, verbose=False)
-    ref = solver.solve()
-    assert ref.info.status == "solved"
-    return ref.x
+def _solve_copy(a, b):
+    """Copy the QP in conic ``a``'s buffers into ``b``'s and solve it there (must succeed)."""
+    for key in ("h", "g", "a", "lba", "uba", "lbx", "ubx"):
+        b.args[key][:] = a.args[key]
+    ok, _, _ = b.solve()
+    assert ok
 
 
 def _kkt(qp):
@@ -104,10 +94,7 @@ def test_p2_qp_from_the_conic_buffers_matches_qrqp(implementation):
     ours.step(x, 0.0, reference=ref)
     a, b = qrqp.engine.conic, ours.engine.conic
     # the same QP: qrqp's last QP copied into our buffers and solved there
-    for key in ("h", "g", "a", "lba", "uba", "lbx", "ubx"):
-        b.args[key][:] = a.args[key]
-    ok, _, _ = b.solve()
-    assert ok
+    _solve_copy(a, b)
     # qrqp's active set answer is exact, the interior point's at 1e-9 relative: 1e-8
     np.testing.assert_allclose(b.res["x"], a.res["x"], atol=1e-8)
     np.testing.assert_allclose(b.res["lam_x"], a.res["lam_x"], atol=1e-7)
@@ -131,10 +118,7 @@ def test_qp_with_linear_rows_matches_qrqp(implementation):
     assert structured.ng == 2 and len(structured.lin[structured.N]) == 1
     qrqp.step(x, 0.0, reference=ref)
     a, b = qrqp.engine.conic, ours.engine.conic
-    for key in ("h", "g", "a", "lba", "uba", "lbx", "ubx"):
-        b.args[key][:] = a.args[key]
-    ok, _, _ = b.solve()
-    assert ok
+    _solve_copy(a, b)
     Az = a.A @ a.res["x"]
     rows = np.flatnonzero(np.isin(np.arange(Az.size), np.concatenate(structured.lin)))
     active = (Az[rows] >= a.args["uba"][rows] - 1e-9) | (Az[rows] <= a.args["lba"][rows] + 1e-9)
