@@ -276,12 +276,18 @@ def compile_function(fn: ca.Function, flags: Sequence[str] = ("-O2",)) -> ca.Fun
     cg = ca.CodeGenerator(name, {"with_header": False})
     cg.add(renamed)
     try:
-        path = compile_library(cg.dump(), name, flags)
-        out = _load(name, path)
+        out = external_function(cg.dump(), name, flags)
     except InvalidInputError as exc:
         raise ToolboxError(f"JIT compilation of {fn.name()} failed: {exc}") from exc
     _COMPILED[key] = out
     return out
+
+
+def external_function(source: str, name: str, flags: Sequence[str] = ("-O1",)) -> ca.Function:
+    """The Function ``name`` of the C ``source`` (CasADi's external-function interface),
+    compiled by ``compile_library`` (cached on disk) and loaded with ``casadi.external``.
+    Raises ``ToolboxError`` when compilation or loading fails."""
+    return _load(name, compile_library(source, name, flags))
 
 
 def _load(name: str, path: str) -> ca.Function:

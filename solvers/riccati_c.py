@@ -26,8 +26,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from solvers.errors import InvalidInputError, ToolboxError
-from solvers.jit import compile_library, find_compiler
+from solvers.errors import InvalidInputError
+from solvers.jit import external_function, find_compiler
 from solvers.names import casadi_identifier
 
 FLAGS = ("-O2",)
@@ -86,14 +86,6 @@ def _sizes(N: int, nx: int, nu: int, ng: int, ngN: int) -> tuple[int, int, int]:
     return nw, ni, N * ni + 2 * nx + 2 * ngN
 
 
-def _load(source: str, name: str) -> ca.Function:
-    path = compile_library(source, name, FLAGS)
-    try:
-        return ca.external(name, path)
-    except RuntimeError as exc:
-        raise ToolboxError(f"could not load the compiled {name} from {path}: {exc}") from exc
-
-
 def stage_source(name: str, N: int, nx: int, nu: int, ng: int, ngN: int, tol: float,
                  max_iter: int) -> str:
     """The C source of the stage front-end for these sizes and settings."""
@@ -110,7 +102,8 @@ def stage_function(N: int, nx: int, nu: int, ng: int, ngN: int, tol: float,
                    max_iter: int) -> ca.Function:
     """The compiled stage front-end (``STAGE_INPUTS`` -> ``STAGE_OUTPUTS``)."""
     name = "riccati_stage"
-    return _load(stage_source(name, N, nx, nu, ng, ngN, tol, max_iter), name)
+    return external_function(stage_source(name, N, nx, nu, ng, ngN, tol, max_iter), name,
+                             FLAGS)
 
 
 def conic_source(name: str, N: int, nx: int, nu: int, ng: int, ngN: int, tol: float,
@@ -134,4 +127,4 @@ def conic_source(name: str, N: int, nx: int, nu: int, ng: int, ngN: int, tol: fl
 
 def conic_function(name: str, source: str) -> ca.Function:
     """The compiled conic front-end of ``source`` (``conic_source`` with the same ``name``)."""
-    return _load(source, casadi_identifier(name))
+    return external_function(source, casadi_identifier(name), FLAGS)
