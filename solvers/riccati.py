@@ -41,7 +41,7 @@ from solvers.buffers import FastFunction
 from solvers.checks import positive
 from solvers.errors import DimensionError, InvalidInputError
 from solvers.jit import jit_options
-from solvers.riccati_c import c_available, stage_function
+from solvers.riccati_c import WARM_STEPS, c_available, stage_function
 
 BIG = 1e19
 FRACTION = 0.995
@@ -56,6 +56,14 @@ central path), so that no pair reaches the boundary long before the others."""
 """Bounds of magnitude at least BIG are infinite (inactive)."""
 POLISH_SLACK = 1e-10
 """Slack given to the active rows in the final active-set Newton step (``_polish``)."""
+REFINE = 1
+"""Refinements of an active-set step (``_active_step``): the step again from its own point
+with the same barrier weights (the same Newton matrix): the first step's rounding, ~eps λ /
+``POLISH_SLACK`` in the multipliers (7e-5 of the KKT residual measured on a random QP), is
+proportional to the step, the refinement's to the small remainder (4e-11)."""
+GUESS = 1e-6
+"""The warm start guesses a row active where its multiplier guess exceeds GUESS scale (an
+interior point's answer leaves ~μ/t > 0 on the inactive rows)."""
 
 
 @dataclass
@@ -67,8 +75,12 @@ class RiccatiSolution:
         (pi[0]: of x_0 = x̄_0). lam_upper, lam_lower: multipliers >= 0 of the upper and lower
         bounds of the stage vectors w (N, nx+nu) and (terminal) x_N (nx,) stacked as the last
         row's first nx entries; lam_rows_upper, lam_rows_lower: of the rows C w (N+1, ng).
-        iterations: interior-point iterations. success: the KKT residuals and the duality
-        measure are below the tolerance. residual: the largest of them.
+        iterations: interior-point iterations (0 when the warm start's answer was taken).
+        success: the KKT residuals and the duality measure are below the tolerance.
+        residual: the largest of them. lam: every inequality row's multiplier, stacked
+        (the layout of ``solve``'s ``lam0``: per stage [ub; lb; ug; lg] rows, the terminal
+        stage last). warm: the answer is the warm start's (``RiccatiQP``). warm_solves:
+        active-set solves that the warm start made (accepted or not).
     """
 
     x: np.ndarray
@@ -81,6 +93,9 @@ class RiccatiSolution:
     iterations: int
     success: bool
     residual: float
+    lam: np.ndarray | None = None
+    warm: bool = False
+    warm_solves: int = 0
 
 
 def _stage_functions(nx: int, nu: int) -> tuple[ca.Function, ca.Function]:
@@ -136,6 +151,16 @@ class RiccatiQP:
         N: stages. nx, nu: states and controls per stage. ng, ng_N: general rows per stage
             and at the terminal state. tol: KKT residuals and duality measure at the answer.
         max_iter: interior-point iterations at most.
+        warm_steps: the warm start's active-set solves at most (0: none). Before the interior
+            point, the equality-constrained QP on the active set guessed from ``solve``'s
+            ``lam0`` (rows with lam0 > ``GUESS`` scale; in MPC the previous solution's multipliers shifted
+            one stage) is solved by one Riccati factorisation (the Newton step of ``_polish``),
+            followed by up to ``warm_steps - 1`` primal-dual active-set corrections (rows with
+            a multiplier below -tol dropped, rows violated by more than tol added). Its answer
+            is taken only if it passes the interior point's own stopping test (every row
+            feasible, multipliers >= 0, stationarity and complementarity to ``tol``); else the
+            interior point runs from its cold start. So the answer is a verified KKT point
+            either way.
         jit: compile the stage Functions with the system C compiler (``solvers.jit``; the
             ``"casadi"`` implementation only).
         implementation: ``"c"`` (the same method in hand-written C, ``solvers.riccati_c``,
@@ -145,8 +170,8 @@ class RiccatiQP:
     """
 
     def __init__(self, N: int, nx: int, nu: int, ng: int = 0, ng_N: int = 0, *,
-                 tol: float = 1e-9, max_iter: int = 60, jit: bool = False,
-                 implementation: str | None = None) -> None:
+                 tol: float = 1e-9, max_iter: int = 60, warm_steps: int = WARM_STEPS,
+                 jit: bool = False, implementation: str | None = None) -> None:
         if N < 1 or nx < 1 or nu < 1 or ng < 0 or ng_N < 0:
             raise InvalidInputError(f"RiccatiQP: expected N, nx, nu >= 1 and ng, ng_N >= 0, "
                                     f"got N={N}, nx={nx}, nu={nu}, ng={ng}, ng_N={ng_N}")
@@ -157,6 +182,11 @@ class RiccatiQP:
             raise InvalidInputError(f"RiccatiQP max_iter: expected an integer >= 1, got "
                                     f"{max_iter!r}")
         self.max_iter = int(max_iter)
+        if isinstance(warm_steps, bool) or not isinstance(warm_steps, (int, np.integer)) \
+                or warm_steps < 0:
+            raise InvalidInputError(f"RiccatiQP warm_steps: expected an integer >= 0, got "
+                                    f"{warm_steps!r}")
+        self.warm_steps = int(warm_steps)
         self.nw = nx + nu
         self.jit = bool(jit)
         self.ni, self.ni_N = 2 * self.nw + 2 * ng, 2 * nx + 2 * ng_N
@@ -258,10 +288,12 @@ class RiccatiQP:
               ubN: np.ndarray | None = None, C: np.ndarray | None = None,
               lg: np.ndarray | None = None, ug: np.ndarray | None = None,
               CN: np.ndarray | None = None, lgN: np.ndarray | None = None,
-              ugN: np.ndarray | None = None) -> RiccatiSolution:
+              ugN: np.ndarray | None = None, lam0: np.ndarray | None = None) -> RiccatiSolution:
         """Solve the QP. Shapes: H (N, nw, nw), g (N, nw), A (N, nx, nx), B (N, nx, nu),
         c (N, nx), x0 (nx,), HN (nx, nx), gN (nx,), lb/ub (N, nw), lbN/ubN (nx,), C (N, ng, nw),
-        lg/ug (N, ng), CN (ng_N, nx), lgN/ugN (ng_N,); bounds default to ±inf."""
+        lg/ug (N, ng), CN (ng_N, nx), lgN/ugN (ng_N,); bounds default to ±inf. lam0
+        (N (2 nw + 2 ng) + 2 nx + 2 ng_N,): the warm start's guess (``RiccatiSolution.lam``'s
+        layout; rows > ``GUESS`` scale guessed active), default none active."""
         N, nx, nu, nw, ng, ngN = self.N, self.nx, self.nu, self.nw, self.ng, self.ng_N
         inf = np.inf
         arrays = {
@@ -272,6 +304,8 @@ class RiccatiQP:
             "C": (C, (N, ng, nw), 0.0), "lg": (lg, (N, ng), -inf), "ug": (ug, (N, ng), inf),
             "CN": (CN, (ngN, nx), 0.0), "lgN": (lgN, (ngN,), -inf), "ugN": (ugN, (ngN,), inf)}
         v = {key: _array(val, shape, fill, key) for key, (val, shape, fill) in arrays.items()}
+        n_rows = N * self.ni + self.ni_N
+        guess = _array(lam0, (n_rows,), 0.0, "lam0")
         data = [np.hstack(list(v["H"])), v["g"].T, v["HN"], v["gN"], np.hstack(list(v["A"])),
                 np.hstack(list(v["B"])), v["c"].T, v["x0"], v["lb"].T, v["ub"].T, v["lbN"],
                 v["ubN"], np.hstack(list(v["C"])) if ng else np.zeros((0, nw * N)),
@@ -283,14 +317,21 @@ class RiccatiQP:
         if self.implementation == "c":
             if self._c_solver is None:
                 self._c_solver = FastFunction(stage_function(N, nx, nu, ng, ngN, self.tol,
-                                                             self.max_iter))
-            W, XN, pi, lam, stats = self._c_solver(*flat)
+                                                             self.max_iter, self.warm_steps))
+            W, XN, pi, lam, stats = self._c_solver(*flat, guess)
             return self._solution(W.reshape((nw, N), order="F"), XN.copy(),
                                   pi.reshape((nx, N + 1), order="F"), lam.copy(),
-                                  int(stats[0]), bool(stats[1]), float(stats[2]))
+                                  int(stats[0]), bool(stats[1]), float(stats[2]),
+                                  bool(stats[3]), int(stats[4]))
         scale = 1.0 + max(np.max(np.abs(v["g"]), initial=0.0), np.max(np.abs(v["gN"])),
                           np.max(np.abs(h[finite]), initial=0.0))
-        return self._interior_point(flat, data, finite, h, scale)
+        warm, solves = self._warm(guess, flat, data, finite, h, scale)
+        if warm is not None:
+            W, XN, pi, lam, residual = warm
+            return self._solution(W, XN, pi, lam, 0, True, residual, True, solves)
+        sol = self._interior_point(flat, data, finite, h, scale)
+        sol.warm_solves = solves
+        return sol
 
     def _interior_point(self, flat: list[np.ndarray], data: list[np.ndarray],
                         mask: np.ndarray, h: np.ndarray, scale: float) -> RiccatiSolution:
@@ -339,34 +380,78 @@ class RiccatiQP:
                 mask: np.ndarray, h: np.ndarray, scale: float,
                 residual: float) -> tuple[Any, ...] | None:
         """One Newton step on the active set of the interior point's answer (rows whose
-        multiplier exceeds their slack): the active rows as equalities (slack ``POLISH_SLACK``,
-        multiplier >= ``scale``: a barrier weight ~1e10 scale), the others dropped (zero
-        multiplier). It moves a point that sits ~sqrt(μ) off a degenerate vertex onto it.
-        Returned (W, XN, pi, lam, residual) only if the multipliers keep their signs, every
+        multiplier exceeds their slack): the active rows as equalities (``_active_step``),
+        the others dropped. It moves a point that sits ~sqrt(μ) off a degenerate vertex onto
+        it. Returned (W, XN, pi, lam, residual) only if the multipliers keep their signs, every
         row holds and the KKT residual is no worse than ``max(residual, tol)``; else None."""
         active = mask & (lam > t)
         if not active.any():
             return None
-        lam_a = np.where(active, np.maximum(lam, scale), 0.0)
-        t_a = np.where(active, POLISH_SLACK, t)
-        zero = np.zeros_like(t)
-        dW, dXN, dl, _, pi_new, _ = (np.array(a, copy=True) for a in
-                                     self._call(W, XN, lam_a, t_a, pi, 0.0, zero, flat))
-        W1, XN1 = W + dW, XN + dXN
-        lam1 = np.where(active, lam_a + dl, 0.0)
-        slack = np.where(mask, h - self._gw(W1, XN1, data), 0.0)
-        tol = self.tol * scale
-        if not (np.isfinite(lam1).all() and np.isfinite(slack).all()) or \
-                (lam1 < -tol).any() or (slack < -tol).any():
-            return None
-        lam1 = np.maximum(lam1, 0.0)
-        t1 = np.where(mask, np.maximum(slack, 0.0), 1.0)
-        res = np.array(self._call(W1, XN1, lam1, t1, pi_new, 0.0, zero, flat)[5])
-        mu = float(t1[mask] @ lam1[mask]) / max(int(mask.sum()), 1)
-        polished = max(float(res.ravel()[0]) / scale, mu)
+        W1, XN1, pi1, lam1, slack = self._active_step(W, XN, pi, lam, active, flat, data,
+                                                      mask, h, scale)
+        polished, lam1 = self._active_residual(W1, XN1, pi1, lam1, slack, flat, mask, scale)
         if not polished <= max(residual, self.tol):
             return None
-        return W1, XN1, pi_new, lam1, polished
+        return W1, XN1, pi1, lam1, polished
+
+    def _warm(self, guess: np.ndarray, flat: list[np.ndarray], data: list[np.ndarray],
+              mask: np.ndarray, h: np.ndarray, scale: float) -> tuple[Any, int]:
+        """The warm start of the class docstring: ((W, XN, pi, lam, residual) or None, the
+        active-set solves made). From w = 0 on the rows with ``guess`` > ``GUESS`` scale; after a step
+        that fails the test, rows with a multiplier below -tol scale are dropped and rows
+        violated by more than tol scale added; it gives up when the set does not change."""
+        N, nx, nw = self.N, self.nx, self.nw
+        W, XN, pi = np.zeros((nw, N)), np.zeros(nx), np.zeros((nx, N + 1))
+        active, lam = mask & (guess > GUESS * scale), guess
+        tol = self.tol * scale
+        for solves in range(1, self.warm_steps + 1):
+            W, XN, pi, lam, slack = self._active_step(W, XN, pi, lam, active, flat, data,
+                                                      mask, h, scale)
+            following = mask & np.where(active, ~(lam < -tol), slack < -tol)
+            residual, lam_c = self._active_residual(W, XN, pi, lam, slack, flat, mask, scale)
+            if residual <= self.tol:
+                return (W, XN, pi, lam_c, residual), solves
+            if (following == active).all():
+                return None, solves
+            active = following
+        return None, self.warm_steps
+
+    def _active_step(self, W: np.ndarray, XN: np.ndarray, pi: np.ndarray, lam: np.ndarray,
+                     active: np.ndarray, flat: list[np.ndarray], data: list[np.ndarray],
+                     mask: np.ndarray, h: np.ndarray, scale: float) -> tuple[Any, ...]:
+        """One Newton step from (W, XN, pi) with the ``active`` rows held as equalities
+        (multiplier max(lam, scale), slack ``POLISH_SLACK``: a barrier weight ~1e10 scale) and
+        the others dropped (multiplier 0, slack 1: they add nothing): the QP restricted to the
+        active set, solved by one Riccati factorisation, refined ``REFINE`` times. Returns (W, XN, pi, lam, slack) of
+        the step's point: the active rows' new multipliers (0 elsewhere) and h - G w of the
+        finite rows (1 elsewhere), unclipped."""
+        lam_a = np.where(active, np.maximum(lam, scale), 0.0)
+        t_a = np.where(active, POLISH_SLACK, 1.0)
+        zero = np.zeros_like(t_a)
+        for _ in range(1 + REFINE):
+            dW, dXN, dl, _, pi, _ = (np.array(a, copy=True) for a in
+                                     self._call(W, XN, lam_a, t_a, pi, 0.0, zero, flat))
+            W, XN = W + dW, XN + dXN
+        lam1 = np.where(active, lam_a + dl, 0.0)
+        slack = np.where(mask, h - self._gw(W, XN, data), 1.0)
+        return W, XN, pi, lam1, slack
+
+    def _active_residual(self, W: np.ndarray, XN: np.ndarray, pi: np.ndarray,
+                         lam: np.ndarray, slack: np.ndarray, flat: list[np.ndarray],
+                         mask: np.ndarray, scale: float) -> tuple[float, np.ndarray]:
+        """The interior point's stopping measure max(KKT residual / scale, mean t λ) at a
+        point of ``_active_step`` with λ and the slacks clipped at 0, and the clipped λ;
+        inf when a multiplier or a slack is below -tol scale or not finite."""
+        tol = self.tol * scale
+        if not (np.isfinite(lam).all() and np.isfinite(slack).all()) or \
+                (lam < -tol).any() or (slack[mask] < -tol).any():
+            return np.inf, lam
+        lam = np.maximum(lam, 0.0)
+        t = np.where(mask, np.maximum(slack, 0.0), 1.0)
+        res = np.array(self._call(W, XN, lam, t, pi, 0.0, np.zeros_like(t), flat)[5])
+        mu = float(t[mask] @ lam[mask]) / max(int(mask.sum()), 1)
+        residual = max(float(res.ravel()[0]) / scale, mu)
+        return (residual if residual == residual else np.inf), lam
 
     def _call(self, W: np.ndarray, XN: np.ndarray, lam: np.ndarray, t: np.ndarray,
               pi: np.ndarray, smu: float, corr: np.ndarray, flat: list[np.ndarray]) -> Any:
@@ -386,7 +471,8 @@ class RiccatiQP:
         return np.concatenate(parts)
 
     def _solution(self, W: np.ndarray, XN: np.ndarray, pi: np.ndarray, lam: np.ndarray,
-                  it: int, success: bool, residual: float) -> RiccatiSolution:
+                  it: int, success: bool, residual: float, warm: bool = False,
+                  warm_solves: int = 0) -> RiccatiSolution:
         N, nx, nw, ng, ngN, ni = self.N, self.nx, self.nw, self.ng, self.ng_N, self.ni
         stages = lam[:N * ni].reshape(N, ni)
         last = lam[N * ni:]
@@ -399,7 +485,7 @@ class RiccatiQP:
         rows_up[N, :ngN], rows_lo[N, :ngN] = last[2 * nx:2 * nx + ngN], last[2 * nx + ngN:]
         X = np.vstack([W[:nx].T, XN])
         return RiccatiSolution(X, W[nx:].T.copy(), pi.T.copy(), up, lo, rows_up, rows_lo,
-                               it, success, residual)
+                               it, success, residual, lam.copy(), warm, warm_solves)
 
 
 IMPLEMENTATIONS = ("c", "casadi")

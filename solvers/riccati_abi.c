@@ -52,7 +52,8 @@ static void rq_copy_in(const casadi_real **arg, int i, double *dst, int n) {
 }
 
 /* Inputs: H g HN gN A B c x0 lb ub lbN ubN C lg ug CN lgN ugN (RiccatiQP.solve's arrays,
- * column-major stage blocks); outputs: W (NW N) XN (NX) pi (NX (N+1)) lam (NT) stats (3). */
+ * column-major stage blocks) and lam0 (NT: the warm start's multiplier guess, rows > 0 guessed
+ * active); outputs: W (NW N) XN (NX) pi (NX (N+1)) lam (NT) stats (5). */
 int RQ_NAME(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem) {
     rq_memory *m = (rq_memory *)w;
     rq_problem *pb = &m->pb;
@@ -79,6 +80,7 @@ int RQ_NAME(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_r
     for (i = 0; i < NX; ++i) { lb[i] = rq_in(arg, 10, i); ub[i] = rq_in(arg, 11, i); }
     for (i = 0; i < RQ_NGN; ++i) { lgN[i] = rq_in(arg, 16, i); ugN[i] = rq_in(arg, 17, i); }
     rq_stage_h(pb->h + NI * RQ_N, lb, ub, lgN, ugN, NX, RQ_NGN);
+    rq_copy_in(arg, 18, m->guess, NT);
     rq_solve(m);
     if (res[0]) memcpy(res[0], m->best.W, sizeof m->best.W);
     if (res[1]) memcpy(res[1], m->best.XN, sizeof m->best.XN);
@@ -91,10 +93,35 @@ int RQ_NAME(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_r
 
 #ifdef RQ_CONIC
 /* Inputs: casadi.conic's h (RQ_NH nonzeros), g (RQ_NZ), a (RQ_NAZ nonzeros), lba, uba (RQ_NA),
- * lbx, ubx (RQ_NZ) of the sparse MPC QP; outputs: x, lam_a, lam_x in CasADi's conventions
- * (H x + g + A^T lam_a + lam_x = 0) and stats (3). The maps (-1: a structural zero) put the
+ * lbx, ubx, lam_x0 (RQ_NZ), lam_a0 (RQ_NA) of the sparse MPC QP (lam_x0, lam_a0: the warm
+ * start's guess in CasADi's conventions, > 0 an upper bound, < 0 a lower bound active);
+ * outputs: x, lam_a, lam_x in CasADi's conventions (H x + g + A^T lam_a + lam_x = 0) and
+ * stats (5). The maps (-1: a structural zero) put the
  * nonzeros into the stage form, as ocp.mpc.structured.StructuredQP.stage_data does. */
 static double rq_at(const casadi_real *v, int idx) { return idx < 0 || !v ? 0.0 : v[idx]; }
+
+/* The warm start's guess in the stage rows [ub; -lb; ug; -lg] from CasADi's signed
+ * multipliers lam_x (of the variables), lam_a (of the rows): +v on the upper row, -v on the
+ * lower one (the fixed x_0 and the gap rows have no inequality rows). */
+static void rq_conic_guess(double *guess, const casadi_real *lam_x, const casadi_real *lam_a) {
+    int k, i;
+    for (k = 0; k <= RQ_N; ++k) {
+        int n = k < RQ_N ? NW : NX, ng = k < RQ_N ? RQ_NG : RQ_NGN;
+        double *gq = guess + NI * k;
+        for (i = 0; i < n; ++i) {
+            int z = i < NX ? RQ_XI[NX * k + i] : RQ_UI[NU * k + i - NX];
+            double v = k == 0 && i < NX ? 0.0 : rq_at(lam_x, z);
+            gq[i] = v;
+            gq[n + i] = -v;
+        }
+        for (i = 0; i < ng; ++i) {
+            int r = RQ_LIN[RQ_NGL * k + i];
+            double v = r < 0 ? 0.0 : rq_at(lam_a, r);
+            gq[2 * n + i] = v;
+            gq[2 * n + ng + i] = -v;
+        }
+    }
+}
 
 static void rq_conic_in(rq_memory *m, const casadi_real **arg) {
     rq_problem *pb = &m->pb;
@@ -102,6 +129,7 @@ static void rq_conic_in(rq_memory *m, const casadi_real **arg) {
     const casadi_real *lbx = arg[5], *ubx = arg[6];
     double lb[NW], ub[NW], lg[RQ_NGL], ug[RQ_NGL];
     int k, i, j;
+    rq_conic_guess(m->guess, arg[7], arg[8]);
     for (k = 0; k < RQ_N; ++k) {
         const int *wk_x = RQ_XI + NX * k, *wk_u = RQ_UI + NU * k;
         double *D = m->D + NX * k;

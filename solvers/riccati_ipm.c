@@ -17,6 +17,8 @@
 #define RQ_STALL 6
 #define RQ_GAMMA 1e-3
 #define RQ_POLISH_SLACK 1e-10
+#define RQ_GUESS 1e-6
+#define RQ_REFINE 1
 #define RQ_CAT2(a, b) a##b
 #define RQ_CAT(a, b) RQ_CAT2(a, b)
 #define RQ_FN(suffix) RQ_CAT(RQ_NAME, suffix)
@@ -55,7 +57,9 @@ typedef struct {
     rq_step st;
     rq_work wk;
     double D[NX * RQ_N];    /* RQ_CONIC: the diagonal of the gap rows' next-state entries */
-    int iterations;
+    double guess[NT];       /* the warm start's multipliers: row q guessed active if > 0 */
+    unsigned char active[NT];   /* the warm start's active set */
+    int iterations, warm, warm_solves;
     double residual;
 } rq_memory;
 
@@ -291,42 +295,119 @@ static double rq_neighbourhood(const rq_problem *pb, const double *t, const doub
     return alpha;
 }
 
+/* One Newton step at z on the rows flagged in active held as equalities (z->lam, z->t set by
+ * rq_active_start), refined RQ_REFINE times (the step from the new point with the same
+ * factors: the first step's rounding, ~eps lam / RQ_POLISH_SLACK in the multipliers, is
+ * proportional to the step, the refinement's to its small remainder); z becomes the point, with lam the active rows' new multipliers (0
+ * elsewhere) and t the slacks h - G w of the finite rows (1 elsewhere), both unclipped.
+ * -1 when the factorisation fails. */
+static int rq_active_step(rq_memory *m, rq_point *z, const unsigned char *active) {
+    rq_problem *pb = &m->pb;
+    int q, i, r;
+    if (rq_newton(pb, z, &m->wk, &m->st, 0.0, NULL)) return -1;
+    for (r = 0; r <= RQ_REFINE; ++r) {
+        if (r) {    /* iterative refinement: the same system (factors) at the new point */
+            rq_prepare(pb, z, &m->wk);
+            rq_direction(pb, z, &m->wk, &m->st, 0.0, NULL);
+        }
+        for (i = 0; i < NW * RQ_N; ++i) z->W[i] += m->st.dW[i];
+        for (i = 0; i < NX; ++i) z->XN[i] += m->st.dXN[i];
+        memcpy(z->pi, m->st.pi, sizeof z->pi);
+    }
+    rq_gw_all(pb, z->W, z->XN, m->wk.gw);
+    for (q = 0; q < NT; ++q) {
+        z->lam[q] = active[q] ? z->lam[q] + m->st.dl[q] : 0.0;
+        z->t[q] = pb->mask[q] ? pb->h[q] - m->wk.gw[q] : 1.0;
+    }
+    return 0;
+}
+
+/* The active rows of z held as equalities: multiplier max(lam[q], scale) (a barrier weight
+ * lam / RQ_POLISH_SLACK ~ 1e10 scale), slack RQ_POLISH_SLACK; the others dropped (multiplier
+ * 0, slack 1: they add nothing to the Newton step). */
+static void rq_active_start(const rq_problem *pb, rq_point *z, const double *lam,
+                            const unsigned char *active) {
+    int q;
+    for (q = 0; q < NT; ++q) {
+        z->lam[q] = active[q] ? (lam[q] > pb->scale ? lam[q] : pb->scale) : 0.0;
+        z->t[q] = active[q] ? RQ_POLISH_SLACK : 1.0;
+    }
+}
+
+/* The interior point's stopping measure at z after rq_active_step, with multipliers and
+ * slacks clipped at 0 in z: max(KKT residual / scale, mean t lam); INFINITY when a multiplier
+ * or a slack is below -tol scale or not finite (the KKT conditions fail). */
+static double rq_active_residual(rq_memory *m, rq_point *z) {
+    rq_problem *pb = &m->pb;
+    int q;
+    double tol = RQ_TOL * pb->scale, mu = 0.0, res;
+    for (q = 0; q < NT; ++q) {
+        if (!isfinite(z->lam[q]) || !isfinite(z->t[q]) || z->lam[q] < -tol ||
+            (pb->mask[q] && z->t[q] < -tol)) return INFINITY;
+        z->lam[q] = z->lam[q] > 0.0 ? z->lam[q] : 0.0;
+        z->t[q] = pb->mask[q] ? (z->t[q] > 0.0 ? z->t[q] : 0.0) : 1.0;
+    }
+    rq_prepare(pb, z, &m->wk);
+    res = rq_residual(pb, z, &m->wk) / pb->scale;
+    for (q = 0; q < pb->n_act; ++q) mu += z->t[pb->act[q]] * z->lam[pb->act[q]];
+    mu /= pb->n_act > 0 ? pb->n_act : 1;
+    res = res > mu || res != res ? res : mu;
+    return res == res ? res : INFINITY;
+}
+
 /* One Newton step on the active set of m->best (see RiccatiQP._polish); kept in m->best
  * when its multipliers keep their signs, every row holds and the residual is no worse. */
 static void rq_polish(rq_memory *m) {
     rq_problem *pb = &m->pb;
     rq_point *b = &m->best, *z = &m->trial;
-    int q, any = 0, i;
-    double tol = RQ_TOL * pb->scale, mu, res;
+    int q, any = 0;
+    double res;
     *z = *b;
     for (q = 0; q < NT; ++q) {
-        int active = pb->mask[q] && b->lam[q] > b->t[q];
-        any |= active;
-        z->lam[q] = active ? (b->lam[q] > pb->scale ? b->lam[q] : pb->scale) : 0.0;
-        z->t[q] = active ? RQ_POLISH_SLACK : b->t[q];
+        m->active[q] = pb->mask[q] && b->lam[q] > b->t[q];
+        any |= m->active[q];
     }
-    if (!any || rq_newton(pb, z, &m->wk, &m->st, 0.0, NULL)) return;
-    for (i = 0; i < NW * RQ_N; ++i) z->W[i] += m->st.dW[i];
-    for (i = 0; i < NX; ++i) z->XN[i] += m->st.dXN[i];
-    memcpy(z->pi, m->st.pi, sizeof z->pi);
-    rq_gw_all(pb, z->W, z->XN, m->wk.gw);
-    for (q = 0; q < NT; ++q) {
-        int active = pb->mask[q] && b->lam[q] > b->t[q];
-        double lam1 = active ? z->lam[q] + m->st.dl[q] : 0.0;
-        double slack = pb->mask[q] ? pb->h[q] - m->wk.gw[q] : 0.0;
-        if (!isfinite(lam1) || !isfinite(slack) || lam1 < -tol || slack < -tol) return;
-        z->lam[q] = lam1 > 0.0 ? lam1 : 0.0;
-        z->t[q] = pb->mask[q] ? (slack > 0.0 ? slack : 0.0) : 1.0;
-    }
-    rq_prepare(pb, z, &m->wk);
-    res = rq_residual(pb, z, &m->wk) / pb->scale;
-    mu = 0.0;
-    for (q = 0; q < NT; ++q) if (pb->mask[q]) mu += z->t[q] * z->lam[q];
-    mu /= pb->n_act > 0 ? pb->n_act : 1;
-    res = res > mu || res != res ? res : mu;
+    rq_active_start(pb, z, b->lam, m->active);
+    if (!any || rq_active_step(m, z, m->active)) return;
+    res = rq_active_residual(m, z);
     if (!(res <= (m->residual > RQ_TOL ? m->residual : RQ_TOL))) return;
     *b = *z;
     m->residual = res;
+}
+
+/* The warm start (see RiccatiQP._warm): the equality-constrained QP on the guessed active set
+ * (rows with guess > RQ_GUESS scale) from w = 0, then up to RQ_WARM_STEPS - 1 primal-dual active-set
+ * corrections (rows whose multiplier is below -tol dropped, rows violated by more than tol
+ * added); 1 with the answer in m->best when a step passes the interior point's stopping test
+ * (rq_active_residual <= RQ_TOL), else 0 (the interior point runs cold). */
+static int rq_warm(rq_memory *m) {
+    rq_problem *pb = &m->pb;
+    rq_point *z = &m->trial;
+    int q, s, changed;
+    double tol = RQ_TOL * pb->scale, res;
+    memset(z, 0, sizeof *z);
+    for (q = 0; q < NT; ++q) m->active[q] = pb->mask[q] && m->guess[q] > RQ_GUESS * pb->scale;
+    rq_active_start(pb, z, m->guess, m->active);
+    for (s = 0; s < RQ_WARM_STEPS; ++s) {
+        ++m->warm_solves;
+        if (rq_active_step(m, z, m->active)) return 0;
+        changed = 0;
+        for (q = 0; q < pb->n_act; ++q) {   /* the next active set, from the unclipped point */
+            int r = pb->act[q];
+            unsigned char next = m->active[r] ? !(z->lam[r] < -tol) : z->t[r] < -tol;
+            changed |= next != m->active[r];
+            m->active[r] = next;
+        }
+        res = rq_active_residual(m, z);
+        if (res <= RQ_TOL) {
+            m->best = *z;
+            m->residual = res;
+            return 1;
+        }
+        if (!changed) return 0;
+        rq_active_start(pb, z, z->lam, m->active);
+    }
+    return 0;
 }
 
 /* Finish the problem's setup (mask, scale) and solve; the answer is m->best. */
@@ -354,6 +435,11 @@ static void rq_solve(rq_memory *m) {
     big = rq_absmax(pb->gN, NX, big);
     pb->scale = 1.0 + big;
     rq_transpose_dynamics(pb);
+    m->iterations = m->warm = m->warm_solves = 0;
+    if (RQ_WARM_STEPS > 0 && rq_warm(m)) {
+        m->warm = 1;
+        return;
+    }
     memset(z, 0, sizeof *z);
     rq_gw_all(pb, z->W, z->XN, m->wk.gw);
     for (q = 0; q < NT; ++q) {
@@ -413,4 +499,6 @@ static void rq_stats(const rq_memory *m, double *stats) {
     stats[0] = m->iterations;
     stats[1] = m->residual <= RQ_TOL;
     stats[2] = m->residual;
+    stats[3] = m->warm;
+    stats[4] = m->warm_solves;
 }

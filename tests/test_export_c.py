@@ -76,7 +76,7 @@ def _emulated_first_step(mpc, x, ref):
     X, U = np.tile(xa, st.N + 1), np.zeros(st.nu * st.N)
     lx, la = np.zeros(e.conic.args["g"].size), np.zeros(e.conic.args["lba"].size)
     for _ in range(mpc.first_step_iterations):
-        X, U, lx, la, norm, ok = (np.array(v).ravel() for v in it(X, U, lx, la, P, xa))
+        X, U, lx, la, norm, ok, _ = (np.array(v).ravel() for v in it(X, U, lx, la, P, xa))
         if not ok[0] or norm[0] < e.tol:
             break
     u = np.clip(U[:st.nu], st.ua_lb, st.ua_ub)

@@ -1,10 +1,12 @@
 """The CasADi Functions of an exported MPC step (``ocp.mpc.export``), built from the engine's own
 QP data Function and QP solver, so that the generated C computes what ``MPC.step`` computes.
 
-    iteration(X, U, lam_x, lam_a, P, x0) -> (X+, U+, lam_x+, lam_a+, step_norm, ok)
+    iteration(X, U, lam_x, lam_a, P, x0) -> (X+, U+, lam_x+, lam_a+, step_norm, ok, warm)
         one Gauss-Newton QP of the engine (``prep`` then the engine's ``casadi.conic``), judged
         by the KKT residuals of ``solvers.qp.ConicQP`` (the same tolerances); the step applied
-        to the plan as the engine applies it; on failure everything is returned unchanged
+        to the plan as the engine applies it; on failure everything is returned unchanged;
+        warm: 1 when the structured solver's answer was its warm start's (the active set
+        guessed from lam_x, lam_a), else 0
     shift(X, U, lam_x, lam_a, P) -> (X+, U+, lam_x+, lam_a+)
         the warm start one period on (``MPC``'s plan shift and the engine's dual shift)
     parameters(p, user, ref, t, xa) -> P
@@ -51,10 +53,13 @@ def iteration_function(engine: Any, name: str, qp_function: ca.Function | None =
                         x0=ca.DM.zeros(n_z), lam_x0=lx0, lam_a0=la0)
         z, la, lx = sol["x"], sol["lam_a"], sol["lam_x"]
         ok = _kkt_ok(H, A, g, lba, uba, lbx, ubx, z, la, lx, solver.tol, solver.primal_tol)
+        warm = ca.MX(0)
     else:
-        sol = qp_function(h=h_nz, g=g, a=a_nz, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+        sol = qp_function(h=h_nz, g=g, a=a_nz, lba=lba, uba=uba, lbx=lbx, ubx=ubx,
+                          lam_x0=lx0, lam_a0=la0)
         z, la, lx = sol["x"], sol["lam_a"], sol["lam_x"]
         ok = ca.logic_and(sol["stats"][1] > 0.5, ca.sum1(ca.fabs(z)) < ca.inf)
+        warm = sol["stats"][3]
     u_scale = ca.DM(np.tile(st.u_scale, N))
     if hasattr(qp, "n_du") and len(data) >= 9:       # condensed: ΔX = G Δu + c
         du = z[:qp.n_du]
@@ -68,9 +73,9 @@ def iteration_function(engine: Any, name: str, qp_function: ca.Function | None =
     return ca.Function(
         name, [X, U, lx0, la0, P, x0],
         [ca.if_else(ok, X_new, X), ca.if_else(ok, U_new, U), ca.if_else(ok, lx, lx0),
-         ca.if_else(ok, la, la0), ca.if_else(ok, norm, ca.inf), ok],
+         ca.if_else(ok, la, la0), ca.if_else(ok, norm, ca.inf), ok, warm],
         ["X", "U", "lam_x", "lam_a", "P", "x0"],
-        ["X_next", "U_next", "lam_x_next", "lam_a_next", "step_norm", "ok"])
+        ["X_next", "U_next", "lam_x_next", "lam_a_next", "step_norm", "ok", "warm"])
 
 
 def _matrix(pattern: ca.Sparsity, nonzeros: ca.MX) -> ca.MX:

@@ -44,6 +44,11 @@ int @NAME@_step_at(double t, const double *x0, const double *ref, double *u_out)
 /* QP solves of the last step. */
 int @NAME@_last_iterations(void);
 
+/* QP solves since @NAME@_init, and those whose answer was the structured QP solver's warm
+   start (the previous step's active set, verified by the KKT test; always 0 with qrqp). */
+long @NAME@_qp_solves(void);
+long @NAME@_qp_warm_solves(void);
+
 /* The model over one period DT (the plant of a closed-loop test): x_next (NX) from x (NX) and
    u (NU) held, with the model parameters of @NAME@_model_parameters. Returns 0 on success. */
 int @NAME@_simulate(const double *x, const double *u, double *x_next);
@@ -85,8 +90,9 @@ C_SOURCE = """\
 static double X[NXA * (NN + 1)], U[NU * NN], LX[NZ + 1], LA[NA + 1];
 static double Xn[NXA * (NN + 1)], Un[NU * NN], LXn[NZ + 1], LAn[NA + 1];
 static double X_before[NXA * (NN + 1)], U_before[NU * NN];
-static double P[NPP * (NN + 1)], XA[NXA], U_prev[NU], step_norm, qp_ok;
+static double P[NPP * (NN + 1)], XA[NXA], U_prev[NU], step_norm, qp_ok, qp_warm;
 static int has_plan, last_iterations, mem[4], ready;
+static long qp_solves, qp_warm_solves;
 static double clock_t0;
 static const casadi_real *arg[@SZ_ARG@];
 static casadi_real *res[@SZ_RES@];
@@ -117,13 +123,17 @@ int @NAME@_init(void) {
     for (i = 0; i < NU; ++i) U_prev[i] = U[i];
     clock_t0 = 0.0;
     last_iterations = 0;
+    qp_solves = qp_warm_solves = 0;
     return 0;
 }
 
 static int iterate(void) {
     arg[0] = X; arg[1] = U; arg[2] = LX; arg[3] = LA; arg[4] = P; arg[5] = XA;
     res[0] = Xn; res[1] = Un; res[2] = LXn; res[3] = LAn; res[4] = &step_norm; res[5] = &qp_ok;
+    res[6] = &qp_warm;
     if (@NAME@_iteration(arg, res, iw, w, mem[0])) return -1;
+    ++qp_solves;
+    qp_warm_solves += qp_warm != 0.0;
     memcpy(X, Xn, sizeof X);
     memcpy(U, Un, sizeof U);
     memcpy(LX, LXn, sizeof LX);
@@ -187,6 +197,10 @@ int @NAME@_step(const double *x0, const double *ref, double *u_out) {
 }
 
 int @NAME@_last_iterations(void) { return last_iterations; }
+
+long @NAME@_qp_solves(void) { return qp_solves; }
+
+long @NAME@_qp_warm_solves(void) { return qp_warm_solves; }
 
 int @NAME@_simulate(const double *x, const double *u, double *x_next) {
     if (!ready && @NAME@_init()) return -1;

@@ -21,13 +21,14 @@ import numpy as np
 from ocp.errors import InvalidInputError, UnknownNameError
 from solvers.buffers import BoundBuffers
 from solvers.riccati import RiccatiQP, RiccatiSolution
-from solvers.riccati_c import conic_function, conic_source
+from solvers.riccati_c import STATS, WARM_STEPS, conic_function, conic_source
 
 STRUCTURED_QP = "riccati"
 """The ``qp_solver`` name of the MPC that selects this path (``MPC(qp_solver="riccati")``)."""
-RICCATI_OPTIONS = ("tol", "max_iter", "implementation")
+RICCATI_OPTIONS = ("tol", "max_iter", "warm_steps", "implementation")
 """The ``qp_options`` that the Riccati path takes (of ``RiccatiQP``; ``implementation``:
-``"c"``, the default when a C compiler is found, or ``"casadi"``)."""
+``"c"``, the default when a C compiler is found, or ``"casadi"``; ``warm_steps``: the warm
+start from the engine's shifted multipliers, 0 to start every QP cold)."""
 
 
 def structured_condensing(condensing: bool | None) -> bool:
@@ -52,13 +53,16 @@ class StructuredQP:
 
     Args:
         engine: the MPC's sparse engine (``mpc.engine`` with ``condensing=False``).
-        tol, max_iter, jit, implementation: of ``RiccatiQP``. With ``implementation="c"``
+        tol, max_iter, warm_steps, jit, implementation: of ``RiccatiQP``. The warm start's
+            active set is guessed from the conic buffers' ``lam_x0``, ``lam_a0`` (the
+            engine's multipliers of the previous QP, shifted one stage). With ``implementation="c"``
             the QP is also solved straight from the conic buffers by the C solver's conic
             front-end (``conic_function``; ``RiccatiConic`` uses it).
     """
 
     def __init__(self, engine: Any, *, tol: float = 1e-9, max_iter: int = 60,
-                 jit: bool = False, implementation: str | None = None) -> None:
+                 warm_steps: int = WARM_STEPS, jit: bool = False,
+                 implementation: str | None = None) -> None:
         qp, st = engine.qp, engine.st
         if not hasattr(qp, "x_idx") or not hasattr(qp, "u_idx"):
             raise InvalidInputError("StructuredQP: expected the sparse engine of an MPC "
@@ -78,7 +82,8 @@ class StructuredQP:
         self.lin = [r[nx:] for r in stage_rows[:N]] + [stage_rows[N]]
         self.ng = max((len(r) for r in self.lin[:N]), default=0)
         self.solver = RiccatiQP(N, nx, nu, self.ng, len(self.lin[N]), tol=tol,
-                                max_iter=max_iter, jit=jit, implementation=implementation)
+                                max_iter=max_iter, warm_steps=warm_steps, jit=jit,
+                                implementation=implementation)
         self.implementation = self.solver.implementation
         fn = engine.conic.fn
         self._h_map = _nonzero_map(fn.sparsity_in("h"))
@@ -109,7 +114,8 @@ class StructuredQP:
         a, s = self.engine.conic.args, self.solver
         return conic_source(name, self.N, self.nx, self.nu, self.ng, len(self.lin[self.N]),
                             s.tol, s.max_iter, self.conic_maps(), int(a["h"].size),
-                            int(a["g"].size), int(a["a"].size), int(a["lba"].size))
+                            int(a["g"].size), int(a["a"].size), int(a["lba"].size),
+                            s.warm_steps)
 
     def conic_function(self, name: str) -> Any:
         """The compiled conic front-end named ``name`` (``casadi.external``)."""
@@ -150,13 +156,32 @@ class StructuredQP:
             n = len(self.lin[k])
             lg[k, :n], ug[k, :n] = a["lba"][self.lin[k]], a["uba"][self.lin[k]]
         rN = self.lin[N]
-        return {"H": h[self._H], "g": np.array([a["g"][wk] for wk in w]), "lb": lb, "ub": ub,
+        return {"lam0": self.guess(), "H": h[self._H], "g": np.array([a["g"][wk] for wk in w]), "lb": lb, "ub": ub,
                 "HN": h[self._HN], "gN": a["g"][self.xi[N]], "lbN": a["lbx"][self.xi[N]],
                 "ubN": a["ubx"][self.xi[N]], "x0": a["lbx"][self.xi[0]].copy(),
                 "A": -av[self._Ab] / D, "B": -av[self._Bb] / D,
                 "c": np.array([a["lba"][self.gap[k]] for k in range(N)]) / D[:, :, 0],
                 "C": av[self._C], "lg": lg, "ug": ug, "CN": av[self._CN], "lgN": a["lba"][rN],
                 "ugN": a["uba"][rN]}
+
+    def guess(self) -> np.ndarray:
+        """The warm start's multiplier guess in the stage rows ([ub; lb; ug; lg] per stage,
+        ``RiccatiSolution.lam``'s layout) from CasADi's signed ``lam_x0``, ``lam_a0`` in the
+        buffers: +v on a variable's or row's upper row, -v on its lower row (the C conic
+        front-end does the same)."""
+        a = self.engine.conic.args
+        lx, la = np.asarray(a["lam_x0"]), np.append(a["lam_a0"], 0.0)     # index -1: none
+        parts = []
+        for k in range(self.N + 1):
+            v = lx[self._w[k]] if k < self.N else lx[self.xi[self.N]]
+            if k == 0:
+                v = np.concatenate([np.zeros(self.nx), v[self.nx:]])     # x_0 fixed
+            n_rows = self.ng if k < self.N else len(self.lin[self.N])
+            rows = np.full(n_rows, -1)
+            rows[:len(self.lin[k])] = self.lin[k]
+            r = la[rows]
+            parts += [v, -v, r, -r]
+        return np.concatenate(parts)
 
     def solve(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, RiccatiSolution]:
         """Solve the QP in the engine's buffers: (z, lam_x, lam_a) in the sparse QP's order and
@@ -185,7 +210,9 @@ class StructuredQP:
 class RiccatiConic:
     """A stand-in for the sparse engine's ``solvers.qp.ConicQP`` that solves the QP in the
     same buffers (``args``) by ``StructuredQP`` and writes ``res`` as CasADi's conic does.
-    The primal-dual warm start of the engine is not used (an interior point starts cold)."""
+    The engine's multipliers (``lam_x0``, ``lam_a0``) are the warm start's active-set guess
+    (``RiccatiQP``'s ``warm_steps``); ``warm_accepted`` / ``solves`` count the QPs whose
+    answer was the warm start's / all QPs since construction or ``reset``."""
 
     def __init__(self, conic: Any, structured: StructuredQP) -> None:
         self.args, self.H, self.A, self.fn = conic.args, conic.H, conic.A, conic.fn
@@ -194,7 +221,9 @@ class RiccatiConic:
         self.structured = structured
         self.res = {key: np.zeros_like(value) for key, value in conic.res.items()}
         self._solved = False
-        self.stats = np.zeros(3)
+        self.stats = np.zeros(STATS)
+        self.warm_accepted = 0
+        self.solves = 0
         fn = structured.c_function
         self._c = None if fn is None else BoundBuffers(
             fn, [self.args[key] for key in fn.name_in()],
@@ -210,11 +239,15 @@ class RiccatiConic:
             self._c.evaluate()
             success, iterations, residual = bool(self.stats[1]), int(self.stats[0]), \
                 float(self.stats[2])
+            warm = bool(self.stats[3])
         else:
             z, lam_x, lam_a, sol = self.structured.solve()
             self.res["x"][:], self.res["lam_x"][:], self.res["lam_a"][:] = z, lam_x, lam_a
             success, iterations, residual = sol.success, sol.iterations, sol.residual
+            warm = sol.warm
         self._solved = True
+        self.solves += 1
+        self.warm_accepted += warm
         if success:
             return True, "ok", iterations
         return False, f"riccati: KKT residual {residual:.2e} after {iterations} " \
@@ -237,7 +270,11 @@ class RiccatiConic:
         return float(primal / size), float(dual / (1.0 + np.abs(a["g"]).max(initial=0.0)))
 
     def reset(self) -> None:
-        """Nothing to forget: the interior point starts cold every solve."""
+        """Forget the warm start's guess (``lam_x0``, ``lam_a0`` zeroed: the next QP's guess
+        is the empty active set, as the exported C step's after its init) and the counts."""
+        self.args["lam_x0"][:] = 0.0
+        self.args["lam_a0"][:] = 0.0
+        self.warm_accepted = self.solves = 0
 
 
 def _nonzero_map(pattern: Any) -> np.ndarray:
