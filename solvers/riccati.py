@@ -153,14 +153,14 @@ class RiccatiQP:
         max_iter: interior-point iterations at most.
         warm_steps: the warm start's active-set solves at most (0: none). Before the interior
             point, the equality-constrained QP on the active set guessed from ``solve``'s
-            ``lam0`` (rows with lam0 > ``GUESS`` scale; in MPC the previous solution's multipliers shifted
-            one stage) is solved by one Riccati factorisation (the Newton step of ``_polish``),
-            followed by up to ``warm_steps - 1`` primal-dual active-set corrections (rows with
-            a multiplier below -tol dropped, rows violated by more than tol added). Its answer
-            is taken only if it passes the interior point's own stopping test (every row
-            feasible, multipliers >= 0, stationarity and complementarity to ``tol``); else the
-            interior point runs from its cold start. So the answer is a verified KKT point
-            either way.
+            ``lam0`` (rows with lam0 > ``GUESS`` scale; in MPC the previous solution's
+            multipliers shifted one stage) is solved by one Riccati factorisation (the Newton
+            step of ``_polish``, refined once), followed by up to ``warm_steps - 1``
+            primal-dual active-set corrections (rows with a multiplier below -tol dropped,
+            rows violated by more than tol added). Its answer is taken only if it passes the
+            interior point's own stopping test (every row feasible, multipliers >= 0,
+            stationarity and complementarity to ``tol``); else the interior point runs from
+            its cold start. So the answer is a verified KKT point either way.
         jit: compile the stage Functions with the system C compiler (``solvers.jit``; the
             ``"casadi"`` implementation only).
         implementation: ``"c"`` (the same method in hand-written C, ``solvers.riccati_c``,
@@ -397,9 +397,10 @@ class RiccatiQP:
     def _warm(self, guess: np.ndarray, flat: list[np.ndarray], data: list[np.ndarray],
               mask: np.ndarray, h: np.ndarray, scale: float) -> tuple[Any, int]:
         """The warm start of the class docstring: ((W, XN, pi, lam, residual) or None, the
-        active-set solves made). From w = 0 on the rows with ``guess`` > ``GUESS`` scale; after a step
-        that fails the test, rows with a multiplier below -tol scale are dropped and rows
-        violated by more than tol scale added; it gives up when the set does not change."""
+        active-set solves made). From w = 0 on the rows with ``guess`` > ``GUESS`` scale;
+        after a step that fails the test, rows with a multiplier below -tol scale are dropped
+        and rows violated by more than tol scale added; it gives up when the set does not
+        change."""
         N, nx, nw = self.N, self.nx, self.nw
         W, XN, pi = np.zeros((nw, N)), np.zeros(nx), np.zeros((nx, N + 1))
         active, lam = mask & (guess > GUESS * scale), guess
@@ -422,9 +423,9 @@ class RiccatiQP:
         """One Newton step from (W, XN, pi) with the ``active`` rows held as equalities
         (multiplier max(lam, scale), slack ``POLISH_SLACK``: a barrier weight ~1e10 scale) and
         the others dropped (multiplier 0, slack 1: they add nothing): the QP restricted to the
-        active set, solved by one Riccati factorisation, refined ``REFINE`` times. Returns (W, XN, pi, lam, slack) of
-        the step's point: the active rows' new multipliers (0 elsewhere) and h - G w of the
-        finite rows (1 elsewhere), unclipped."""
+        active set, solved by one Riccati factorisation, refined ``REFINE`` times. Returns
+        (W, XN, pi, lam, slack) of the step's point: the active rows' new multipliers (0
+        elsewhere) and h - G w of the finite rows (1 elsewhere), unclipped."""
         lam_a = np.where(active, np.maximum(lam, scale), 0.0)
         t_a = np.where(active, POLISH_SLACK, 1.0)
         zero = np.zeros_like(t_a)

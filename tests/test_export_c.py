@@ -60,6 +60,11 @@ def test_exported_c_closed_loop_matches_the_python_loop(tmp_path, qp_solver):
     # toolbox's C Riccati solver in both), the same RK4 plant (generated vs CasADi's VM):
     # rounding differences only, far below 1e-8
     assert c["closed_loop_cost"] == pytest.approx(py["closed_loop_cost"], rel=1e-8)
+    # the same path through the solver: the same QPs answered by the warm start (the
+    # previous step's active set carried in the C step's multipliers), most of them
+    assert c["qp_warm_solves"] == py["qp_warm_solves"]
+    if qp_solver == "riccati":
+        assert c["qp_warm_solves"] >= 0.9 * c["qp_solves"]
     assert c["final_error"] == pytest.approx(py["final_error"], rel=1e-6, abs=1e-12)
     # RTI (one QP per step) against the converged NLPs of the published value: 1e-5 relative
     assert py["closed_loop_cost"] == pytest.approx(P2_COST, rel=1e-5)

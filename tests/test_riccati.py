@@ -73,6 +73,34 @@ def _dense(d, N, nx, nu):
     return H, g, E, e
 
 
+def _rows(d, N, nx, nu, ng):
+    """The general rows C_k w_k of the stage QP ``d`` as one matrix on z (``_dense``'s order)."""
+    nw = nx + nu
+    rows = np.zeros((N * ng, N * nw + nx))
+    for k in range(N):
+        rows[k * ng:(k + 1) * ng, k * nw:(k + 1) * nw] = d["C"][k]
+    return rows
+
+
+def _osqp_stage(d, N, nx, nu, ng):
+    """The stage QP ``d`` of ``_random_ocp_qp`` solved by OSQP polished at 1e-12 (z in
+    ``_dense``'s order: w_0, ..., w_{N-1}, x_N)."""
+    H, g, E, e = _dense(d, N, nx, nu)
+    n = H.shape[0]
+    lbz = np.concatenate([d["lb"].ravel(), np.full(nx, -np.inf)])
+    ubz = np.concatenate([d["ub"].ravel(), d["ubN"]])
+    solver = osqp.OSQP()
+    big = 1e30
+    solver.setup(P=sp.csc_matrix(np.triu(H)), q=g,
+                 A=sp.csc_matrix(np.vstack([E, _rows(d, N, nx, nu, ng), np.eye(n)])),
+                 l=np.maximum(np.concatenate([e, d["lg"].ravel(), lbz]), -big),
+                 u=np.minimum(np.concatenate([e, d["ug"].ravel(), ubz]), big),
+                 eps_abs=1e-12, eps_rel=1e-12, max_iter=200000, polishing=True, verbose=False)
+    ref = solver.solve()
+    assert ref.info.status == "solved"
+    return ref.x
+
+
 def _z(sol, N):
     return np.concatenate([np.hstack([sol.x[:N], sol.u]).ravel(), sol.x[N]])
 
@@ -105,23 +133,11 @@ def test_constrained_qp_matches_osqp_and_satisfies_kkt(seed):
     assert sol.residual < 5e-9
     z = _z(sol, N)
     H, g, E, e = _dense(d, N, nx, nu)
-    nw, n = nx + nu, H.shape[0]
-    rows = np.zeros((N * ng, n))
-    for k in range(N):
-        rows[k * ng:(k + 1) * ng, k * nw:(k + 1) * nw] = d["C"][k]
+    rows = _rows(d, N, nx, nu, ng)
     lbz = np.concatenate([d["lb"].ravel(), np.full(nx, -np.inf)])
     ubz = np.concatenate([d["ub"].ravel(), d["ubN"]])
-    solver = osqp.OSQP()
-    big = 1e30
-    solver.setup(P=sp.csc_matrix(np.triu(H)), q=g, A=sp.csc_matrix(np.vstack([E, rows,
-                                                                              np.eye(n)])),
-                 l=np.maximum(np.concatenate([e, d["lg"].ravel(), lbz]), -big),
-                 u=np.minimum(np.concatenate([e, d["ug"].ravel(), ubz]), big),
-                 eps_abs=1e-12, eps_rel=1e-12, max_iter=200000, polishing=True, verbose=False)
-    ref = solver.solve()
-    assert ref.info.status == "solved"
     # OSQP polished at 1e-12 and the interior point at ~1e-9: both within 1e-8 of the optimum
-    np.testing.assert_allclose(z, ref.x, atol=1e-8)
+    np.testing.assert_allclose(z, _osqp_stage(d, N, nx, nu, ng), atol=1e-8)
     # KKT recomputed here: stationarity, feasibility, complementarity (interior point at 1e-9
     # relative to max|g| ~ 15)
     lam_box = np.concatenate([(sol.lam_upper - sol.lam_lower)[:N].ravel(),

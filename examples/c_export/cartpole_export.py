@@ -26,7 +26,13 @@ HERE = Path(__file__).resolve().parent
 if str(HERE.parent) not in sys.path:
     sys.path.insert(0, str(HERE.parent))
 
-from mpc_cartpole import X_REF, closed_loop_cost, controller, stabilise  # noqa: E402
+from mpc_cartpole import DT, X_REF, closed_loop_cost, controller  # noqa: E402
+
+from models.cartpole import cartpole  # noqa: E402
+from ocp import closed_loop  # noqa: E402
+
+X0 = np.array([0.0, np.pi - 0.2, 0.0, 0.0])
+"""P2's initial state (0.2 rad off upright), as ``mpc_cartpole.stabilise`` and ``main.c``."""
 
 QP_SOLVER = "riccati"
 """The QP solver of both loops (one of ``ocp.mpc.export.CODEGEN_QP_SOLVERS``)."""
@@ -63,11 +69,14 @@ def run_c(exe: Path) -> dict:
 
 
 def run_python(qp_solver: str = QP_SOLVER) -> dict:
-    """The same closed loop in Python: cost, final error, fallback steps."""
-    log = stabilise(**options(qp_solver))
+    """The same closed loop in Python: cost, final error, fallback steps, the QPs answered by
+    the Riccati solver's warm start (0 for qrqp)."""
+    mpc = controller(**options(qp_solver))
+    log = closed_loop(cartpole(), mpc, X0, 100 * DT, integrator="rk4", substeps=10)
     return {"closed_loop_cost": closed_loop_cost(log),
             "final_error": float(np.linalg.norm(log.x[100] - X_REF)),
             "fallbacks": float(log.failures),
+            "qp_warm_solves": float(getattr(mpc.engine.conic, "warm_accepted", 0)),
             "step_median_s": float(np.median(log.extras["solve_time"][1:]))}
 
 
@@ -86,7 +95,9 @@ def main(outdir: Path) -> dict:
           f"{py_result['closed_loop_cost']:.12f} (relative difference {rel:.1e}); export "
           f"{t1 - t0:.1f} s, build {t2 - t1:.1f} s; median step: C "
           f"{1e3 * c_result['step_median_s']:.3f} ms, Python "
-          f"{1e3 * py_result['step_median_s']:.3f} ms")
+          f"{1e3 * py_result['step_median_s']:.3f} ms; QPs answered by the warm start: C "
+          f"{c_result['qp_warm_solves']:.0f} of {c_result['qp_solves']:.0f}, Python "
+          f"{py_result['qp_warm_solves']:.0f}")
     return {"checks": {"cost_c": c_result["closed_loop_cost"],
                        "cost_python": py_result["closed_loop_cost"], "relative_difference": rel,
                        "export_s": t1 - t0, "build_s": t2 - t1},

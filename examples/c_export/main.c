@@ -3,8 +3,9 @@
  * 100 closed-loop steps of 0.05 s against the plant simulated by the generated RK4 model
  * function (10 substeps per period). Prints the closed-loop cost
  * sum_{k<100} (x_k - x_ref)' Q (x_k - x_ref) + R u_k^2, Q = diag(1, 10, 0.1, 0.1), R = 0.01,
- * the final error ||x_100 - x_ref||, the fallback steps and the median / max step time
- * after the first step (s).
+ * the final error ||x_100 - x_ref||, the fallback steps, the QP solves and those answered by
+ * the structured solver's warm start (the previous step's active set), and the median / max
+ * step time after the first step (s).
  *
  * Build: cc -O2 -I<export folder> main.c <export folder>/cartpole*.c -lm -o p2_loop */
 #define _POSIX_C_SOURCE 199309L
@@ -56,6 +57,8 @@ int main(void) {
     printf("closed_loop_cost %.17g\n", cost);
     printf("final_error %.17g\n", sqrt(err));
     printf("fallbacks %d\n", fallbacks);
+    printf("qp_solves %ld\n", cartpole_qp_solves());
+    printf("qp_warm_solves %ld\n", cartpole_qp_warm_solves());
     qsort(step_s + 1, STEPS - 1, sizeof(double), by_value);   /* after the first (cold) step */
     printf("step_median_s %.9g\n", step_s[STEPS / 2]);
     printf("step_max_s %.9g\n", step_s[STEPS - 1]);

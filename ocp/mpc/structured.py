@@ -156,7 +156,8 @@ class StructuredQP:
             n = len(self.lin[k])
             lg[k, :n], ug[k, :n] = a["lba"][self.lin[k]], a["uba"][self.lin[k]]
         rN = self.lin[N]
-        return {"lam0": self.guess(), "H": h[self._H], "g": np.array([a["g"][wk] for wk in w]), "lb": lb, "ub": ub,
+        return {"lam0": self.guess(), "H": h[self._H],
+                "g": np.array([a["g"][wk] for wk in w]), "lb": lb, "ub": ub,
                 "HN": h[self._HN], "gN": a["g"][self.xi[N]], "lbN": a["lbx"][self.xi[N]],
                 "ubN": a["ubx"][self.xi[N]], "x0": a["lbx"][self.xi[0]].copy(),
                 "A": -av[self._Ab] / D, "B": -av[self._Bb] / D,
