@@ -108,7 +108,8 @@ def _stage_functions(nx: int, nu: int) -> tuple[ca.Function, ca.Function]:
     F = H + AB.T @ Pn @ AB
     f = g + AB.T @ (Pn @ d + pn)
     Fxx, Fux, Fuu = F[:nx, :nx], F[nx:, :nx], F[nx:, nx:]
-    sol = -ca.solve(Fuu, ca.horzcat(Fux, f[nx:]))       # small dense solve (nu x nu)
+    R = ca.chol(Fuu)                                    # Fuu = Rᵀ R (nu x nu)
+    sol = -_triangular_solve(R, _triangular_solve(R.T, ca.horzcat(Fux, f[nx:]), lower=True))
     K, kk = sol[:, :nx], sol[:, nx]
     P = Fxx + Fux.T @ K
     P = 0.5 * (P + P.T)
@@ -119,6 +120,19 @@ def _stage_functions(nx: int, nu: int) -> tuple[ca.Function, ca.Function]:
     du = Ks @ dx + ks
     fwd = ca.Function("riccati_fwd", [dx, Ks, ks, A, B, d], [du, A @ dx + B @ du + d])
     return back, fwd
+
+
+def _triangular_solve(R: ca.SX, b: ca.SX, lower: bool = False) -> ca.SX:
+    """R⁻¹ b for a triangular R (upper, or ``lower``) by substitution."""
+    n = R.shape[0]
+    x: list[Any] = [None] * n
+    order = range(n) if lower else reversed(range(n))
+    for i in order:
+        s = b[i, :]
+        for j in (range(i) if lower else range(i + 1, n)):
+            s = s - R[i, j] * x[j]
+        x[i] = s / R[i, i]
+    return ca.vertcat(*x)
 
 
 def _ineq_function(nw: int, ng: int) -> ca.Function:
@@ -156,8 +170,8 @@ class RiccatiQP:
             ``lam0`` (rows with lam0 > ``GUESS`` scale; in MPC the previous solution's
             multipliers shifted one stage) is solved by one Riccati factorisation (the Newton
             step of ``_polish``, refined once), followed by up to ``warm_steps - 1``
-            primal-dual active-set corrections (rows with a multiplier below -tol dropped,
-            rows violated by more than tol added). Its answer is taken only if it passes the
+            active-set corrections (the row with the most negative multiplier dropped, the
+            most violated row added). Its answer is taken only if it passes the
             interior point's own stopping test (every row feasible, multipliers >= 0,
             stationarity and complementarity to ``tol``); else the interior point runs from
             its cold start. So the answer is a verified KKT point either way.
@@ -398,9 +412,9 @@ class RiccatiQP:
               mask: np.ndarray, h: np.ndarray, scale: float) -> tuple[Any, int]:
         """The warm start of the class docstring: ((W, XN, pi, lam, residual) or None, the
         active-set solves made). From w = 0 on the rows with ``guess`` > ``GUESS`` scale;
-        after a step that fails the test, rows with a multiplier below -tol scale are dropped
-        and rows violated by more than tol scale added; it gives up when the set does not
-        change."""
+        after a step that fails the test, the row with the most negative multiplier (below
+        -tol scale) is dropped and the most violated row (by more than tol scale) added; it
+        gives up when there is neither."""
         N, nx, nw = self.N, self.nx, self.nw
         W, XN, pi = np.zeros((nw, N)), np.zeros(nx), np.zeros((nx, N + 1))
         active, lam = mask & (guess > GUESS * scale), guess
@@ -408,13 +422,18 @@ class RiccatiQP:
         for solves in range(1, self.warm_steps + 1):
             W, XN, pi, lam, slack = self._active_step(W, XN, pi, lam, active, flat, data,
                                                       mask, h, scale)
-            following = mask & np.where(active, ~(lam < -tol), slack < -tol)
+            negative = np.where(mask & active & (lam < -tol), lam, np.inf)
+            violated = np.where(mask & ~active & (slack < -tol), slack, np.inf)
             residual, lam_c = self._active_residual(W, XN, pi, lam, slack, flat, mask, scale)
             if residual <= self.tol:
                 return (W, XN, pi, lam_c, residual), solves
-            if (following == active).all():
+            if np.isinf(negative).all() and np.isinf(violated).all():
                 return None, solves
-            active = following
+            active = active.copy()
+            if np.isfinite(negative).any():
+                active[np.argmin(negative)] = False
+            if np.isfinite(violated).any():
+                active[np.argmin(violated)] = True
         return None, self.warm_steps
 
     def _active_step(self, W: np.ndarray, XN: np.ndarray, pi: np.ndarray, lam: np.ndarray,

@@ -376,14 +376,14 @@ static void rq_polish(rq_memory *m) {
 }
 
 /* The warm start (see RiccatiQP._warm): the equality-constrained QP on the guessed active set
- * (rows with guess > RQ_GUESS scale) from w = 0, then up to RQ_WARM_STEPS - 1 primal-dual active-set
- * corrections (rows whose multiplier is below -tol dropped, rows violated by more than tol
- * added); 1 with the answer in m->best when a step passes the interior point's stopping test
+ * (rows with guess > RQ_GUESS scale) from w = 0, then up to RQ_WARM_STEPS - 1 active-set
+ * corrections (the row with the most negative multiplier below -tol dropped and the row
+ * violated most, by more than tol, added); 1 with the answer in m->best when a step passes the interior point's stopping test
  * (rq_active_residual <= RQ_TOL), else 0 (the interior point runs cold). */
 static int rq_warm(rq_memory *m) {
     rq_problem *pb = &m->pb;
     rq_point *z = &m->trial;
-    int q, s, changed;
+    int q, s, drop, add;
     double tol = RQ_TOL * pb->scale, res;
     memset(z, 0, sizeof *z);
     for (q = 0; q < NT; ++q) m->active[q] = pb->mask[q] && m->guess[q] > RQ_GUESS * pb->scale;
@@ -391,12 +391,12 @@ static int rq_warm(rq_memory *m) {
     for (s = 0; s < RQ_WARM_STEPS; ++s) {
         ++m->warm_solves;
         if (rq_active_step(m, z, m->active)) return 0;
-        changed = 0;
-        for (q = 0; q < pb->n_act; ++q) {   /* the next active set, from the unclipped point */
+        drop = add = -1;    /* the next active set, from the unclipped point */
+        for (q = 0; q < pb->n_act; ++q) {
             int r = pb->act[q];
-            unsigned char next = m->active[r] ? !(z->lam[r] < -tol) : z->t[r] < -tol;
-            changed |= next != m->active[r];
-            m->active[r] = next;
+            if (m->active[r] && z->lam[r] < -tol && (drop < 0 || z->lam[r] < z->lam[drop]))
+                drop = r;
+            if (!m->active[r] && z->t[r] < -tol && (add < 0 || z->t[r] < z->t[add])) add = r;
         }
         res = rq_active_residual(m, z);
         if (res <= RQ_TOL) {
@@ -404,7 +404,9 @@ static int rq_warm(rq_memory *m) {
             m->residual = res;
             return 1;
         }
-        if (!changed) return 0;
+        if (drop < 0 && add < 0) return 0;
+        if (drop >= 0) m->active[drop] = 0;
+        if (add >= 0) m->active[add] = 1;
         rq_active_start(pb, z, z->lam, m->active);
     }
     return 0;
