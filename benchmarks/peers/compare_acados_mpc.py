@@ -5,7 +5,8 @@ Ours: the closed loops of ``benchmarks/mpc.py`` (default RTI, with and without `
 the structured ``qp_solver="riccati"`` (its C implementation, ``solvers.riccati_c``, called
 from Python), on the quadrotor the condensed DAQP too, and the sparse RTI exported as C by
 ``MPC.export_c`` with qrqp and with the Riccati solver, called through ctypes), 2 rounds,
-per-step wall time of ``MPC.step`` (of the C step).
+per-step wall time of ``MPC.step`` (of the C step), and for the exported Riccati step the QPs
+answered by its warm start (the previous step's active set).
 acados: ``acados_mpc.py`` in ``benchmarks/peers/.venv-acados`` (``setup.sh acados``) on a case
 file written here: the same dynamics (the toolbox's SX expressions, ``sx_transfer``), costs,
 bounds, plant, references and first guess; each of ``ACADOS_QP`` in turn, the fastest is the
@@ -19,6 +20,7 @@ Run: python benchmarks/peers/compare_acados_mpc.py [--no-quad] [--no-p2] [--roun
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import os
 import subprocess
@@ -115,7 +117,25 @@ def acados(case: dict[str, Any]) -> dict[str, Any] | None:
     return json.loads(lines[-1])["runs"]
 
 
-def table(title: str, ours: list[Any], peer: dict[str, Any] | None) -> None:
+def warm_starts(name: str) -> tuple[int, int] | None:
+    """(QPs answered by the Riccati solver's warm start, QPs) of the exported library
+    ``lib<name>.so`` loaded in this process since its last init (the last round), or None
+    when it is not loaded. Loading the same file again returns the loaded library."""
+    with open("/proc/self/maps") as maps:
+        paths = {line.split()[-1] for line in maps if line.rstrip().endswith(f"/lib{name}.so")}
+    if not paths:
+        return None
+    lib = ctypes.CDLL(paths.pop())
+    counts = []
+    for what in ("qp_warm_solves", "qp_solves"):
+        fn = getattr(lib, f"{name}_{what}")
+        fn.restype = ctypes.c_long
+        counts.append(int(fn()))
+    return counts[0], counts[1]
+
+
+def table(title: str, ours: list[Any], peer: dict[str, Any] | None,
+          warm: tuple[int, int] | None = None) -> None:
     """Print ours and acados' runs with the ratio to acados' fastest RTI."""
     best = min(peer.values(), key=lambda r: r["step_median_s"]) if peer else None
     print(f"{title}\n{'tool':<34} {'median ms':>9} {'max ms':>8} {'cost':>12} {'build s':>8} "
@@ -132,6 +152,10 @@ def table(title: str, ours: list[Any], peer: dict[str, Any] | None) -> None:
         ratio = r.median / best["step_median_s"] if best else float("nan")
         print(f"{r.tool:<34} {1e3 * r.median:9.3f} {1e3 * r.max:8.2f} {r.objective:12.7f} "
               f"{r.build_s:8.2f} {ratio:8.3f}   ({r.failed} failed steps)")
+    if warm is not None:
+        print(f"rti-riccati-sparse-exported-c: {warm[0]} of {warm[1]} QPs of the last round "
+              "answered by the warm start (the previous step's active set), the others by the "
+              "interior point")
     print()
 
 
@@ -153,7 +177,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.exported_only:
             tools = {"rti-riccati-sparse-exported-c": tools["rti-riccati-sparse-exported-c"]}
         ours = run_round_robin(tools, cp.P2_STEPS, args.rounds)
-        table(f"P2 cart-pole MPC, {cp.P2_STEPS} steps", ours, acados(p2_case()))
+        table(f"P2 cart-pole MPC, {cp.P2_STEPS} steps", ours, acados(p2_case()),
+              warm_starts("p2"))
     if not args.no_quad:
         case = bench.quad_case()
         names = ("rti", *("rti" + j for j in jit), "rti-riccati", "rti-daqp-cond",
@@ -164,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
             tools = {"rti-riccati-sparse-exported-c": tools["rti-riccati-sparse-exported-c"]}
         ours = run_round_robin(tools, bench.QUAD_STEPS, args.rounds)
         table(f"quadrotor figure-eight (nx = 13), {bench.QUAD_STEPS} steps", ours,
-              acados(quad_case(case)))
+              acados(quad_case(case)), warm_starts("quad"))
     return 0
 
 
