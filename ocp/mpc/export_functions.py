@@ -109,14 +109,14 @@ def _kkt_ok(H: ca.MX, A: ca.MX, g: ca.MX, lba: ca.MX, uba: ca.MX, lbx: ca.MX, ub
 def shift_function(engine: Any, name: str) -> ca.Function:
     """The warm start one period on: the plan shifted (the last state predicted by the stage
     dynamics, kept where that is not finite), the last control repeated, the multipliers moved
-    by the engine's own dual shift."""
+    by the engine's own dual shift. An SX Function: straight-line generated C."""
     st: Stages = engine.st
     N, nxa, nu, nP = st.N, st.nxa, st.nu, st.nP
     n_z = int(engine.conic.args["g"].size)
     m = int(engine.conic.args["lba"].size)
-    X, U = ca.MX.sym("X", nxa * (N + 1)), ca.MX.sym("U", nu * N)
-    lx, la = ca.MX.sym("lam_x", n_z), ca.MX.sym("lam_a", m)
-    P = ca.MX.sym("P", nP * (N + 1))
+    X, U = ca.SX.sym("X", nxa * (N + 1)), ca.SX.sym("U", nu * N)
+    lx, la = ca.SX.sym("lam_x", n_z), ca.SX.sym("lam_a", m)
+    P = ca.SX.sym("P", nP * (N + 1))
     Xm, Um, Pm = ca.reshape(X, nxa, N + 1), ca.reshape(U, nu, N), ca.reshape(P, nP, N + 1)
     xn = st.F(Xm[:, N], Um[:, N - 1], Pm[:, N])
     last = ca.if_else(ca.sum1(ca.fabs(xn)) < ca.inf, xn, Xm[:, N])
@@ -142,7 +142,7 @@ def dual_shift_map(engine: Any, n_z: int, m: int) -> tuple[np.ndarray, np.ndarra
         engine.lam = saved
 
 
-def _gather(v: ca.MX, src: np.ndarray) -> ca.MX:
+def _gather(v: Any, src: np.ndarray) -> Any:
     """v[src] with zeros where src < 0."""
     if src.size == 0:
         return v
@@ -152,10 +152,11 @@ def _gather(v: ca.MX, src: np.ndarray) -> ca.MX:
 
 def parameters_function(st: Stages, name: str) -> ca.Function:
     """(p, user, ref, t, xa) -> P (nP (N+1),): [p; problem parameters with the reference's rows
-    per stage; t_k = t + k dt; xa] at every stage, as ``ocp.mpc.inputs.stage_matrix``."""
+    per stage; t_k = t + k dt; xa] at every stage, as ``ocp.mpc.inputs.stage_matrix``. An SX
+    Function: straight-line generated C (an MX one calls a matrix product per row block)."""
     K = st.N + 1
-    p, user = ca.MX.sym("p", st.n_p), ca.MX.sym("user", st.n_user)
-    ref, t, xa = ca.MX.sym("ref", K * st.n_r), ca.MX.sym("t"), ca.MX.sym("xa", st.nxa)
+    p, user = ca.SX.sym("p", st.n_p), ca.SX.sym("user", st.n_user)
+    ref, t, xa = ca.SX.sym("ref", K * st.n_r), ca.SX.sym("t"), ca.SX.sym("xa", st.nxa)
     R = ca.reshape(ref, st.n_r, K)                     # column k: the reference at stage k
     a, b = st.ref_rows.start, st.ref_rows.stop
     ones = ca.DM.ones(1, K)
