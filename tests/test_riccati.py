@@ -278,8 +278,10 @@ def test_riccati_quadrotor_step_equals_condensed_osqp_and_kkt():
 
 
 @pytest.mark.parametrize("options", [{"tol": -1.0}, {"tol": float("nan")}, {"max_iter": "x"},
-                                     {"max_iter": 0}, {"max_iter": 2.5}])
+                                     {"max_iter": 0}, {"max_iter": 2.5}, {"warm_steps": -1},
+                                     {"warm_steps": True}])
 def test_bad_riccati_options_get_the_toolboxs_error(options):
-    # tol must be a finite number > 0 and max_iter an integer >= 1, refused by name
+    # tol must be a finite number > 0, max_iter an integer >= 1 and warm_steps an integer >= 0,
+    # refused by name
     with pytest.raises(InvalidInputError, match="RiccatiQP"):
         RiccatiQP(5, 2, 1, **options)
