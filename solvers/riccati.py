@@ -25,6 +25,14 @@ on that QP it lands on the vertex to 3e-8 (as an active-set solver does). Where 
 (its multipliers, from a barrier weight of ~1e11 on the active rows, can lose 1e-8..1e-6 to
 rounding) the interior point's answer is returned as it is, up to ~1e-7 off the vertex.
 
+Warm start (``warm_steps``, on by default): given a guess of the multipliers (``solve``'s
+``lam0``; in MPC the previous QP's, shifted one stage), the QP with the guessed rows held as
+equalities is solved first by the same active-set Newton step (one factorisation, one
+refinement), with up to ``warm_steps - 1`` one-row corrections; it is the answer only if it
+passes the stopping test above, else the interior point runs cold. In MPC it answers nearly
+every QP after the first step (P2: 104 of 104, the quadrotor 126 of 129), at a quarter of the
+cold solve's instructions (``benchmarks/README.md``).
+
 The Riccati step of each iteration costs O(N (nx + nu)³) against O((N nu)³) for the dense
 condensed QP and a general sparse factorisation of the whole KKT matrix.
 """
