@@ -120,9 +120,14 @@ def acados(case: dict[str, Any]) -> dict[str, Any] | None:
 def warm_starts(name: str) -> tuple[int, int] | None:
     """(QPs answered by the Riccati solver's warm start, QPs) of the exported library
     ``lib<name>.so`` loaded in this process since its last init (the last round), or None
-    when it is not loaded. Loading the same file again returns the loaded library."""
-    with open("/proc/self/maps") as maps:
-        paths = {line.split()[-1] for line in maps if line.rstrip().endswith(f"/lib{name}.so")}
+    when it is not loaded or the process's maps cannot be read (Linux only). Loading the same
+    file again returns the loaded library."""
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = {line.split()[-1] for line in maps
+                     if line.rstrip().endswith(f"/lib{name}.so")}
+    except OSError:
+        return None
     if not paths:
         return None
     lib = ctypes.CDLL(paths.pop())
