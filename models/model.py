@@ -452,7 +452,7 @@ class Model:
         Returns ``F(x, u, p) -> x_next`` when ``dt`` is a number, or
         ``F(x, u, p, dt) -> x_next`` when ``dt`` is None (a free step, for free final time).
         ``method``: a tableau of ``models.tableaus.TABLEAUS`` (explicit: euler, midpoint, heun,
-        rk3, rk4, rk38; implicit: gauss1-3, radau1-3, stages solved by Newton), or
+        rk3, rk4, rk38; implicit: gauss1-4, radau1-3, stages solved by Newton), or
         ``"semi_implicit_euler"`` (x = (q, v) with ``n_q`` positions, from the argument or
         ``meta["n_q"]``), each with ``substeps`` steps of ``dt / substeps``; or ``"cvodes"``
         (adaptive BDF, tolerances 1e-10). Integration failures raise ``SimulationError``.

@@ -90,10 +90,11 @@ EXPLICIT_TABLEAUS: dict[str, ButcherTableau] = {
 
 IMPLICIT_TABLEAUS: dict[str, ButcherTableau] = {
     t.name: t for t in (
-        [collocation_tableau(s, "legendre") for s in (1, 2, 3)]
+        [collocation_tableau(s, "legendre") for s in (1, 2, 3, 4)]
         + [collocation_tableau(s, "radau") for s in (1, 2, 3)])
 }
-"""The implicit methods by name: gauss1..gauss3 (Gauss-Legendre), radau1..radau3 (Radau IIA)."""
+"""The implicit methods by name: gauss1..gauss4 (Gauss-Legendre; gauss4, order 8, is acados'
+default IRK), radau1..radau3 (Radau IIA)."""
 
 TABLEAUS: dict[str, ButcherTableau] = {**EXPLICIT_TABLEAUS, **IMPLICIT_TABLEAUS}
 """Every tableau by name."""

@@ -59,7 +59,8 @@ def test_tableaus_are_consistent():
         np.testing.assert_allclose(a.sum(axis=1), tab.c, atol=1e-14)  # row-sum condition
         assert tab.explicit == bool(np.allclose(np.triu(a), 0.0))
     assert set(EXPLICIT_TABLEAUS) == {"euler", "midpoint", "heun", "rk3", "rk4", "rk38"}
-    assert set(IMPLICIT_TABLEAUS) == {f"{k}{s}" for k in ("gauss", "radau") for s in (1, 2, 3)}
+    assert set(IMPLICIT_TABLEAUS) == ({f"gauss{s}" for s in (1, 2, 3, 4)}
+                                      | {f"radau{s}" for s in (1, 2, 3)})
     with pytest.raises(UnknownNameError):
         tableau("rk5")
 
@@ -79,6 +80,39 @@ def test_implicit_equations_reproduce_pade_stability(name, stability):
     k = -ca.solve(jac, ca.substitute(eq.residual, eq.stages, ca.DM.zeros(eq.stages.shape)))
     x_next = ca.Function("x_next", [x], [ca.substitute(eq.x_next, eq.stages, k)])
     assert float(x_next(x0)) == pytest.approx(stability(h * lam) * x0, rel=1e-13)  # exact
+
+
+def test_gauss4_nodes_and_weights_are_numpys_gauss_legendre_rule():
+    # numpy.polynomial.legendre.leggauss: the 4-point rule on [-1, 1], mapped to [0, 1]
+    nodes, weights = np.polynomial.legendre.leggauss(4)
+    tab = tableau("gauss4")
+    np.testing.assert_allclose(tab.c, (nodes + 1) / 2, atol=1e-14)    # round-off only
+    np.testing.assert_allclose(tab.b, weights / 2, atol=1e-14)
+    assert tab.order == 8 and tab.stages == 4 and not tab.explicit
+
+
+def _linear_step_matrix(a: np.ndarray, h: float, name: str) -> np.ndarray:
+    """The matrix M of one implicit RK step x⁺ = M x on ẋ = a x (stages solved exactly)."""
+    x = ca.SX.sym("x", a.shape[0])
+    eq = implicit_rk_equations(lambda xs, us, ps: ca.mtimes(ca.DM(a), xs), x, ca.SX(0, 1),
+                               ca.SX(0, 1), h, name)
+    jac = ca.jacobian(eq.residual, eq.stages)
+    k = -ca.solve(jac, ca.substitute(eq.residual, eq.stages, ca.DM.zeros(eq.stages.shape)))
+    return np.array(ca.evalf(ca.jacobian(ca.substitute(eq.x_next, eq.stages, k), x)))
+
+
+def test_gauss4_is_of_order_8_on_a_linear_ode_against_expm():
+    from scipy.linalg import expm
+
+    # damped oscillator over 4 s: the global error against scipy's matrix exponential falls
+    # by 2^8 per halving of h (observed 7.9 and 8.0 at 4 -> 8 -> 16 steps; errors 6e-5 to 1e-9,
+    # far above round-off), so the observed order must be within 0.2 of 8
+    a, t_end, x0 = np.array([[0.0, 1.0], [-4.0, -0.3]]), 4.0, np.array([1.0, 0.0])
+    exact = expm(t_end * a) @ x0
+    errors = [np.linalg.norm(np.linalg.matrix_power(_linear_step_matrix(a, t_end / n, "gauss4"),
+                                                    n) @ x0 - exact) for n in (4, 8, 16)]
+    observed = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    np.testing.assert_allclose(observed, 8.0, atol=0.2)
 
 
 def test_explicit_quadrature_matches_integral():

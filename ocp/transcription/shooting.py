@@ -33,7 +33,7 @@ class MultipleShooting(Transcription):
     Args:
         integrator: one of ``INTEGRATORS``: an explicit RK of ``models.tableaus`` (``"rk4"``
             default, euler, midpoint, heun, rk3, rk38); an implicit one (``"gauss1"``..
-            ``"gauss3"``, ``"radau1"``..``"radau3"``: for stiff models, and required for a
+            ``"gauss4"``, ``"radau1"``..``"radau3"``: for stiff models, and required for a
             DAE model, whose algebraic states are then stage variables too);
             ``"semi_implicit_euler"`` (x = (q, v), n_q = ``model.position_count()``:
             ``meta["n_q"]`` or nx / 2; v⁺ = v + h a, q⁺ = q + h v⁺); or ``"cvodes"``
