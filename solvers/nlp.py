@@ -35,7 +35,7 @@ from solvers.errors import (
 )
 from solvers.jit import compile_function, compile_library
 from solvers.names import casadi_identifier
-from solvers.nlp_stages import StageTerm, check_same_nlp, stage_derivatives
+from solvers.nlp_stages import StageTerm, check_same_nlp, stage_derivatives, stage_values
 from solvers.strategy import AUTO_JIT_FLAGS, STAGE_JIT_FLAGS, Strategy, choose
 
 SOLVERS = ("ipopt", "fatrop", "sqpmethod")
@@ -324,7 +324,11 @@ class NLPSolver:
                 self.strategy = replace(self.strategy, jit=False, reason=(
                     f"{self.strategy.reason}; stage derivatives over {limit} SX instructions "
                     "(STAGE_JIT_MAX_SIZE): VM"))
-            check_same_nlp(derivatives, self._fg)
+            values = stage_values(terms, w, p, name, compiled) if done else None
+            check_same_nlp(derivatives, self._fg, values)
+            if values is not None:      # f and g from the compiled stage Functions too
+                prob["f"], prob["g"] = values(w, p)
+                opts.update(calc_lam_p=False, no_nlp_grad=True)  # (no AD of compiled code)
             opts.update(derivatives)
         return flags
 

@@ -239,19 +239,47 @@ def stage_derivatives(terms: Sequence[StageTerm], x: ca.MX, p: ca.MX, name: str 
     }
 
 
-def check_same_nlp(derivatives: dict[str, ca.Function], fg: ca.Function) -> None:
+def stage_values(terms: Sequence[StageTerm], x: ca.MX, p: ca.MX, name: str = "nlp",
+                 compiled: Callable[[ca.Function], ca.Function] | None = None) -> ca.Function:
+    """``(x, p) -> (f, g)`` of the NLP that ``terms`` describe, from the terms' own Functions
+    mapped over their instances (``compiled`` maps each to the Function evaluated in its
+    place, e.g. ``solvers.jit.compile_function``): the objective and constraints of an MX NLP
+    without its graph of mapped SX stages run in CasADi's VM. ``x`` (nx,) and ``p``: the
+    NLP's MX symbols."""
+    nx = int(x.numel())
+    ng = sum(t.count * t.fn.numel_out(0) for t in terms)
+    check_terms(terms, nx, ng)
+    f: Any = 0
+    g_parts, g_rows = [], []
+    for term in terms:
+        r, c = _evaluate(term.fn, term.count, [_gather(x, term.var), *term.data], compiled)
+        f = f + ca.sum2(c)
+        g_parts.append(ca.vec(r))
+        g_rows.append(term.rows.reshape(-1))
+    order = np.argsort(np.concatenate(g_rows)) if g_rows else np.zeros(0, int)
+    g = ca.vertcat(*g_parts)[order.tolist()] if ng else ca.MX(0, 1)
+    return ca.Function(f"{name}_values", [x, p], [f, g], ["x", "p"], ["f", "g"])
+
+
+def check_same_nlp(derivatives: dict[str, ca.Function], fg: ca.Function,
+                   values: ca.Function | None = None) -> None:
     """Raise ``InvalidInputError`` unless the f and g that ``derivatives`` (from
     ``stage_derivatives``) compute agree with ``fg(x, p) -> (f, g)``, the NLP's own, at one
     test point (x_i = 0.5 + 0.1 sin i, p_i = 1 + 0.1 cos i; NaN where both give NaN): a guard
-    against stage terms that describe another NLP. Agreement to 1e-9 relative: both evaluate
+    against stage terms that describe another NLP; ``values`` (from ``stage_values``), when
+    given, is checked the same way. Agreement to 1e-9 relative: both evaluate
     the same stage expressions, in other groupings only."""
     nx, n_p = fg.numel_in(0), fg.numel_in(1)
     x = 0.5 + 0.1 * np.sin(np.arange(nx))
     p = 1.0 + 0.1 * np.cos(np.arange(n_p))
     f_ref, g_ref = (np.array(ca.DM(v).full()).reshape(-1) for v in fg(x, p))
-    f_new = np.array(ca.DM(derivatives["grad_f"](x, p)[0]).full()).reshape(-1)
-    g_new = np.array(ca.DM(derivatives["jac_g"](x, p)[0]).full()).reshape(-1)
-    for what, new, ref in (("f", f_new, f_ref), ("g", g_new, g_ref)):
+    pairs = [("f", derivatives["grad_f"](x, p)[0], f_ref),
+             ("g", derivatives["jac_g"](x, p)[0], g_ref)]
+    if values is not None:
+        f_val, g_val = values(x, p)
+        pairs += [("f", f_val, f_ref), ("g", g_val, g_ref)]
+    for what, value, ref in pairs:
+        new = np.array(ca.DM(value).full()).reshape(-1)
         if new.shape != ref.shape:
             raise DimensionError(f"stage terms: expected {ref.size} values of {what}, the "
                                  f"terms give {new.size}")

@@ -15,7 +15,13 @@ from ocp.solve import OCPSolver
 from solvers import jit
 from solvers.errors import DimensionError, InvalidInputError
 from solvers.nlp import NLPSolver
-from solvers.nlp_stages import StageTerm, check_same_nlp, check_terms, stage_derivatives
+from solvers.nlp_stages import (
+    StageTerm,
+    check_same_nlp,
+    check_terms,
+    stage_derivatives,
+    stage_values,
+)
 from solvers.strategy import MUMPS_ORDERING
 
 
@@ -153,6 +159,26 @@ def test_chain_derivatives_match_central_differences():
     assert np.allclose(np.tril(H, -1), 0.0)        # the upper triangle only, as nlpsol wants
 
 
+def test_stage_values_equal_the_nlps_f_and_g():
+    nlp, terms = chain_terms(5)
+    values = stage_values(terms, nlp["x"], nlp["p"])
+    fg = ca.Function("fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        x0, p = rng.uniform(-1, 1, 6), rng.uniform(-1, 1)
+        (f_new, g_new), (f_ref, g_ref) = values(x0, p), fg(x0, p)
+        # the same stage expressions summed in another grouping: rounding only
+        assert float(f_new) == pytest.approx(float(f_ref), rel=1e-13, abs=1e-14)
+        np.testing.assert_allclose(_dense(g_new).ravel(), _dense(g_ref).ravel(), atol=1e-14)
+    der = stage_derivatives(terms, nlp["x"], nlp["p"])
+    wrong = stage_values(terms[:1] + [StageTerm(terms[0].fn, np.array([[1, 5]]),
+                                                np.array([[5]]), (nlp["p"],))],
+                         nlp["x"], nlp["p"])
+    check_same_nlp(der, fg, values)            # the right values pass the guard
+    with pytest.raises(InvalidInputError, match="do not describe this NLP: f"):
+        check_same_nlp(der, fg, wrong)         # the closing row replaced by another link
+
+
 def test_chain_solved_both_ways_reaches_the_same_point():
     nlp, terms = chain_terms(40)
     args = {"lbg": np.zeros(41), "ubg": np.zeros(41)}
@@ -233,10 +259,14 @@ def test_jit_compiles_the_stage_functions_only(monkeypatch):
     nlp, terms = chain_terms(40)
     args = {"lbg": np.zeros(41), "ubg": np.zeros(41), "stages": terms}
     compiled = NLPSolver(nlp, expand=False, jit=True, jit_flags=("-O0",), name="chain", **args)
-    # the gradient, Jacobian and Hessian Functions of each of the two terms, nothing else
-    assert sorted(compiled_names) == sorted(f"chain_term{t}_{d}" for t in (0, 1)
-                                            for d in ("grad", "jac", "hess"))
+    # the gradient, Jacobian and Hessian Functions of each of the two terms and the terms
+    # themselves (f and g: ``stage_values``), nothing else
+    assert sorted(compiled_names) == sorted([f"chain_term{t}_{d}" for t in (0, 1)
+                                             for d in ("grad", "jac", "hess")]
+                                            + ["link", "close"])
     assert compiled.jit and compiled.strategy.stage_derivatives
+    assert compiled.options["no_nlp_grad"] and "no_nlp_grad" not in NLPSolver(
+        nlp, expand=False, jit=False, **args).options      # the VM keeps CasADi's f and g
     vm = NLPSolver(nlp, expand=False, jit=False, **args)
     a, b = compiled.solve(np.full(41, 0.3), p=0.3), vm.solve(np.full(41, 0.3), p=0.3)
     # the same arithmetic compiled at -O0 (no reassociation): the same iterates to rounding
