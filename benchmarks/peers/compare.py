@@ -10,11 +10,15 @@ same initial guess each time), in s. Ours: ``OCPSolver(problem, transcription)``
 timed separately. MPC: the median and maximum time per closed-loop step (acados: time_tot).
 
 Run: python benchmarks/peers/compare.py [PORT ...]   (needs benchmarks/peers/setup.sh PEER)
+     python benchmarks/peers/compare.py --acados-integrators   (acados' OCP transcribed with
+     the port's collocation and with Gauss-Legendre 4 multiple shooting, stages as NLP
+     variables or eliminated by unrolled Newton steps as in acados' IRK; acados in the same run)
 Small runs only (5 solves each); the numbers are noisy on a shared machine.
 """
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import json
 import statistics
@@ -118,6 +122,33 @@ PORTS = ("acados_pendulum_ocp", "acados_closed_loop", "toppra_kinematics", "rock
          "rockit_bang_bang", "rockit_cart_pole", "rockit_car", "rockit_bouncing_ball")
 
 
+def integrators() -> None:
+    """One Markdown row per transcription of acados' OCP (ms): build, median solve, IPOPT
+    iterations, cost against acados' and the solve ratio to acados' in this run."""
+    from ocp import MultipleShooting, OCPSolver
+
+    ex = _example("acados_pendulum_ocp")
+    theirs = peer("acados_pendulum_ocp")
+    variants = [("Collocation(4, zoh) (the port)", ex.ACADOS_IRK),
+                ("MultipleShooting(gauss4), stages NLP variables", MultipleShooting("gauss4"))]
+    variants += [(f"MultipleShooting(gauss4, newton_iterations={k})",
+                  MultipleShooting("gauss4", newton_iterations=k)) for k in (1, 2, 3)]
+    print("| transcription | NLP variables | build | solve | iterations | J rel. to acados' | "
+          "solve ratio |\n|---|---|---|---|---|---|---|")
+    for label, transcription in variants:
+        start = time.perf_counter()
+        solver = OCPSolver(ex.swing_up(), transcription)
+        build = time.perf_counter() - start
+        solve, traj = _median(functools.partial(solver.solve, validate=False))
+        error = (traj.cost - ex.ACADOS_COST) / ex.ACADOS_COST
+        ratio = f"{solve / theirs['solve_s']:.1f}" if theirs else "-"
+        print(f"| {label} | {solver.nlp.nx} | {1e3 * build:.0f} | {1e3 * solve:.1f} | "
+              f"{traj.stats['iterations']} | {error:.1e} | {ratio} |")
+    if theirs:
+        print(f"| acados (SQP-GN, HPIPM, IRK GL4) | - | {1e3 * theirs['build_s']:.0f} | "
+              f"{1e3 * theirs['solve_s']:.2f} | {theirs.get('sqp_iter', '-')} | 0 | 1 |")
+
+
 def main(argv: list[str]) -> None:
     """Print one Markdown table row per port (ms): the solve ratio and, for the OCPs, the
     ratio of build + solve (what one run of the example costs its user; acados' build
@@ -143,4 +174,7 @@ def main(argv: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    if sys.argv[1:] == ["--acados-integrators"]:
+        integrators()
+    else:
+        main(sys.argv[1:])
