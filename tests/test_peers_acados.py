@@ -78,6 +78,24 @@ def test_pendulum_ocp_reaches_acados_cost(tmp_path):
         assert figure.is_file()
 
 
+@pytest.mark.parametrize("newton_iterations", [None, 3])
+def test_gauss4_shooting_is_acados_irk_and_reaches_acados_cost(newton_iterations):
+    """acados' IRK as the toolbox's shooting: one 4-stage Gauss-Legendre step per interval,
+    its stages NLP variables (None) or eliminated by 3 unrolled Newton steps (acados' 84 + 20
+    variables): the same discretisation as the port's collocation, so acados' cost and x_N."""
+    from ocp import MultipleShooting, OCPSolver
+
+    example = load_example("peers/acados_pendulum_ocp")
+    solver = OCPSolver(example.swing_up(), MultipleShooting("gauss4",
+                                                            newton_iterations=newton_iterations))
+    assert solver.nlp.nx == (424 if newton_iterations is None else 104)
+    traj = solver.solve()
+    assert traj.ok and traj.converged
+    assert traj.cost == pytest.approx(ACADOS_OCP_COST, rel=ACADOS_TOL)
+    # acados' KKT tolerance 1e-6 times a state sensitivity of order 1 (observed 1e-8)
+    np.testing.assert_allclose(traj.x[-1], ACADOS_OCP_X_FINAL, atol=1e-6)
+
+
 # acados' closed loop of minimal_example_closed_loop.py with nlp_solver_type = "SQP" (every
 # step converged), printed by benchmarks/peers/acados_closed_loop.py (2026-12-16): the cost
 # Σ_k dt (x_kᵀQx_k + R u_k²) over the 100 periods and x after them. (Its example's SQP_RTI
