@@ -35,8 +35,9 @@ Jerk section (``--jerk``, or ``--jerk-only``): ``ocp.timing.parametrize_jerk`` a
 and against an independent uniform-time-grid NLP (CasADi Opti, IPOPT) on the P3 waypoints
 with "not-a-knot" spline ends and jerk limits (50, 50, 50, 80, 80, 80) rad/s³, both methods
 ("slp", the default: warm-started HiGHS LPs, median of 3 runs; "nlp", IPOPT, one run) with
-their time split, iterations, LPs and simplex pivots; the goal is a 6-DOF 1,000-point path
-in <= 50 ms (``--jerk-grid``, default 300 and 1000).
+their time split, iterations, LPs and simplex pivots, and for "slp" the LPs' anatomy (time in
+HiGHS, in Python, in the exact profile; rows, pivots and time of every LP); the goal is a
+6-DOF 1,000-point path in <= 50 ms (``--jerk-grid``, default 300 and 1000).
 
 Run: .venv/bin/python benchmarks/timing.py [--repeat 7] [--json out.json] [--jerk]
 """
@@ -301,8 +302,23 @@ def _jerk_run(path, n_points: int, method: str, repeat: int):
 
     runs = [parametrize_jerk(path, qd_max=VMAX, qdd_max=AMAX, qddd_max=JMAX, grid=n_points,
                              method=method) for _ in range(repeat)]
-    keys = ("second_order_s", "third_order_s", "check_s", "compute_s")
+    for r in runs:          # the sequential LPs' part: HiGHS's run, the rest (Python), exact
+        if method == "slp":
+            r.stats["highs_s"] = sum(entry[3] for entry in r.stats["lp_log"])
+            r.stats["lp_python_s"] = r.stats["lp_s"] - r.stats["highs_s"]
+    keys = ("second_order_s", "third_order_s", "check_s", "compute_s") + (
+        ("highs_s", "lp_python_s", "exact_s") if method == "slp" else ())
     return runs[-1], {k: float(np.median([r.stats[k] for r in runs])) for k in keys}
+
+
+def _lp_anatomy(res, st: dict) -> str:
+    """One line on the sequential LPs of ``res``: time in HiGHS / in Python row building and
+    bookkeeping / exact profile (medians, ms), then per LP "grid:rows/pivots/ms"."""
+    log = " ".join(f"{pts}:{rows}/{piv}/{1e3 * sec:.1f}"
+                   for pts, rows, piv, sec in res.stats["lp_log"])
+    return (f"    LPs: HiGHS {1e3 * st['highs_s']:.0f} / Python {1e3 * st['lp_python_s']:.0f} / "
+            f"exact profile {1e3 * st['exact_s']:.0f} ms; per LP (grid points:working-set "
+            f"rows/pivots/ms): {log}")
 
 
 def jerk_section(grids: list[int], no_nlp: bool, repeat: int = 3) -> None:
@@ -349,6 +365,8 @@ def jerk_section(grids: list[int], no_nlp: bool, repeat: int = 3) -> None:
                                                               "compute_s"))
                   + f" ms ({iters}); ours / Ruckig segments {res.duration / segments:.4f}"
                   + vs_ref)
+            if method == "slp":
+                print(_lp_anatomy(res, st))
 
 
 if __name__ == "__main__":

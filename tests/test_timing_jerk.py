@@ -52,6 +52,19 @@ def test_straight_line_equals_closed_form(method, grid):
     assert res.worst_ratio <= 1 + 1e-6
 
 
+def test_lp_log_accounts_for_the_coarse_and_the_fine_grid():
+    """``stats["lp_log"]``: one entry per LP, the coarse grid's (every 4th point) first, then
+    the fine grid's; the pivots and LPs add up to the reported counts, HiGHS's time lies
+    within the LP part's."""
+    res = parametrize_jerk(LinePath(np.zeros(6), Q1), qd_max=2.0, qdd_max=5.0,
+                           qddd_max=50.0, grid=500)
+    log = res.stats["lp_log"]
+    points = [entry[0] for entry in log]
+    assert len(log) == res.stats["lps"] and sum(e[2] for e in log) == res.stats["lp_pivots"]
+    assert points == sorted(points) and points[0] == 126 and points[-1] == 500
+    assert 0 < sum(e[3] for e in log) <= res.stats["lp_s"]
+
+
 def test_jerk_only_degenerate_case_and_scalar_limits():
     # v, a far away: only the jerk limit acts: T = 4 (D / 2j)^(1/3)
     q1 = np.array([0.1, 0.05])

@@ -90,6 +90,23 @@ def test_same_lp_again_needs_no_pivot_and_cold_restart_agrees():
     assert cost @ y1 == pytest.approx(cost @ y3, rel=1e-9, abs=1e-9)
 
 
+def test_lp_history_accounts_for_every_solve():
+    """The per-LP log (``WarmLP.history``) has one entry per HiGHS solve, its pivots add up
+    to the solver's count, its rows are the working-set sizes (the full LP: every row), and
+    the same LP solved again from its own basis logs 0 pivots."""
+    rng = np.random.default_rng(7)
+    A, lo, hi, lb, ub, y0 = _random_lp(rng)
+    cost = rng.normal(size=A.shape[1])
+    pos, kind = np.arange(A.shape[0]) % 50, np.zeros(A.shape[0], dtype=int)
+    solver = WarmLP()
+    solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y0, lo, hi, 0.05), pos, kind)
+    solver.solve(cost, A, lo, hi, lb, ub, np.ones(A.shape[0], bool), pos, kind)
+    assert len(solver.history) == solver.solves >= 2
+    assert sum(p for _, p, _ in solver.history) == solver.pivots
+    assert solver.history[-1][:2] == (A.shape[0], 0)
+    assert all(0 < rows <= A.shape[0] and sec >= 0 for rows, _, sec in solver.history)
+
+
 def test_crash_basis_start_reaches_the_full_optimum():
     """The first frozen-speed LP's shape (dynamics x_{i+1} - x_i = Δ (a_i + a_{i+1}), x <= a
     speed cap, |a_{i+1} - a_i| <= a jerk-like bound, rest at both ends) started from the

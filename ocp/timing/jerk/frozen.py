@@ -31,7 +31,7 @@ its value at the previous iterate (with the same tangent).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -63,8 +63,9 @@ no faster)."""
 class FrozenResult:
     """The path-domain solution: x = ṡ² (N+1,) in 1/s², a = s̈ (N+1,) in 1/s², the number of
     sequential-LP iterations, of LPs solved (working-set rounds) and of simplex pivots
-    (coarse grids included), and per interval (N,) whether a third-order limit is on its
-    bound there."""
+    (coarse grids included), per interval (N,) whether a third-order limit is on its
+    bound there, and per LP, coarse grids first, (grid points, working-set rows, pivots,
+    seconds in HiGHS)."""
 
     x: np.ndarray
     a: np.ndarray
@@ -72,6 +73,7 @@ class FrozenResult:
     lps: int
     jerk_active: np.ndarray
     pivots: int = 0
+    lp_log: list[tuple[int, int, int, float]] = field(default_factory=list)
 
 
 def end_terms(path: JointPath, grid: np.ndarray, jerk: Sequence[ThirdOrderLimit],
@@ -330,4 +332,6 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
     on_bound = near_bounds(A[third] @ y, lo[third], hi[third], 1e-6)
     active[position[third][on_bound]] = True
     pivots = solver.pivots + (rough.pivots if start is not None else 0)
-    return FrozenResult(x, y[nodes:], iterations, lps, active, pivots)
+    log = (rough.lp_log if start is not None else []) + [(nodes, *entry)
+                                                         for entry in solver.history]
+    return FrozenResult(x, y[nodes:], iterations, lps, active, pivots, log)

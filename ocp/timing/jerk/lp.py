@@ -21,6 +21,8 @@ toolbox's SolverError reports a failure of all of them.
 
 from __future__ import annotations
 
+import time
+
 import highspy
 import numpy as np
 import scipy.sparse as sp
@@ -74,7 +76,8 @@ def _window(rows: np.ndarray, position: np.ndarray, kind: np.ndarray, width: int
 
 class WarmLP:
     """Working-set LPs of one shape, each warm-started from the basis of the last (module
-    doc). ``solves`` counts the LPs solved and ``pivots`` HiGHS's simplex iterations."""
+    doc). ``solves`` counts the LPs solved and ``pivots`` HiGHS's simplex iterations;
+    ``history`` holds per LP (working-set rows, pivots, seconds in HiGHS's ``run``)."""
 
     def __init__(self) -> None:
         self._highs = highspy.Highs()
@@ -87,6 +90,7 @@ class WarmLP:
         self._work: np.ndarray | None = None      # (m,) bool: the last working set
         self.solves = 0
         self.pivots = 0
+        self.history: list[tuple[int, int, float]] = []
 
     def seed(self, cols: np.ndarray, rows: np.ndarray) -> None:
         """Start the next solve from a given basis: HiGHS status codes (``BASIC``, ``LOWER``,
@@ -142,10 +146,14 @@ class WarmLP:
             _pass_model(h, cost, sub, lo[work], hi[work], lb, ub)
             if basis is not None:
                 h.setBasis(basis)
+            start = time.perf_counter()
             h.run()
+            seconds = time.perf_counter() - start
             status = h.getModelStatus()
+            pivots = int(h.getInfo().simplex_iteration_count)
             self.solves += 1
-            self.pivots += int(h.getInfo().simplex_iteration_count)
+            self.pivots += pivots
+            self.history.append((int(np.count_nonzero(work)), pivots, seconds))
             if status == highspy.HighsModelStatus.kOptimal:
                 break
         if status != highspy.HighsModelStatus.kOptimal:

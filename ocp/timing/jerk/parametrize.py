@@ -89,7 +89,7 @@ def _solve(method: str, path: JointPath, g: np.ndarray, lims: list[PathLimit],
     t1 = time.perf_counter()
     prof, steps = exact_profile(g, sol.x, sol.a, sol.jerk_active)
     return prof, {"lp_iterations": sol.iterations, "lps": sol.lps, "lp_pivots": sol.pivots,
-                  "lp_s": t1 - t0,
+                  "lp_s": t1 - t0, "lp_log": sol.lp_log,
                   "exact_steps": steps, "exact_s": time.perf_counter() - t1}
 
 
