@@ -38,6 +38,7 @@ from ocp.precheck import precheck
 from ocp.problem import OCP
 from ocp.refine import attach_unrefined
 from ocp.refine import refine as refine_solution
+from ocp.sqp_riccati import RICCATI_SQP, RiccatiSQP
 from ocp.terms import node_sums
 from ocp.transcription import PhaseBlock, Transcription, make_transcription
 from ocp.validate import validate as validate_trajectory
@@ -51,7 +52,8 @@ class OCPSolver:
         problem: an ``OCP`` or a ``MultiPhaseOCP``.
         transcription: a ``Transcription`` object or name (default ``MultipleShooting()``);
             for multi-phase problems also a list with one per phase.
-        solver: ``"ipopt"`` (default), ``"fatrop"`` or ``"sqpmethod"``/``"sqp"``.
+        solver: ``"ipopt"`` (default), ``"fatrop"``, ``"sqpmethod"``/``"sqp"`` or
+            ``"riccati-sqp"`` (``ocp.sqp_riccati``: exact-Hessian SQP on the C Riccati QP).
         **nlp_options: passed to ``solvers.nlp.NLPSolver`` (``jit``, ``expand``, ``tol``,
             ``max_iter``, ``verbose``, ``progress``, ``qp_solver``, ``options``).
     """
@@ -91,9 +93,10 @@ class OCPSolver:
                                     "MultipleShooting(integrator='cvodes') works with 'ipopt'")
         self.solver_name = solver
         stages = self.blocks[0].stage_terms if len(self.blocks) == 1 else None
-        self.nlp = NLPSolver(self._nlp, solver, lbg=self.lbg, ubg=self.ubg,
-                             name=f"ocp_{getattr(problem, 'name', 'ocp')}", stages=stages,
-                             **nlp_options)
+        self.nlp: NLPSolver | RiccatiSQP = RiccatiSQP(self, **nlp_options) \
+            if solver == RICCATI_SQP else NLPSolver(
+                self._nlp, solver, lbg=self.lbg, ubg=self.ubg,
+                name=f"ocp_{getattr(problem, 'name', 'ocp')}", stages=stages, **nlp_options)
         self.last: NLPResult | None = None
         self._prechecked: set[tuple[Any, ...]] = set()
 

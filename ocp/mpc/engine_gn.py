@@ -57,13 +57,15 @@ class GaussNewtonEngine:
             qp_fallback: ``solvers.qp.CASADI_CONIC`` names (the fallback, if any, is tried on
             a QP the first one does not solve). scheme: ``"rti"`` or ``"sqp"``. max_iter,
             tol: SQP iterations and step tolerance (max |Δu| / u_scale, ``OCP.scale``).
-            jit: compile ``prep``.
+            jit: compile ``prep``. extra_inputs: arrays bound to ``prep``'s inputs after
+            x0 (the sparse QP's multipliers with ``exact_hessian``).
     """
 
     def __init__(self, st: Stages, prep: ca.Function, h_sp: ca.Sparsity, a_sp: ca.Sparsity, *,
                  qp_solver: str, qp_fallback: str | None, qp_options: Mapping[str, Any],
                  scheme: str, max_iter: int, tol: float, jit: bool,
-                 extra_outputs: list[np.ndarray] | None = None) -> None:
+                 extra_outputs: list[np.ndarray] | None = None,
+                 extra_inputs: list[np.ndarray] | None = None) -> None:
         self.st = st
         self.scheme = scheme
         self.max_iter, self.tol = max_iter, tol
@@ -79,7 +81,7 @@ class GaussNewtonEngine:
         self.x0 = np.zeros(nxa)
         a = self.conic.args
         outs = [a["h"], a["g"], a["a"], a["lba"], a["uba"], a["lbx"], a["ubx"]]
-        self.buf = BoundBuffers(fn, [self.Xf, self.Uf, self.Pf, self.x0],
+        self.buf = BoundBuffers(fn, [self.Xf, self.Uf, self.Pf, self.x0] + list(extra_inputs or []),
                                 outs + list(extra_outputs or []))
         self.eval = self.buf.evaluate
         self.X = self.Xf.reshape((nxa, N + 1), order="F")

@@ -17,11 +17,17 @@ class SparseEngine(GaussNewtonEngine):
     """RTI / SQP on the sparse QP. The measurement only fixes Δx_0 = x - x̄_0 through its
     bounds, so the QP prepared before the measurement is exact. Arguments as
     ``GaussNewtonEngine`` plus the slack weight and regularisation; ``qp_solver="riccati"``
-    solves the QP by ``ocp.mpc.structured`` (``qp_options``: its ``tol``, ``max_iter``)."""
+    solves the QP by ``ocp.mpc.structured`` (``qp_options``: its ``tol``, ``max_iter``);
+    ``exact_hessian``: the Lagrangian's Hessian at the multipliers ``lam_in``
+    (``build_sparse``; the SQP of ``ocp.sqp_riccati``)."""
 
     def __init__(self, st: Stages, *, soft_weight: float, regularization: float,
-                 **options: Any) -> None:
-        self.qp = build_sparse(st, soft_weight, regularization)
+                 exact_hessian: bool = False, **options: Any) -> None:
+        self.qp = build_sparse(st, soft_weight, regularization, exact_hessian=exact_hessian)
+        self.lam_in = np.zeros(self.qp.m)
+        """The multipliers in the exact Hessian (``exact_hessian``; ``build_sparse``)."""
+        if exact_hessian:
+            options = {**options, "extra_inputs": [self.lam_in]}
         structured = options["qp_solver"] == STRUCTURED_QP
         riccati_options: dict[str, Any] = {}
         if structured:     # the QP buffers of a qrqp conic, whose solver is never called

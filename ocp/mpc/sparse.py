@@ -46,8 +46,14 @@ class SparseQP:
 
 
 def build_sparse(st: Stages, soft_weight: float, regularization: float,
-                 soft_quadratic: float = 1e-2) -> SparseQP:
-    """Build the uncondensed Gauss-Newton QP of the stages ``st``."""
+                 soft_quadratic: float = 1e-2, exact_hessian: bool = False) -> SparseQP:
+    """Build the uncondensed Gauss-Newton QP of the stages ``st``.
+
+    ``exact_hessian``: the Hessian is the exact one of the Lagrangian, cost (``Stages.L``)
+    + lamᵀ g_nl with ``prep``'s fifth input ``lam`` (m,), the multipliers of the QP's rows
+    (CasADi's convention), g_nl the rows' nonlinear functions (the gap rows
+    Δx_{k+1} - F(x̄_k + Δx_k, ū_k + Δu_k), the path rows c(x, u)); its diagonal is kept
+    structurally (``ocp.sqp_riccati`` adds its regularisation there)."""
     N, nxa, nu, nP = st.N, st.nxa, st.nu, st.nP
     Xb = ca.SX.sym("Xb", nxa, N + 1)
     Ub = ca.SX.sym("Ub", nu, N)
@@ -59,6 +65,7 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
 
     w, lbw, ubw = [], [], []
     g, lba, uba, row_stage = [], [], [], []
+    g_nl: list[Any] = []              # the rows' nonlinear functions (exact_hessian)
     cost = ca.SX(0)
     x_idx, u_idx = [], []
     var_stage: list[int] = []
@@ -96,7 +103,9 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
         ubw.append(ca.DM(np.full(soft.size, np.inf)))
         # cost of stage k, second order in (dx, du)
         xk = Xb[:, k] + dX[k]
-        if k < N:
+        if k < N and exact_hessian:
+            cost += st.L(xk, Ub[:, k] + dU[k], Pm[:, k])
+        elif k < N:
             cost += st.L_gn(Xb[:, k], Ub[:, k], xk, Ub[:, k] + dU[k], Pm[:, k])
         else:
             cost += st.M(xk, Pm[:, k])
@@ -108,28 +117,36 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
             lba.append(fk - Xb[:, k + 1])
             uba.append(fk - Xb[:, k + 1])
             row_stage += [k] * nxa
+            g_nl.append(dX[k + 1] - st.F(xk, Ub[:, k] + dU[k], Pm[:, k]))
         if rows.n:
             args = [xk, Ub[:, k] + dU[k], Pm[:, k]] if k < N else [xk, Pm[:, k]]
             v = ca.vertcat(dXs[k], dUs[k]) if k < N else dXs[k]
-            n_rows = _linear_rows(rows, rows.fn(*args), v, sk, g, lba, uba)
+            n_rows = _linear_rows(rows, rows.fn(*args), v, sk, g, lba, uba, g_nl)
             row_stage += [k] * n_rows
 
     wv = ca.vertcat(*w)
     gv = ca.vertcat(*g)
     zero_w = ca.SX.zeros(wv.shape)
-    hess, grad = ca.hessian(cost, wv)
-    H = ca.substitute([hess], [wv], [zero_w])[0] + regularization * ca.SX.eye(wv.numel())
+    lam = ca.SX.sym("lam", gv.numel())
+    grad = ca.gradient(cost, wv)
+    hess = ca.hessian(cost + ca.dot(lam, ca.vertcat(*g_nl)), wv)[0] if exact_hessian \
+        else ca.hessian(cost, wv)[0]
+    diag = ca.SX(ca.Sparsity.diag(wv.numel()), regularization)      # structurally kept
+    H = ca.substitute([hess], [wv], [zero_w])[0] + diag
     gq = ca.substitute([grad], [wv], [zero_w])[0]
     A = ca.jacobian(gv, wv)
     lba_e = ca.vertcat(*lba)
     uba_e = ca.vertcat(*uba)
     h_sp, a_sp = H.sparsity(), A.sparsity()
+    inputs, names = [ca.vec(Xb), ca.vec(Ub), ca.vec(Pm), x0], ["Xb", "Ub", "Pm", "x0"]
+    if exact_hessian:
+        inputs, names = inputs + [lam], names + ["lam"]
     prep = ca.Function(
-        "mpc_sparse_qp", [ca.vec(Xb), ca.vec(Ub), ca.vec(Pm), x0],
+        "mpc_sparse_qp", inputs,
         [ca.vertcat(*H.nonzeros()), ca.densify(gq),
          ca.vertcat(*A.nonzeros()) if A.nnz() else ca.SX(0, 1), ca.densify(lba_e),
          ca.densify(uba_e), ca.densify(ca.vertcat(*lbw)), ca.densify(ca.vertcat(*ubw))],
-        ["Xb", "Ub", "Pm", "x0"], ["h", "g", "a", "lba", "uba", "lbx", "ubx"])
+        names, ["h", "g", "a", "lba", "uba", "lbx", "ubx"])
     return SparseQP(prep, h_sp, a_sp, int(wv.numel()), int(gv.numel()),
                     np.concatenate(x_idx), np.concatenate(u_idx) if u_idx else
                     np.zeros(0, dtype=int), np.array(var_stage, dtype=int),
@@ -137,9 +154,10 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
 
 
 def _linear_rows(rows: StageRows, e: ca.SX, v: ca.SX, sk: ca.SX, g: list[Any],
-                 lba: list[Any], uba: list[Any]) -> int:
+                 lba: list[Any], uba: list[Any], g_nl: list[Any]) -> int:
     """Append the rows ``e`` of one stage, linearised in the stage's steps ``v``
-    (lb - e0 <= J v <= ub - e0; soft rows with their slacks ``sk``); returns their count."""
+    (lb - e0 <= J v <= ub - e0; soft rows with their slacks ``sk``), and their nonlinear
+    functions to ``g_nl``; returns their count."""
     soft = np.flatnonzero(rows.soft)
     hard = np.flatnonzero(~rows.soft)
     zero = ca.SX.zeros(v.numel())
@@ -149,15 +167,18 @@ def _linear_rows(rows: StageRows, e: ca.SX, v: ca.SX, sk: ca.SX, g: list[Any],
     if hard.size:
         hl = hard.tolist()
         g.append(lin_e[hl])
+        g_nl.append(e[hl])
         lba.append(ca.DM(rows.lb[hard]) - e0[hl])
         uba.append(ca.DM(rows.ub[hard]) - e0[hl])
     if soft.size:
         sl = soft.tolist()
         es = lin_e[sl]
         g.append(es + sk)
+        g_nl.append(e[sl])
         lba.append(ca.DM(rows.lb[soft]) - e0[sl])
         uba.append(ca.DM(np.full(soft.size, np.inf)))
         g.append(es - sk)
+        g_nl.append(e[sl])
         lba.append(ca.DM(np.full(soft.size, -np.inf)))
         uba.append(ca.DM(rows.ub[soft]) - e0[sl])
     return int(hard.size + 2 * soft.size)
