@@ -7,7 +7,8 @@ their default tolerances. Solved in one run by
   * CasADi Opti + IPOPT, Opti + FATROP (stage-ordered variables and constraints),
   * rockit + IPOPT, rockit + FATROP (``MultipleShooting(N=100, M=1, intg='rk')``),
   * do-mpc (a ``discrete`` model whose update is the RK4 step, horizon 100),
-  * this toolbox (``ocp.OCP`` + multiple shooting + ``ocp.solve``), with each solver it offers,
+  * this toolbox (``ocp.OCP`` + multiple shooting + ``ocp.solve``), with each solver it offers
+    (``ours-riccati-sqp``: its exact-Hessian SQP on the C Riccati QP, ``ocp.sqp_riccati``, JIT),
 
 printing per tool the objective, the NLP iterations, the median over repeats of the solver's
 own wall time (``t_wall_total``, the ``solve_s`` of PROBLEMS.md) and of the wall time of the
@@ -300,7 +301,9 @@ def _ours(solver: str, jit: bool) -> Tool:
     from ocp.solve import OCPSolver
     from ocp.transcription import MultipleShooting
 
-    res = Result(f"ours-{solver}{'-jit' if jit else ''}", peer=False)
+    # riccati-sqp: always JIT-compiled (ocp.sqp_riccati), named without the suffix
+    suffix = "-jit" if jit and solver != "riccati-sqp" else ""
+    res = Result(f"ours-{solver}{suffix}", peer=False)
     t0 = time.perf_counter()
     model = cp.model()  # bounds |u| <= 20 N, |q1| <= 2 m are the model's defaults
     prob = OCP(model, N=cp.P1_N, T=cp.P1_T, name="cartpole_p1")
@@ -347,6 +350,7 @@ TOOLS: dict[str, Callable[[], Tool]] = {
     "ours-fatrop": lambda: _ours("fatrop", False),
     "ours-ipopt-jit": lambda: _ours("ipopt", True),
     "ours-fatrop-jit": lambda: _ours("fatrop", True),
+    "ours-riccati-sqp": lambda: _ours("riccati-sqp", True),
 }
 
 

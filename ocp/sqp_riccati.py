@@ -282,12 +282,13 @@ class RiccatiSQP:
 
     def kkt(self, lam_a: np.ndarray, lam_x: np.ndarray) -> KKT:
         """IPOPT's scaled KKT errors at the plan (the QP data in the buffers are its
-        linearisation: g the cost gradient, A the rows' Jacobian, lba / uba the rows'
-        bounds minus their values) with the multipliers (lam_a, lam_x) (CasADi's signs)."""
+        linearisation: ``grad_lag`` = g + Aᵀ lam_a the Lagrangian's gradient, lba / uba the
+        rows' bounds minus their values) with the multipliers (lam_a = the engine's
+        ``lam_in``, lam_x) (CasADi's signs)."""
         qp = self.engine.conic
         a = qp.args
         x0 = self.engine.qp.x_idx[:self.st.nxa]
-        grad = a["g"] + qp.A.T @ lam_a + lam_x
+        grad = self.engine.grad_lag + lam_x      # the engine's lam_in is lam_a
         grad[x0] = 0.0                  # x_0 is fixed: its bound multiplier is free
         n = lam_a.size + lam_x.size
         s_d = max(100.0, (np.abs(lam_a).sum() + np.abs(lam_x).sum()) / max(n, 1)) / 100.0

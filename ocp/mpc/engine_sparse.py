@@ -26,8 +26,11 @@ class SparseEngine(GaussNewtonEngine):
         self.qp = build_sparse(st, soft_weight, regularization, exact_hessian=exact_hessian)
         self.lam_in = np.zeros(self.qp.m)
         """The multipliers in the exact Hessian (``exact_hessian``; ``build_sparse``)."""
+        self.grad_lag = np.zeros(self.qp.nw)
+        """The Lagrangian's gradient at ``lam_in`` (``exact_hessian``; ``build_sparse``)."""
         if exact_hessian:
-            options = {**options, "extra_inputs": [self.lam_in]}
+            options = {**options, "extra_inputs": [self.lam_in],
+                       "extra_outputs": [self.grad_lag]}
         structured = options["qp_solver"] == STRUCTURED_QP
         riccati_options: dict[str, Any] = {}
         if structured:     # the QP buffers of a qrqp conic, whose solver is never called

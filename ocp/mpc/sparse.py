@@ -50,7 +50,8 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
     """Build the uncondensed Gauss-Newton QP of the stages ``st``.
 
     ``exact_hessian``: the Hessian is the exact one of the Lagrangian, cost (``Stages.L``)
-    + lamᵀ g_nl with ``prep``'s fifth input ``lam`` (m,), the multipliers of the QP's rows
+    + lamᵀ g_nl with ``prep``'s fifth input ``lam`` (m,) (and its eighth output
+    ``grad_lag``, the Lagrangian's gradient g + Aᵀ lam), the multipliers of the QP's rows
     (CasADi's convention), g_nl the rows' nonlinear functions (the gap rows
     Δx_{k+1} - F(x̄_k + Δx_k, ū_k + Δu_k), the path rows c(x, u)); its diagonal is kept
     structurally (``ocp.sqp_riccati`` adds its regularisation there)."""
@@ -139,14 +140,14 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
     uba_e = ca.vertcat(*uba)
     h_sp, a_sp = H.sparsity(), A.sparsity()
     inputs, names = [ca.vec(Xb), ca.vec(Ub), ca.vec(Pm), x0], ["Xb", "Ub", "Pm", "x0"]
-    if exact_hessian:
+    outputs = [ca.vertcat(*H.nonzeros()), ca.densify(gq),
+               ca.vertcat(*A.nonzeros()) if A.nnz() else ca.SX(0, 1), ca.densify(lba_e),
+               ca.densify(uba_e), ca.densify(ca.vertcat(*lbw)), ca.densify(ca.vertcat(*ubw))]
+    out_names = ["h", "g", "a", "lba", "uba", "lbx", "ubx"]
+    if exact_hessian:            # + the Lagrangian's gradient g + Aᵀ lam
         inputs, names = inputs + [lam], names + ["lam"]
-    prep = ca.Function(
-        "mpc_sparse_qp", inputs,
-        [ca.vertcat(*H.nonzeros()), ca.densify(gq),
-         ca.vertcat(*A.nonzeros()) if A.nnz() else ca.SX(0, 1), ca.densify(lba_e),
-         ca.densify(uba_e), ca.densify(ca.vertcat(*lbw)), ca.densify(ca.vertcat(*ubw))],
-        names, ["h", "g", "a", "lba", "uba", "lbx", "ubx"])
+        outputs, out_names = outputs + [ca.densify(gq + A.T @ lam)], out_names + ["grad_lag"]
+    prep = ca.Function("mpc_sparse_qp", inputs, outputs, names, out_names)
     return SparseQP(prep, h_sp, a_sp, int(wv.numel()), int(gv.numel()),
                     np.concatenate(x_idx), np.concatenate(u_idx) if u_idx else
                     np.zeros(0, dtype=int), np.array(var_stage, dtype=int),
