@@ -127,31 +127,40 @@ def build_sparse(st: Stages, soft_weight: float, regularization: float,
 
     wv = ca.vertcat(*w)
     gv = ca.vertcat(*g)
+    inputs = [ca.vec(Xb), ca.vec(Ub), ca.vec(Pm), x0]
+    prep, h_sp, a_sp = _qp_function(inputs, wv, gv, cost, g_nl if exact_hessian else None,
+                                    regularization, [lba, uba, lbw, ubw])
+    return SparseQP(prep, h_sp, a_sp, int(wv.numel()), int(gv.numel()),
+                    np.concatenate(x_idx), np.concatenate(u_idx) if u_idx else
+                    np.zeros(0, dtype=int), np.array(var_stage, dtype=int),
+                    np.array(row_stage, dtype=int))
+
+
+def _qp_function(inputs: list[Any], wv: ca.SX, gv: ca.SX, cost: ca.SX, g_nl: list[Any] | None,
+                 regularization: float, bounds: list[list[Any]]
+                 ) -> tuple[ca.Function, ca.Sparsity, ca.Sparsity]:
+    """``prep`` of ``build_sparse`` (with its ``lam`` input and ``grad_lag`` output when the
+    rows' nonlinear functions ``g_nl`` are given: the exact Hessian) and the patterns of H
+    and A."""
     zero_w = ca.SX.zeros(wv.shape)
     lam = ca.SX.sym("lam", gv.numel())
     grad = ca.gradient(cost, wv)
-    hess = ca.hessian(cost + ca.dot(lam, ca.vertcat(*g_nl)), wv)[0] if exact_hessian \
+    hess = ca.hessian(cost + ca.dot(lam, ca.vertcat(*g_nl)), wv)[0] if g_nl is not None \
         else ca.hessian(cost, wv)[0]
     diag = ca.SX(ca.Sparsity.diag(wv.numel()), regularization)      # structurally kept
     H = ca.substitute([hess], [wv], [zero_w])[0] + diag
     gq = ca.substitute([grad], [wv], [zero_w])[0]
     A = ca.jacobian(gv, wv)
-    lba_e = ca.vertcat(*lba)
-    uba_e = ca.vertcat(*uba)
-    h_sp, a_sp = H.sparsity(), A.sparsity()
-    inputs, names = [ca.vec(Xb), ca.vec(Ub), ca.vec(Pm), x0], ["Xb", "Ub", "Pm", "x0"]
+    names = ["Xb", "Ub", "Pm", "x0"]
     outputs = [ca.vertcat(*H.nonzeros()), ca.densify(gq),
-               ca.vertcat(*A.nonzeros()) if A.nnz() else ca.SX(0, 1), ca.densify(lba_e),
-               ca.densify(uba_e), ca.densify(ca.vertcat(*lbw)), ca.densify(ca.vertcat(*ubw))]
+               ca.vertcat(*A.nonzeros()) if A.nnz() else ca.SX(0, 1)]
+    outputs += [ca.densify(ca.vertcat(*b)) for b in bounds]
     out_names = ["h", "g", "a", "lba", "uba", "lbx", "ubx"]
-    if exact_hessian:            # + the Lagrangian's gradient g + Aᵀ lam
+    if g_nl is not None:            # + the Lagrangian's gradient g + Aᵀ lam
         inputs, names = inputs + [lam], names + ["lam"]
         outputs, out_names = outputs + [ca.densify(gq + A.T @ lam)], out_names + ["grad_lag"]
     prep = ca.Function("mpc_sparse_qp", inputs, outputs, names, out_names)
-    return SparseQP(prep, h_sp, a_sp, int(wv.numel()), int(gv.numel()),
-                    np.concatenate(x_idx), np.concatenate(u_idx) if u_idx else
-                    np.zeros(0, dtype=int), np.array(var_stage, dtype=int),
-                    np.array(row_stage, dtype=int))
+    return prep, H.sparsity(), A.sparsity()
 
 
 def _linear_rows(rows: StageRows, e: ca.SX, v: ca.SX, sk: ca.SX, g: list[Any],
