@@ -156,6 +156,8 @@ class RiccatiSQP:
         self._g = ca.Function("riccati_sqp_g", [nlp["x"], nlp["p"]], [nlp["g"]])
         self.n_g = int(nlp["g"].numel())
         self.delta = 0.0
+        self._current = (np.nan, np.nan)
+        """(f, ‖c‖₁) at the plan (the merit's parts)."""
 
     # ------------------------------------------------------------------ interface
     def solve(self, w0: np.ndarray, *, p: np.ndarray, best_iterate: bool = False,
@@ -176,14 +178,12 @@ class RiccatiSQP:
         w = np.zeros(self.n_w)
         w[self.xi] = e.X[:st.nx].T / self.w_x_scale
         w[self.ui] = e.U.T / self.w_u_scale
-        self._trial_x[:], self._trial_u[:] = e.Xf, e.Uf
-        self._merit.evaluate()
         wall = time.perf_counter() - t0
         success = status == "converged"
         stats = {"return_status": status, "success": success, "iter_count": iterations,
                  "t_wall_total": wall, "kkt_stationarity": kkt.stationarity,
                  "kkt_primal": kkt.primal, "kkt_complementarity": kkt.complementarity, **info}
-        result = NLPResult(x=w, f=float(self._merit_out[0]),
+        result = NLPResult(x=w, f=self._current[0],
                            g=np.asarray(self._g(w, p)).reshape(-1), lam_x=np.zeros(self.n_w),
                            lam_g=np.zeros(self.n_g), status=status, success=success,
                            converged=success, iterations=iterations, solve_time=wall,
@@ -203,13 +203,16 @@ class RiccatiSQP:
         lam_a, lam_x = np.zeros(e.qp.m), np.zeros(e.qp.nw)
         e.lam_in[:] = 0.0
         self.delta, rho = 0.0, 0.0
+        self._trial_x[:], self._trial_u[:] = e.Xf, e.Uf
+        self._merit.evaluate()
+        self._current = (float(self._merit_out[0]), float(self._merit_out[1]))
         info = {"qp_iterations": 0, "regularized": 0, "line_search_backtracks": 0}
         kkt = KKT(np.inf, np.inf, np.inf)
         for it in range(self.max_iter + 1):
             e.eval()
             if e.data_check() is not None:
                 return "failed", it, kkt, info
-            kkt = self.kkt(lam_a, lam_x)
+            kkt = self.kkt(lam_a, lam_x, full=self.verbose or it == self.max_iter)
             if self.verbose:
                 print(f"riccati-sqp {it:3d}: KKT {kkt.error:.2e} (stat {kkt.stationarity:.1e}"
                       f" primal {kkt.primal:.1e} compl {kkt.complementarity:.1e}) "
@@ -237,27 +240,32 @@ class RiccatiSQP:
     def _solve_qp(self, lam_a: np.ndarray, lam_x: np.ndarray) -> tuple[bool, int, float]:
         """The QP in the engine's buffers, warm-started from the multipliers; where the
         Riccati solver refuses it, retried regularised and relaxed (``relax``) at once, as the
-        failure may be a non-convex reduced Hessian or an infeasible linearisation;
-        (solved, QP iterations, θ)."""
+        failure may be a non-convex reduced Hessian or an infeasible linearisation (measured
+        on P1: raising δ alone where the factorisation failed and halving θ alone where the
+        solver did not converge takes 12 SQP iterations instead of 9); (solved, QP
+        iterations, θ)."""
         qp = self.engine.conic
         a = qp.args
         h = a["h"]
-        base = h[self._diag].copy()
-        bounds = {key: a[key].copy() for key in ("lba", "uba", "lbx", "ubx")}
+        a["lam_x0"][:], a["lam_a0"][:] = lam_x, lam_a
+        base: np.ndarray | None = None
+        bounds: dict[str, np.ndarray] = {}
         delta, theta, iters = 0.0, 1.0, 0
         while True:
-            h[self._diag] = base + delta
-            relax(a, bounds, theta)
-            a["lam_x0"][:], a["lam_a0"][:] = lam_x, lam_a
             ok, _, n = qp.solve()
             iters += n
             if ok and np.isfinite(qp.res["x"]).all():
                 self.delta = delta
                 return True, iters, theta
+            if base is None:             # the exact QP's data, kept for the retries
+                base = h[self._diag].copy()
+                bounds = {key: a[key].copy() for key in ("lba", "uba", "lbx", "ubx")}
             delta = max(DELTA_MIN, self.delta / 3) if delta == 0 else delta * DELTA_GROWTH
             theta *= RELAX
             if delta > DELTA_MAX or theta < THETA_MIN:
                 return False, iters, theta
+            h[self._diag] = base + delta
+            relax(a, bounds, theta)
 
     def _merit_at(self, z: np.ndarray, alpha: float, rho: float) -> float:
         """The l1 merit at the plan + alpha z (z: the QP step, scaled)."""
@@ -269,22 +277,27 @@ class RiccatiSQP:
 
     def _line_search(self, z: np.ndarray, rho: float, theta: float) -> tuple[float, int]:
         """Backtracking on the l1 merit from the QP step ``z`` of the rows relaxed by
-        ``theta``; (step fraction, backtracks)."""
-        phi0 = self._merit_at(z, 0.0, rho)
-        slope = float(self.engine.conic.args["g"] @ z) - rho * theta * float(self._merit_out[1])
+        ``theta``; (step fraction, backtracks). ``_current`` becomes (f, ‖c‖₁) at the step
+        taken."""
+        f0, v0 = self._current
+        phi0 = f0 + rho * v0
+        slope = float(self.engine.conic.args["g"] @ z) - rho * theta * v0
         alpha, backtracks = 1.0, 0
-        while alpha > MIN_STEP:
-            if self._merit_at(z, alpha, rho) <= phi0 + ARMIJO * alpha * min(slope, 0.0):
+        while True:
+            phi = self._merit_at(z, alpha, rho)
+            if phi <= phi0 + ARMIJO * alpha * min(slope, 0.0) or alpha <= MIN_STEP:
                 break
             alpha *= 0.5
             backtracks += 1
-        return max(alpha, MIN_STEP), backtracks
+        self._current = (float(self._merit_out[0]), float(self._merit_out[1]))
+        return alpha, backtracks
 
-    def kkt(self, lam_a: np.ndarray, lam_x: np.ndarray) -> KKT:
+    def kkt(self, lam_a: np.ndarray, lam_x: np.ndarray, full: bool = True) -> KKT:
         """IPOPT's scaled KKT errors at the plan (the QP data in the buffers are its
         linearisation: ``grad_lag`` = g + Aᵀ lam_a the Lagrangian's gradient, lba / uba the
         rows' bounds minus their values) with the multipliers (lam_a = the engine's
-        ``lam_in``, lam_x) (CasADi's signs)."""
+        ``lam_in``, lam_x) (CasADi's signs). Unless ``full``, complementarity is not
+        computed (inf) where stationarity or feasibility already fail the test."""
         qp = self.engine.conic
         a = qp.args
         x0 = self.engine.qp.x_idx[:self.st.nxa]
@@ -294,12 +307,14 @@ class RiccatiSQP:
         s_d = max(100.0, (np.abs(lam_a).sum() + np.abs(lam_x).sum()) / max(n, 1)) / 100.0
         primal = max(np.max(a["lba"], initial=0.0), np.max(-a["uba"], initial=0.0),
                      np.max(a["lbx"], initial=0.0), np.max(-a["ubx"], initial=0.0))
+        stationarity = float(np.abs(grad).max(initial=0.0) / s_d)
+        if not full and max(stationarity, primal) > self.tol:
+            return KKT(stationarity, float(primal), np.inf)
         lx = lam_x.copy()
         lx[x0] = 0.0
         comp = max(_complementarity(lam_a, a["lba"], a["uba"]),
                    _complementarity(lx, a["lbx"], a["ubx"]))
-        return KKT(float(np.abs(grad).max(initial=0.0) / s_d), float(primal),
-                   float(comp / s_d))
+        return KKT(stationarity, float(primal), float(comp / s_d))
 
 
 def relax(args: dict[str, np.ndarray], bounds: dict[str, np.ndarray], theta: float) -> None:
