@@ -9,9 +9,10 @@ dynamics and path rows from the previous QP, per stage) by the C Riccati interio
 
 - **Convexification.** The Riccati recursion needs every stage's reduced Hessian F_uu
   positive definite (the QP convex on the null space of the dynamics). The QP is tried with
-  the exact Hessian first; if the solver refuses it, δ I is added to the Hessian's diagonal
-  (Levenberg-Marquardt), δ starting at max(``DELTA_MIN``, the last δ / 3) and multiplied by
-  ``DELTA_GROWTH`` until the QP is solved (at most ``DELTA_MAX``, then the solve fails).
+  the exact Hessian first (+ 1e-8 on its diagonal, always); if the solver refuses it, δ I
+  is added to the Hessian's diagonal (Levenberg-Marquardt), δ starting at
+  max(``DELTA_MIN``, the last δ / 3) and multiplied by ``DELTA_GROWTH`` until the QP is
+  solved (at most ``DELTA_MAX``, or θ below ``THETA_MIN``: then the solve fails).
 - **Infeasible linearisations** (P1 from its guess: the terminal state is out of reach of
   the linearised dynamics within the bounds) are met by the same retries: each refused QP is
   retried with δ raised and the rows' corrections relaxed to a fraction θ (halved, ``relax``).
