@@ -228,8 +228,8 @@ class RiccatiSQP:
             if not ok:
                 return "failed", it, kkt, info
             res = e.conic.res
-            rho = max(rho, RHO_MARGIN * max(np.abs(res["lam_a"]).max(initial=0.0),
-                                            np.abs(res["lam_x"]).max(initial=0.0)))
+            la, lx = res["lam_a"], res["lam_x"]       # both non-empty (gap rows, variables)
+            rho = max(rho, RHO_MARGIN * max(la.max(), -la.min(), lx.max(), -lx.min()))
             alpha, backtracks = self._line_search(res["x"], rho, theta)
             info["line_search_backtracks"] += backtracks
             e.apply(alpha * res["x"])
@@ -306,9 +306,8 @@ class RiccatiSQP:
         grad[x0] = 0.0                  # x_0 is fixed: its bound multiplier is free
         n = lam_a.size + lam_x.size
         s_d = max(100.0, (np.abs(lam_a).sum() + np.abs(lam_x).sum()) / max(n, 1)) / 100.0
-        primal = max(np.max(a["lba"], initial=0.0), np.max(-a["uba"], initial=0.0),
-                     np.max(a["lbx"], initial=0.0), np.max(-a["ubx"], initial=0.0))
-        stationarity = float(np.abs(grad).max(initial=0.0) / s_d)
+        primal = max(0.0, a["lba"].max(), -a["uba"].min(), a["lbx"].max(), -a["ubx"].min())
+        stationarity = float(max(grad.max(), -grad.min()) / s_d)
         if not full and max(stationarity, primal) > self.tol:
             return KKT(stationarity, float(primal), np.inf)
         lx = lam_x.copy()
