@@ -30,6 +30,10 @@ Accepted: one-phase OCPs with a fixed T, multiple shooting with an explicit inte
 initial state fixed by numbers, no free model parameters, no soft constraints and no
 input-rate terms (the MPC's sparse stages without slacks); others raise
 ``InvalidInputError`` naming what is supported.
+
+The NLP multipliers are not mapped back from the QP's rows: the ``NLPResult`` of
+``OCPSolver.solve_nlp`` carries empty ``lam_x`` / ``lam_g`` (shape (0,)), never made-up
+values, and a warm start reuses the primal point only.
 """
 
 from __future__ import annotations
@@ -185,8 +189,8 @@ class RiccatiSQP:
                  "t_wall_total": wall, "kkt_stationarity": kkt.stationarity,
                  "kkt_primal": kkt.primal, "kkt_complementarity": kkt.complementarity, **info}
         result = NLPResult(x=w, f=self._current[0],
-                           g=np.asarray(self._g(w, p)).reshape(-1), lam_x=np.zeros(self.n_w),
-                           lam_g=np.zeros(self.n_g), status=status, success=success,
+                           g=np.asarray(self._g(w, p)).reshape(-1), lam_x=np.zeros(0),
+                           lam_g=np.zeros(0), status=status, success=success,
                            converged=success, iterations=iterations, solve_time=wall,
                            stats=stats)
         if success or best_iterate:

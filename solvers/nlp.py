@@ -74,8 +74,9 @@ class NLPResult:
         x: primal solution (n,).
         f: objective value at ``x``.
         g: constraint values at ``x`` (m,).
-        lam_x: multipliers of the simple bounds (n,).
-        lam_g: multipliers of the constraints (m,).
+        lam_x: multipliers of the simple bounds (n,); (0,) from a solver that does not
+            return them (``ocp.sqp_riccati``).
+        lam_g: multipliers of the constraints (m,); (0,) likewise.
         status: the solver's own return status, as a string.
         success: the solver reports convergence.
         converged: ``success``; False only for a best iterate returned on request.

@@ -117,3 +117,24 @@ def test_refuses_what_it_does_not_solve() -> None:
         OCPSolver(prob, RK4, solver="riccati-sqp")
     with pytest.raises(UnknownNameError, match="expected some of"):
         OCPSolver(p1(), RK4, solver="riccati-sqp", linear_solver="ma27")
+
+
+def test_without_a_compiler_the_casadi_riccati_path_reaches_the_same_optimum(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """No C compiler: the Riccati QP runs in its CasADi implementation; the SQP's answer is
+    P1's published optimum and the compiled path's trajectory (both stop at KKT 1e-8)."""
+    compiled = OCPSolver(p1(), RK4, solver="riccati-sqp").solve(validate=False)
+    import solvers.riccati as riccati
+    monkeypatch.setattr(riccati, "c_available", lambda: False)
+    solver = OCPSolver(p1(), RK4, solver="riccati-sqp")
+    assert solver.nlp.engine.conic.structured.implementation == "casadi"
+    fallback = solver.solve(validate=False)
+    assert fallback.stats["status"] == "converged"
+    assert fallback.cost == pytest.approx(cp.P1_J_REF, rel=COST_RTOL)
+    assert np.abs(flat(fallback) - flat(compiled)).max() < TRAJ_TOL
+
+
+def test_multipliers_are_not_made_up() -> None:
+    """The NLP multipliers are not mapped back from the QP: empty, not zeros."""
+    res, _ = OCPSolver(p1(), RK4, solver="riccati-sqp").solve_nlp()
+    assert res.converged and res.lam_x.shape == (0,) and res.lam_g.shape == (0,)
