@@ -13,6 +13,7 @@ from __future__ import annotations
 import ast
 import pathlib
 import re
+import subprocess
 
 import pytest
 
@@ -124,3 +125,19 @@ def test_nothing_refers_outside_the_repository() -> None:
             if pattern.search(line):
                 offenders.append(f"{path.relative_to(ROOT)}:{i}: {line.strip()[:80]}")
     assert not offenders, "\n".join(offenders)
+
+
+def test_no_committed_link_points_outside_the_repository() -> None:
+    """A committed symbolic link (say, to a peer's virtual environment on the developer's
+    machine) is a machine path too: every tracked link must resolve inside the repository."""
+    try:
+        listing = subprocess.run(["git", "ls-files", "-s"], cwd=ROOT, capture_output=True,
+                                 text=True, check=True).stdout
+        links = [line.split("\t", 1)[1] for line in listing.splitlines()
+                 if line.startswith("120000")]
+    except (OSError, subprocess.CalledProcessError):  # not a git checkout: walk the tree
+        links = [str(path.relative_to(ROOT)) for path in ROOT.rglob("*") if path.is_symlink()
+                 and not {".git", ".venv"} & set(path.relative_to(ROOT).parts)]
+    root = ROOT.resolve()
+    outside = [name for name in links if not (ROOT / name).resolve().is_relative_to(root)]
+    assert not outside, f"links that leave the repository: {outside}"
