@@ -298,8 +298,9 @@ static double rq_neighbourhood(const rq_problem *pb, const double *t, const doub
 /* One Newton step at z on the rows flagged in active held as equalities (z->lam, z->t set by
  * rq_active_start), refined RQ_REFINE times (the step from the new point with the same
  * factors: the first step's rounding, ~eps lam / RQ_POLISH_SLACK in the multipliers, is
- * proportional to the step, the refinement's to its small remainder); z becomes the point, with lam the active rows' new multipliers (0
- * elsewhere) and t the slacks h - G w of the finite rows (1 elsewhere), both unclipped.
+ * proportional to the step, the refinement's to its small remainder); z becomes the point,
+ * with lam the active rows' new multipliers (0 elsewhere) and t the slacks h - G w of the
+ * finite rows (1 elsewhere), both unclipped.
  * -1 when the factorisation fails. */
 static int rq_active_step(rq_memory *m, rq_point *z, const unsigned char *active) {
     rq_problem *pb = &m->pb;
@@ -378,8 +379,10 @@ static void rq_polish(rq_memory *m) {
 /* The warm start (see RiccatiQP._warm): the equality-constrained QP on the guessed active set
  * (rows with guess > RQ_GUESS scale) from w = 0, then up to RQ_WARM_STEPS - 1 active-set
  * corrections (the row with the most negative multiplier below -tol dropped and the row
- * violated most, by more than tol, added); 1 with the answer in m->best when a step passes the interior point's stopping test
- * (rq_active_residual <= RQ_TOL), else 0 (the interior point runs cold). */
+ * violated most, by more than tol, added; found on the unclipped point, before
+ * rq_active_residual clips it); 1 with the answer in m->best when a step passes the interior
+ * point's stopping test (rq_active_residual <= RQ_TOL), else 0 (the interior point runs
+ * cold). */
 static int rq_warm(rq_memory *m) {
     rq_problem *pb = &m->pb;
     rq_point *z = &m->trial;
