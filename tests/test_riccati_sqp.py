@@ -123,13 +123,13 @@ def test_without_a_compiler_the_casadi_riccati_path_reaches_the_same_optimum(
         monkeypatch: pytest.MonkeyPatch) -> None:
     """No C compiler: the Riccati QP runs in its CasADi implementation; the SQP's answer is
     P1's published optimum and the compiled path's trajectory (both stop at KKT 1e-8)."""
-    compiled = OCPSolver(p1(), RK4, solver="riccati-sqp").solve(validate=False)
+    compiled = OCPSolver(p1(), RK4, solver="riccati-sqp").solve()
     import solvers.riccati as riccati
     monkeypatch.setattr(riccati, "c_available", lambda: False)
     solver = OCPSolver(p1(), RK4, solver="riccati-sqp")
     assert solver.nlp.engine.conic.structured.implementation == "casadi"
-    fallback = solver.solve(validate=False)
-    assert fallback.stats["status"] == "converged"
+    fallback = solver.solve()
+    assert fallback.stats["status"] == "converged" and fallback.ok and compiled.ok
     assert fallback.cost == pytest.approx(cp.P1_J_REF, rel=COST_RTOL)
     assert np.abs(flat(fallback) - flat(compiled)).max() < TRAJ_TOL
 
