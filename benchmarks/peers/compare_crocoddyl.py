@@ -3,17 +3,25 @@
 Run from the repository root with the project's environment (Crocoddyl's venv made by
 ``bash benchmarks/peers/setup_crocoddyl.sh``):
 
-    python benchmarks/peers/compare_crocoddyl.py [--repeats 5]
+    python benchmarks/peers/compare_crocoddyl.py [--repeats 5] [--cold-cache]
 
 For each port: Crocoddyl's FDDP on its example (its own script under benchmarks/peers, in its
 venv; compiled C++ action models, Crocoddyl's fastest configuration — the double pendulum's
 cost and actuation are the example's Python classes) and ours with the toolbox's defaults
-(IPOPT through ``OCPSolver``, the example's problem on its discrete action model). Prints the
-median solve time of ``--repeats`` solves from the same start and the build time (Crocoddyl:
-the shooting problem; ours: ``OCPSolver``, which compiles the Kinova's stage Functions
-(``solvers.strategy.STAGE_JIT_MIN_REPEAT``) unless they are in the JIT disk cache:
-``--cold-cache`` builds into a fresh one), as a Markdown table, with both optimal costs and
-the ratios of solve and of build + solve.
+(IPOPT through ``OCPSolver``, the example's problem on its discrete action model, in a fresh
+Python process per row). Each tool is timed from each start (``crocoddyl_common.STARTS``):
+Crocoddyl's default (zero states after x0, zero controls) and the toolbox's default (x0 at
+every node, zero controls), so that every start is solved by both tools, with the optimum
+each reaches; one more row per port is the pair as the examples ship (the double pendulum's
+port takes Crocoddyl's start; the Kinova's the toolbox's, Crocoddyl's script its own).
+
+Printed per row (Markdown): both optimal costs and iteration counts, the median solve time of
+``--repeats`` solves, the build time (Crocoddyl: the shooting problem; ours: ``OCPSolver``,
+which compiles the Kinova's stage Functions (``solvers.strategy.STAGE_JIT_MIN_REPEAT``) unless
+they are in the JIT disk cache: ``--cold-cache`` gives every row a fresh one), the ratios of
+solve and of build + solve, and "one run" (what one run of the example costs its user: build +
+the first solve; Crocoddyl's first solve is its median: each is on a fresh solver) with our
+validation (the default ``solve``'s) in brackets.
 """
 
 from __future__ import annotations
@@ -34,34 +42,68 @@ ROOT = Path(__file__).resolve().parents[2]
 PEER_PYTHON = ROOT / "benchmarks" / "peers" / ".venv-crocoddyl" / "bin" / "python"
 PORTS = {"crocoddyl_double_pendulum": "swing_up", "crocoddyl_arm_reaching": "reach"}
 """Port -> the example's function that states the OCP."""
+ROWS = (("crocoddyl_double_pendulum", "crocoddyl", "crocoddyl", "as shipped, same start"),
+        ("crocoddyl_double_pendulum", "toolbox", "toolbox", "same start"),
+        ("crocoddyl_arm_reaching", "crocoddyl", "toolbox", "as shipped"),
+        ("crocoddyl_arm_reaching", "crocoddyl", "crocoddyl", "same start"),
+        ("crocoddyl_arm_reaching", "toolbox", "toolbox", "same start"))
+"""(port, Crocoddyl's start, our start, what the row is)."""
 
 
-def peer(stem: str) -> dict:
+def peer(stem: str, start: str = "crocoddyl") -> dict:
     """Crocoddyl's run of its example (JSON of crocoddyl_common.solve_and_report)."""
-    out = subprocess.run([str(PEER_PYTHON), str(ROOT / "benchmarks" / "peers" / f"{stem}.py")],
-                         capture_output=True, text=True, check=True,
+    out = subprocess.run([str(PEER_PYTHON), str(ROOT / "benchmarks" / "peers" / f"{stem}.py"),
+                          "--start", start], capture_output=True, text=True, check=True,
                          cwd=ROOT / "benchmarks" / "peers")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def ours(stem: str, problem: str, repeats: int) -> dict:
-    """Our port: OCPSolver build time, median solve time, cost."""
+def problem(stem: str, start: str):
+    """The port's OCP with the guess of ``start``: the toolbox's default or Crocoddyl's
+    (zero states after x0, zero controls)."""
     sys.path.insert(0, str(ROOT))
     spec = importlib.util.spec_from_file_location(stem, ROOT / "examples" / "peers" / f"{stem}.py")
     port = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(port)
+    if stem == "crocoddyl_double_pendulum":
+        return port.swing_up(crocoddyl_start=start == "crocoddyl")
+    ocp = port.reach()
+    if start == "crocoddyl":
+        x0 = np.asarray(ocp.x_initial, dtype=float)
+        ocp.guess(x=np.vstack([x0, np.zeros((ocp.N, x0.size))]), u=np.zeros(ocp.nu))
+    return ocp
+
+
+def ours_here(stem: str, start: str, repeats: int) -> dict:
+    """Our port in this process: build, first and median solve, validation, cost,
+    iterations."""
+    ocp = problem(stem, start)
     from ocp import OCPSolver
 
-    start = time.perf_counter()
-    solver = OCPSolver(getattr(port, problem)())
-    build_s = time.perf_counter() - start
+    begin = time.perf_counter()
+    solver = OCPSolver(ocp)
+    build_s = time.perf_counter() - begin
     times, traj = [], None
     for _ in range(repeats):
         begin = time.perf_counter()
         traj = solver.solve(validate=False)
         times.append(time.perf_counter() - begin)
-    return {"solve_time_median_s": float(np.median(times)), "build_s": build_s,
-            "cost": traj.cost}
+    begin = time.perf_counter()
+    traj.validate()
+    return {"solve_time_median_s": float(np.median(times)), "first_solve_s": times[0],
+            "build_s": build_s, "validate_s": time.perf_counter() - begin, "cost": traj.cost,
+            "iterations": traj.stats["iterations"], "converged": bool(traj.converged)}
+
+
+def ours(stem: str, start: str, repeats: int, cold_cache: bool) -> dict:
+    """``ours_here`` in a fresh Python process (with a fresh JIT cache if ``cold_cache``)."""
+    env = dict(os.environ)
+    if cold_cache:
+        env["OCP_CACHE_DIR"] = tempfile.mkdtemp(prefix="ocp_cold_cache_")
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--ours", stem, start,
+                          "--repeats", str(repeats)], capture_output=True, text=True,
+                         check=True, cwd=ROOT, env=env)
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
@@ -69,21 +111,30 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--cold-cache", action="store_true",
                         help="compile into a fresh JIT cache (the build then includes gcc)")
+    parser.add_argument("--ours", nargs=2, metavar=("PORT", "START"), help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.cold_cache:
-        os.environ["OCP_CACHE_DIR"] = tempfile.mkdtemp(prefix="ocp_cold_cache_")
-    print("| port | Crocoddyl cost | ours cost | Crocoddyl solve [s] | ours solve [s] | "
-          "Crocoddyl build [s] | ours build [s] | solve ratio | build + solve ratio |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for stem, problem in PORTS.items():
-        theirs, mine = peer(stem), ours(stem, problem, args.repeats)
+    if args.ours:
+        print(json.dumps(ours_here(*args.ours, args.repeats)))
+        return
+    print("| port | start: Crocoddyl / ours | row | Crocoddyl cost (it.) | ours cost (it.) | "
+          "Crocoddyl solve [s] | ours solve [s] | Crocoddyl build [s] | ours build [s] | "
+          "solve ratio | build + solve ratio | one run ratio (with validate) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    peers: dict = {}
+    for stem, peer_start, our_start, what in ROWS:
+        theirs = peers.setdefault((stem, peer_start), peer(stem, peer_start))
+        mine = ours(stem, our_start, args.repeats, args.cold_cache)
         solve_ratio = mine["solve_time_median_s"] / theirs["solve_time_median_s"]
-        total_ratio = ((mine["build_s"] + mine["solve_time_median_s"])
-                       / (theirs["build_s"] + theirs["solve_time_median_s"]))
-        print(f"| {stem} | {theirs['cost']:.10g} | {mine['cost']:.10g} | "
+        peer_total = theirs["build_s"] + theirs["solve_time_median_s"]
+        total_ratio = (mine["build_s"] + mine["solve_time_median_s"]) / peer_total
+        one_run = mine["build_s"] + mine["first_solve_s"]
+        print(f"| {stem} | {peer_start} / {our_start} | {what} | {theirs['cost']:.10g} "
+              f"({theirs['iterations']}{'' if theirs['converged'] else ', not converged'}) | "
+              f"{mine['cost']:.10g} ({mine['iterations']}) | "
               f"{theirs['solve_time_median_s']:.3f} | {mine['solve_time_median_s']:.3f} | "
               f"{theirs['build_s']:.2f} | {mine['build_s']:.2f} | {solve_ratio:.2f} | "
-              f"{total_ratio:.2f} |")
+              f"{total_ratio:.2f} | {one_run / peer_total:.2f} "
+              f"({(one_run + mine['validate_s']) / peer_total:.2f}) |", flush=True)
 
 
 if __name__ == "__main__":

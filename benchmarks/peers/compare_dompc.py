@@ -9,8 +9,11 @@ For each port: do-mpc's closed loop (its own example script under benchmarks/pee
 venv) with IPOPT as do-mpc sets it up and with the NLP compiled to C (``--jit``, its fastest
 configuration), and ours with the toolbox's defaults (the example's ``controller()``), over the
 same steps. Prints the median time of one MPC step (do-mpc's ``make_step``, our ``MPC.step``)
-and the build time (do-mpc's ``setup()``, compilation included; our ``controller()``), as a
-Markdown table. Small runs on a shared machine: read the ratios, not the digits.
+and the build time (do-mpc's ``setup()``, compilation included; our ``controller()``, in a
+fresh Python process per port), as a Markdown table, with "one run": what one run of the
+example costs its user, build + the closed loop's steps (steps x the median step), do-mpc as
+its examples ship (without the JIT), and the ratio of ours to it. Small runs on a shared
+machine: read the ratios, not the digits.
 """
 
 from __future__ import annotations
@@ -41,6 +44,14 @@ def peer(stem: str, steps: int, jit: bool) -> dict:
 
 
 def ours(stem: str, steps: int) -> dict:
+    """``ours_here`` in a fresh Python process."""
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--ours", stem,
+                          "--steps-scale", str(steps)], capture_output=True, text=True,
+                         check=True, cwd=ROOT)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def ours_here(stem: str, steps: int) -> dict:
     """Our port's closed loop: median MPC.step time and the controller's build time."""
     sys.path.insert(0, str(ROOT))
     spec = importlib.util.spec_from_file_location(stem, ROOT / "examples" / "peers" / f"{stem}.py")
@@ -63,20 +74,32 @@ def ours(stem: str, steps: int) -> dict:
     return {"step_time_median_s": float(np.median(times)), "build_s": build_s}
 
 
+def one_run(run: dict, steps: int) -> float:
+    """What one run of the example costs, s: build + steps x the median step."""
+    return run["build_s"] + steps * run["step_time_median_s"]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--steps-scale", type=float, default=1.0,
                         help="fraction of do-mpc's number of steps to run")
+    parser.add_argument("--ours", metavar="PORT", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.ours:            # --steps-scale then holds the number of steps
+        print(json.dumps(ours_here(args.ours, int(args.steps_scale))))
+        return
     print("| port | steps | do-mpc step [ms] | do-mpc + JIT step [ms] | ours step [ms] | "
-          "do-mpc build [s] | do-mpc + JIT build [s] | ours build [s] |")
-    print("|---|---|---|---|---|---|---|---|")
+          "do-mpc build [s] | do-mpc + JIT build [s] | ours build [s] | one run: do-mpc [s] | "
+          "one run: ours [s] | one run ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for stem, full in PORTS.items():
         steps = max(1, int(round(full * args.steps_scale)))
         plain, jit, mine = peer(stem, steps, False), peer(stem, steps, True), ours(stem, steps)
         print(f"| {stem} | {steps} | {1e3 * plain['step_time_median_s']:.1f} | "
               f"{1e3 * jit['step_time_median_s']:.1f} | {1e3 * mine['step_time_median_s']:.1f} "
-              f"| {plain['build_s']:.2f} | {jit['build_s']:.2f} | {mine['build_s']:.2f} |")
+              f"| {plain['build_s']:.2f} | {jit['build_s']:.2f} | {mine['build_s']:.2f} | "
+              f"{one_run(plain, steps):.2f} | {one_run(mine, steps):.2f} | "
+              f"{one_run(mine, steps) / one_run(plain, steps):.2f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -2,7 +2,8 @@
 
 Run in Crocoddyl's venv (``bash benchmarks/peers/setup_crocoddyl.sh`` first):
 
-    benchmarks/peers/.venv-crocoddyl/bin/python benchmarks/peers/crocoddyl_arm_reaching.py
+    benchmarks/peers/.venv-crocoddyl/bin/python benchmarks/peers/crocoddyl_arm_reaching.py \
+        [--start crocoddyl|toolbox] [--warm FILE]
 
 Prints JSON (``crocoddyl_common.solve_and_report``): FDDP's optimal cost of the 100-knot
 problem (dt = 0.01 s, semi-implicit Euler, frame-placement, state and control costs) from the
@@ -12,12 +13,14 @@ the build time. ``--warm FILE`` (JSON {"x": (101, 12) with joint angles, "u": (1
 toolbox's solution: ``examples/peers/crocoddyl_arm_reaching.py`` writes it as
 ``crocoddyl_arm_reaching.json`` in its output folder) also reports, as ``warm``, Crocoddyl's
 cost of that trajectory (``problem.calc``), the largest gap of Crocoddyl's rollout of its
-controls, and FDDP's result started from it.
+controls, and FDDP's result started from it. ``--start toolbox``: FDDP started from the
+toolbox's default guess ("arm_up" at rest at every node, zero torques) instead of Crocoddyl's
+default (the neutral configuration at rest after x0, zero torques).
 """
 
 from __future__ import annotations
 
-from crocoddyl_common import solve_and_report
+from crocoddyl_common import STARTS, solve_and_report
 
 FRAME = "j2s6s200_end_effector"
 
@@ -102,6 +105,7 @@ if __name__ == "__main__":
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--warm", default=None)
+    parser.add_argument("--start", choices=STARTS, default="crocoddyl")
     args = parser.parse_args()
     solve_and_report("kinova reach", make_problem,
-                     warm_start(args.warm) if args.warm else reached)
+                     warm_start(args.warm) if args.warm else reached, start=args.start)

@@ -2,16 +2,19 @@
 
 Run in Crocoddyl's venv (``bash benchmarks/peers/setup_crocoddyl.sh`` first):
 
-    benchmarks/peers/.venv-crocoddyl/bin/python benchmarks/peers/crocoddyl_double_pendulum.py
+    benchmarks/peers/.venv-crocoddyl/bin/python benchmarks/peers/crocoddyl_double_pendulum.py \
+        [--start crocoddyl|toolbox]
 
 Prints JSON (``crocoddyl_common.solve_and_report``): FDDP's optimal cost of the 100-knot
 problem (dt = 0.01 s, semi-implicit Euler, only the first joint actuated) from x0 = (3.14, 0, 0,
-0), the trajectory, the median solve time of 5 and the build time.
+0), the trajectory, the median solve time of 5 and the build time. ``--start toolbox``: FDDP
+started from the toolbox's default guess (x0 at every node, zero torque) instead of
+Crocoddyl's default (zero states after x0, zero torque).
 """
 
 from __future__ import annotations
 
-from crocoddyl_common import solve_and_report
+from crocoddyl_common import solve_and_report, start_argument
 
 
 def make_problem():
@@ -45,4 +48,4 @@ def make_problem():
 
 
 if __name__ == "__main__":
-    solve_and_report("double pendulum", make_problem)
+    solve_and_report("double pendulum", make_problem, start=start_argument())
