@@ -15,6 +15,8 @@ the example's own solver setting, not the fastest; acados: its generated C; topp
 default): build + the first solve (ours: in a fresh process; rockit's scripts time their first
 solve; acados', toppra's first solve is their median), our validation separately. MPC: build +
 the closed loop's steps (steps x the median step, both sides; acados' example scheme, RTI).
+"ours import": the fresh process's start to ``import ocp`` done (the peers' imports are not
+timed by their scripts), ms.
 
 Run: python benchmarks/peers/compare.py [PORT ...]   (needs benchmarks/peers/setup.sh PEER)
      python benchmarks/peers/compare.py --acados-integrators   (acados' OCP transcribed with
@@ -214,8 +216,8 @@ def main(argv: list[str]) -> None:
     its user on both sides (``one_run_s``)."""
     print("| port | ours build | ours solve (+validate) | ours iterations | peer build | peer "
           "solve | peer config | solve ratio | build + solve ratio | one run: ours (+validate)"
-          " | one run: peer's example | one run ratio (with validate) |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|---|")
+          " | one run: peer's example | one run ratio (with validate) | ours import |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for port in argv or PORTS:
         mine, (theirs, example) = ours(port), peer_runs(port)
         solve_key = "step_median_s" if "step_median_s" in mine else "solve_s"
@@ -226,7 +228,7 @@ def main(argv: list[str]) -> None:
             example = {**example["rti"], "steps": mine["steps"]}
         if theirs is None:
             print(f"| {port} | {1e3 * mine['build_s']:.0f} | {ms:.2f}{extra} | {its} | - | - | "
-                  f"- | - | - | {one_run_cells(mine, None)} |")
+                  f"- | - | - | {one_run_cells(mine, None)} | {1e3 * mine['import_s']:.0f} |")
             continue
         data = theirs.get("sqp", theirs) if port == "acados_closed_loop" else theirs
         peer_ms = 1e3 * data[solve_key]
@@ -234,7 +236,8 @@ def main(argv: list[str]) -> None:
                  f"{(mine['build_s'] + mine[solve_key]) / (data['build_s'] + data[solve_key]):.2f}")
         print(f"| {port} | {1e3 * mine['build_s']:.0f} | {ms:.2f}{extra} | {its} | "
               f"{1e3 * data['build_s']:.0f} | {peer_ms:.2f} | {theirs.get('config', 'default')}"
-              f" | {ms / peer_ms:.2f} | {total} | {one_run_cells(mine, example)} |", flush=True)
+              f" | {ms / peer_ms:.2f} | {total} | {one_run_cells(mine, example)} | "
+              f"{1e3 * mine['import_s']:.0f} |", flush=True)
 
 
 if __name__ == "__main__":
