@@ -33,7 +33,6 @@ import casadi as ca
 import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
-import scipy.stats
 
 from models.model import Model
 from ocp.errors import DimensionError, InvalidInputError, SolverError
@@ -208,11 +207,13 @@ def fit_parameters(model: Model, t: Any, y: Any, u: Any, *, free: Sequence[str] 
     cov = sol[prob.nz - prob.n_theta:prob.nz]
     cov = 0.5 * (cov + cov.T)
     sigma2 = float(r @ r) / dof
+    from scipy import stats  # here, not at the top: ~0.8 s of every `import ocp`
+
     if scale_covariance:
         cov = cov * sigma2
-        zq = float(scipy.stats.t.ppf(0.5 + confidence / 2, dof))
+        zq = float(stats.t.ppf(0.5 + confidence / 2, dof))
     else:
-        zq = float(scipy.stats.norm.ppf(0.5 + confidence / 2))
+        zq = float(stats.norm.ppf(0.5 + confidence / 2))
     values = z[prob.nz - prob.n_theta:]
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     p_fit = model.p_nominal.copy()
