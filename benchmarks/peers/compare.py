@@ -15,8 +15,9 @@ the example's own solver setting, not the fastest; acados: its generated C; topp
 default): build + the first solve (ours: in a fresh process; rockit's scripts time their first
 solve; acados', toppra's first solve is their median), our validation separately. MPC: build +
 the closed loop's steps (steps x the median step, both sides; acados' example scheme, RTI).
-"ours import": the fresh process's start to ``import ocp`` done (the peers' imports are not
-timed by their scripts), ms.
+"imports": the wall time of a fresh ``python -c "import ..."`` of each tool (ours: ``ocp``;
+rockit: ``rockit``; toppra: ``toppra``; acados: its template after ``reference``'s library
+loading), interpreter start included on both sides, ms; "one run + imports" adds them.
 
 Run: python benchmarks/peers/compare.py [PORT ...]   (needs benchmarks/peers/setup.sh PEER)
      python benchmarks/peers/compare.py --acados-integrators   (acados' OCP transcribed with
@@ -197,6 +198,29 @@ def integrators() -> None:
               f"{1e3 * theirs['solve_s']:.2f} | {theirs.get('sqp_iter', '-')} | 0 | 1 |")
 
 
+PEER_IMPORTS = {"acados": "import reference; reference.acados_environment(); "
+                          "import acados_template",
+                "rockit": "import rockit", "toppra": "import toppra",
+                "crocoddyl": "import crocoddyl, example_robot_data, pinocchio",
+                "dompc": "import do_mpc"}
+"""The import statement of each peer's example, run by ``import_s``."""
+
+
+def import_s(python: str | Path, statement: str, cwd: Path = HERE) -> float:
+    """Wall time in s of a fresh ``python -c statement`` (interpreter start included)."""
+    start = time.perf_counter()
+    subprocess.run([str(python), "-c", statement], capture_output=True, check=True, cwd=cwd,
+                   timeout=600)
+    return time.perf_counter() - start
+
+
+def imports_s(port: str) -> tuple[float, float]:
+    """(our import, the peer's import) of ``port``'s example, s."""
+    name = port.split("_")[0]
+    return (import_s(sys.executable, "import ocp", ROOT),
+            import_s(HERE / f".venv-{name}" / "bin" / "python", PEER_IMPORTS[name]))
+
+
 def one_run_cells(mine: dict[str, Any], example: dict[str, Any] | None) -> str:
     """The "one run" cells (ms): ours build + first solve (+validate), the peer's example,
     the ratio (validation left out; with it in brackets)."""
@@ -210,14 +234,23 @@ def one_run_cells(mine: dict[str, Any], example: dict[str, Any] | None) -> str:
             f"({(ours_s + check) / theirs_s:.2f})")
 
 
+def imports_cells(mine: dict[str, Any], example: dict[str, Any] | None, port: str) -> str:
+    """The imports (ms) and the ratio of one run with them."""
+    if example is None:
+        return "- | -"
+    ours_import, peer_import = imports_s(port)
+    ratio = (one_run_s(mine) + ours_import) / (one_run_s(example) + peer_import)
+    return f"{1e3 * ours_import:.0f}, {1e3 * peer_import:.0f} | {ratio:.2f}"
+
+
 def main(argv: list[str]) -> None:
     """Print one Markdown table row per port (ms): the solve ratio, for the OCPs the ratio of
     build + solve against the fastest configuration, and what one run of the example costs
     its user on both sides (``one_run_s``)."""
     print("| port | ours build | ours solve (+validate) | ours iterations | peer build | peer "
           "solve | peer config | solve ratio | build + solve ratio | one run: ours (+validate)"
-          " | one run: peer's example | one run ratio (with validate) | ours import |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          " | one run: peer's example | one run ratio (with validate) | imports: ours, peer | "
+          "one run + imports ratio |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for port in argv or PORTS:
         mine, (theirs, example) = ours(port), peer_runs(port)
         solve_key = "step_median_s" if "step_median_s" in mine else "solve_s"
@@ -228,7 +261,7 @@ def main(argv: list[str]) -> None:
             example = {**example["rti"], "steps": mine["steps"]}
         if theirs is None:
             print(f"| {port} | {1e3 * mine['build_s']:.0f} | {ms:.2f}{extra} | {its} | - | - | "
-                  f"- | - | - | {one_run_cells(mine, None)} | {1e3 * mine['import_s']:.0f} |")
+                  f"- | - | - | {one_run_cells(mine, None)} | - | - |")
             continue
         data = theirs.get("sqp", theirs) if port == "acados_closed_loop" else theirs
         peer_ms = 1e3 * data[solve_key]
@@ -237,7 +270,7 @@ def main(argv: list[str]) -> None:
         print(f"| {port} | {1e3 * mine['build_s']:.0f} | {ms:.2f}{extra} | {its} | "
               f"{1e3 * data['build_s']:.0f} | {peer_ms:.2f} | {theirs.get('config', 'default')}"
               f" | {ms / peer_ms:.2f} | {total} | {one_run_cells(mine, example)} | "
-              f"{1e3 * mine['import_s']:.0f} |", flush=True)
+              f"{imports_cells(mine, example, port)} |", flush=True)
 
 
 if __name__ == "__main__":

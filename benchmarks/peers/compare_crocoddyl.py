@@ -21,7 +21,8 @@ which compiles the Kinova's stage Functions (``solvers.strategy.STAGE_JIT_MIN_RE
 they are in the JIT disk cache: ``--cold-cache`` gives every row a fresh one), the ratios of
 solve and of build + solve, and "one run" (what one run of the example costs its user: build +
 the first solve; Crocoddyl's first solve is its median: each is on a fresh solver) with our
-validation (the default ``solve``'s) in brackets.
+validation (the default ``solve``'s) in brackets, and "one run + imports" (each tool's import
+in a fresh process added: ``compare.import_s``).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from compare import PEER_IMPORTS, import_s
 
 ROOT = Path(__file__).resolve().parents[2]
 PEER_PYTHON = ROOT / "benchmarks" / "peers" / ".venv-crocoddyl" / "bin" / "python"
@@ -118,8 +120,9 @@ def main() -> None:
         return
     print("| port | start: Crocoddyl / ours | row | Crocoddyl cost (it.) | ours cost (it.) | "
           "Crocoddyl solve [s] | ours solve [s] | Crocoddyl build [s] | ours build [s] | "
-          "solve ratio | build + solve ratio | one run ratio (with validate) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "solve ratio | build + solve ratio | one run ratio (with validate) | imports [s]: "
+          "Crocoddyl, ours | one run + imports ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     peers: dict = {}
     for stem, peer_start, our_start, what in ROWS:
         theirs = peers.setdefault((stem, peer_start), peer(stem, peer_start))
@@ -128,13 +131,17 @@ def main() -> None:
         peer_total = theirs["build_s"] + theirs["solve_time_median_s"]
         total_ratio = (mine["build_s"] + mine["solve_time_median_s"]) / peer_total
         one_run = mine["build_s"] + mine["first_solve_s"]
+        peer_import = import_s(PEER_PYTHON, PEER_IMPORTS["crocoddyl"])
+        our_import = import_s(sys.executable, "import ocp", ROOT)
         print(f"| {stem} | {peer_start} / {our_start} | {what} | {theirs['cost']:.10g} "
               f"({theirs['iterations']}{'' if theirs['converged'] else ', not converged'}) | "
               f"{mine['cost']:.10g} ({mine['iterations']}) | "
               f"{theirs['solve_time_median_s']:.3f} | {mine['solve_time_median_s']:.3f} | "
               f"{theirs['build_s']:.2f} | {mine['build_s']:.2f} | {solve_ratio:.2f} | "
               f"{total_ratio:.2f} | {one_run / peer_total:.2f} "
-              f"({(one_run + mine['validate_s']) / peer_total:.2f}) |", flush=True)
+              f"({(one_run + mine['validate_s']) / peer_total:.2f}) | {peer_import:.2f}, "
+              f"{our_import:.2f} | {(one_run + our_import) / (peer_total + peer_import):.2f} |",
+              flush=True)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,8 @@ and the build time (do-mpc's ``setup()``, compilation included; our ``controller
 fresh Python process per port), as a Markdown table, with "one run": what one run of the
 example costs its user, build + the closed loop's steps (steps x the median step), do-mpc as
 its examples ship (without the JIT), and the ratio of ours to it. Small runs on a shared
-machine: read the ratios, not the digits.
+machine: read the ratios, not the digits. "one run + imports": each tool's import in a fresh
+process added (``compare.import_s``).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from compare import PEER_IMPORTS, import_s
 
 ROOT = Path(__file__).resolve().parents[2]
 PEER_PYTHON = ROOT / "benchmarks" / "peers" / ".venv-dompc" / "bin" / "python"
@@ -90,16 +92,22 @@ def main() -> None:
         return
     print("| port | steps | do-mpc step [ms] | do-mpc + JIT step [ms] | ours step [ms] | "
           "do-mpc build [s] | do-mpc + JIT build [s] | ours build [s] | one run: do-mpc [s] | "
-          "one run: ours [s] | one run ratio |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "one run: ours [s] | one run ratio | imports [s]: do-mpc, ours | one run + imports "
+          "ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for stem, full in PORTS.items():
         steps = max(1, int(round(full * args.steps_scale)))
         plain, jit, mine = peer(stem, steps, False), peer(stem, steps, True), ours(stem, steps)
+        peer_import = import_s(PEER_PYTHON, PEER_IMPORTS["dompc"])
+        our_import = import_s(sys.executable, "import ocp", ROOT)
+        with_imports = ((one_run(mine, steps) + our_import)
+                        / (one_run(plain, steps) + peer_import))
         print(f"| {stem} | {steps} | {1e3 * plain['step_time_median_s']:.1f} | "
               f"{1e3 * jit['step_time_median_s']:.1f} | {1e3 * mine['step_time_median_s']:.1f} "
               f"| {plain['build_s']:.2f} | {jit['build_s']:.2f} | {mine['build_s']:.2f} | "
               f"{one_run(plain, steps):.2f} | {one_run(mine, steps):.2f} | "
-              f"{one_run(mine, steps) / one_run(plain, steps):.2f} |", flush=True)
+              f"{one_run(mine, steps) / one_run(plain, steps):.2f} | {peer_import:.2f}, "
+              f"{our_import:.2f} | {with_imports:.2f} |", flush=True)
 
 
 if __name__ == "__main__":
