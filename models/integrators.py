@@ -368,6 +368,10 @@ def cvodes(name: str, dae: Mapping[str, Any], grid: Any = 1.0, *, t0: float = 0.
     return _sundials("cvodes", name, dae, grid, t0, rtol, atol, max_num_steps, options)
 
 
+IDAS_Z0_OFFSET = 1e-6
+"""Relative and absolute offset of the algebraic states' guess z0 before IDACalcIC (``idas``)."""
+
+
 def idas(name: str, dae: Mapping[str, Any], grid: Any = 1.0, *, t0: float = 0.0,
          rtol: float = 1e-10, atol: float = 1e-10, max_num_steps: int | None = None,
          options: Mapping[str, Any] | None = None) -> GuardedFunction:
@@ -376,6 +380,12 @@ def idas(name: str, dae: Mapping[str, Any], grid: Any = 1.0, *, t0: float = 0.0,
     ``dae`` = {"x", "z", "p", "t", "ode", "alg", "quad"}; z0 given at the call is the guess of
     the algebraic states, made consistent by IDAS before the first step. Arguments as for
     ``cvodes``; a failure at a numeric evaluation raises ``SimulationError``.
+
+    z0 reaches IDAS offset by ``IDAS_Z0_OFFSET`` (relative, and absolute): IDACalcIC fails
+    with IDA_LINESEARCH_FAIL when it starts from an already consistent z whose residual sits
+    just above its tolerance at roundoff (its Newton step is then below SUNDIALS' step
+    tolerance), which the toolbox's callers hit because they pass z solved to 1e-12 (do-mpc's
+    double-pendulum DAE, 1 of 100 segments); from the offset IDAS converges in one step.
     """
     if "z" not in dae or "alg" not in dae:
         raise InvalidInputError(f"{name}: idas expects algebraic states 'z' and equations "
@@ -384,4 +394,11 @@ def idas(name: str, dae: Mapping[str, Any], grid: Any = 1.0, *, t0: float = 0.0,
         raise InvalidInputError(f"{name}: expected as many algebraic equations as algebraic "
                                 f"states ({int(dae['z'].numel())}), got "
                                 f"{int(dae['alg'].numel())}")
-    return _sundials("idas", name, dae, grid, t0, rtol, atol, max_num_steps, options)
+    integ = _sundials("idas", name, dae, grid, t0, rtol, atol, max_num_steps, options)
+    inputs = integ.mx_in()
+    z0 = integ.index_in("z0")
+    offset = list(inputs)
+    offset[z0] = inputs[z0] * (1.0 + IDAS_Z0_OFFSET) + IDAS_Z0_OFFSET
+    shifted = ca.Function(integ.name(), inputs, integ.call(offset), integ.name_in(),
+                          integ.name_out())
+    return guard(shifted, f"{name} (idas)")

@@ -50,7 +50,8 @@ class OCPSolver:
 
     Args:
         problem: an ``OCP`` or a ``MultiPhaseOCP``.
-        transcription: a ``Transcription`` object or name (default ``MultipleShooting()``);
+        transcription: a ``Transcription`` object or name (default ``MultipleShooting()``,
+            with ``integrator="radau3"`` for a DAE model: rk4 cannot carry algebraic states);
             for multi-phase problems also a list with one per phase.
         solver: ``"ipopt"`` (default), ``"fatrop"``, ``"sqpmethod"``/``"sqp"`` or
             ``"riccati-sqp"`` (``ocp.sqp_riccati``: exact-Hessian SQP on the C Riccati QP).
@@ -71,10 +72,10 @@ class OCPSolver:
             if len(transcription) != len(phases):
                 raise DimensionError(f"transcription: expected {len(phases)} (one per phase), "
                                      f"got {len(transcription)}")
-            trs = [make_transcription(t) for t in transcription]
+            trs = [make_transcription(t, ph.model) for t, ph in zip(transcription, phases)]
         else:
             # one copy per phase: a transcription may resolve options from its phase
-            trs = [copy.copy(make_transcription(transcription)) for _ in phases]
+            trs = [copy.copy(make_transcription(transcription, ph.model)) for ph in phases]
         for ph in phases:
             _check_boundary_values(ph)
         self.problem = problem

@@ -230,7 +230,8 @@ def _simulate(traj: Trajectory, model: Any, pv: np.ndarray, st: _Settings) -> _S
         try:
             out = np.array(integ(xk, coeffs, a - upp.breaks[k], b - a, pv).full())
         except RuntimeError as exc:
-            error = f"CVODES failed on [{a:.6g}, {b:.6g}] s: {str(exc).splitlines()[-1][:200]}"
+            solver = "IDAS" if getattr(model, "nz", 0) else "CVODES"
+            error = f"{solver} failed on [{a:.6g}, {b:.6g}] s: {str(exc).splitlines()[-1][:200]}"
             continue
         if not np.all(np.isfinite(out)):
             error = f"the simulated state became non-finite on [{a:.6g}, {b:.6g}] s"

@@ -192,8 +192,9 @@ class ValidationReport:
         if self.label:
             head += f" ({self.label})"
         mode = "restarted at each node" if self.restart else "from x(0)"
-        lines = [head, f"  re-simulated with CVODES {mode}; fine grid {self.t_fine.size} "
-                       f"points ({self.n_fine} per interval); rtol {self.rtol:g}, atol "
+        lines = [head, f"  re-simulated with CVODES (IDAS for a DAE) {mode}; fine grid "
+                       f"{self.t_fine.size} points ({self.n_fine} per interval); rtol "
+                       f"{self.rtol:g}, atol "
                        f"{self.atol:g}, bound_tol {self.bound_tol:g}"]
         if self.error:
             lines.append(f"  simulation failed: {self.error}")
