@@ -30,6 +30,8 @@ ROCKIT_BANG_BANG = 0.024242424242424246          # rockit_bang_bang.py, Multiple
 ROCKIT_CART_POLE = 31.46652497839437             # rockit_cart_pole.py, objective
 ROCKIT_CAR_T = 36.31544594340444                 # rockit_car.py, T in s
 ROCKIT_BALL_FLIGHTS = [0.788334391443959, 0.7095009525394554, 0.3192754287004517]  # s
+ROCKIT_MOTION_J = 11.5130191657405               # rockit_motion_planning.py, objective
+ROCKIT_MOTION_T = 10.288103508928492             # rockit_motion_planning.py, T in s
 SAME_OPTIMUM = 1e-6    # both sides converge to IPOPT's tol 1e-8: the optima agree to ~1e-9
 
 
@@ -154,3 +156,34 @@ def test_bouncing_ball_against_closed_form(tmp_path):
     np.testing.assert_allclose(solution.phases[2].x[-1], [0.5, 0.0], atol=1e-9)
     np.testing.assert_allclose(np.cumsum(durations), [p.t[-1] for p in solution.phases],
                                rtol=1e-9)   # the flights follow each other (IPOPT feasibility)
+
+
+def test_motion_planning(tmp_path):
+    example = load_example("peers/rockit_motion_planning")
+    traj = example.main(tmp_path)["traj"]
+    assert traj.ok
+    assert traj.refinement.rounds[0].N == 20
+    assert traj.cost == pytest.approx(ROCKIT_MOTION_J, rel=SAME_OPTIMUM)
+    assert traj.duration == pytest.approx(ROCKIT_MOTION_T, rel=SAME_OPTIMUM)
+    # rockit's controls re-applied by scipy (the bicycle typed in again), sampled finely:
+    # the path reaches (0, 10) m and keeps out of the disc between the nodes too, and the
+    # cost T + ∫ x² dt by scipy's quadrature equals the returned one to RK4's accuracy
+    # (4 steps of 0.13 s per interval: ~1e-6 relative)
+    t, u = traj.t, traj.u
+    z, cost, inside = np.array([0.0, 0.0, np.pi / 2, 0.0]), traj.duration, np.inf
+    for k in range(t.size - 1):
+        delta, V = u[k]
+        sol = solve_ivp(lambda _, s, d=delta, v=V: [v * np.cos(s[2]), v * np.sin(s[2]),
+                                                     v * np.tan(d), s[0] ** 2],
+                        (t[k], t[k + 1]), z, rtol=1e-11, atol=1e-11, dense_output=True)
+        path = sol.sol(np.linspace(t[k], t[k + 1], 50))
+        inside = min(inside, float(np.min((path[0] - 0.2) ** 2 + (path[1] - 5) ** 2 - 1)))
+        z = sol.y[:, -1]
+    cost += z[3]
+    # validation's tolerances: 1e-3 of each state's range, constraints to 1e-6
+    np.testing.assert_allclose(z[:2], [0.0, 10.0], atol=1e-3)
+    assert inside >= -1e-6
+    assert cost == pytest.approx(traj.cost, rel=1e-6)
+    assert np.all(np.abs(u[:, 0]) <= np.pi / 6 + 1e-8)
+    assert np.all((u[:, 1] >= -1e-8) & (u[:, 1] <= 1 + 1e-8))
+    assert np.min(traj.x[:, 0]) == pytest.approx(-0.8, abs=1e-6)   # round the disc's left

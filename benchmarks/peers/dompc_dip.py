@@ -15,8 +15,8 @@ parameters (nominal 0.2 kg; ``n_robust = 0`` uses the first value of each). The 
 k = 0..99. Scenario 1: from x0 = (pos 0, both rods at 0.9π, at rest), pos_set = -0.8 m over the
 first horizon. Prints JSON: the first step's objective ``J`` (IPOPT from do-mpc's initial guess:
 x0, u = 0, z = 0 at every node), its predicted x_k (101, 6) and u_k (100,), the force applied,
-the median of 3 cold solves' times and the setup time; with ``--steps K`` also the closed loop of K steps
-against do-mpc's IDAS simulator (``x``, ``u``).
+the median of 3 cold solves' times and the setup time; with ``--steps K`` also the closed
+loop of K steps against do-mpc's IDAS simulator (``x``, ``u``).
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ def build():
     h1, h2, h3 = m0 + m1 + m2, m1 * l1 + m2 * L1, m2 * l2
     h4, h5, h6 = m1 * l1**2 + m2 * L1**2 + J1, m2 * l2 * L1, m2 * l2**2 + J2
     h7, h8 = (m1 * l1 + m2 * L1) * g, m2 * l2 * g
-    pos_set = model.set_variable("_tvp", "pos_set")
+    model.set_variable("_tvp", "pos_set")
     pos = model.set_variable("_x", "pos")
     theta = model.set_variable("_x", "theta", (2, 1))
     dpos = model.set_variable("_x", "dpos")
