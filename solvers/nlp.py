@@ -520,9 +520,12 @@ class NLPSolver:
         viol = _violation(result.g, lbg, ubg)
         parts = []
         if infeasible:
-            parts.append(f"the problem looks infeasible (constraint violation {viol:.2e} at the "
-                         "last iterate): check the boundary values against the bounds and the "
-                         "reachable set, or loosen constraints")
+            parts.append(f"the solver stopped at a point of locally minimal infeasibility "
+                         f"(constraint violation {viol:.2e} at the last iterate): the problem "
+                         "may be infeasible (check the boundary values against the bounds and "
+                         "the reachable set, or loosen constraints), or the guess starts where "
+                         "no feasible point is reached (e.g. a path blocked by an obstacle "
+                         "constraint: give a guess that goes around it)")
         elif viol > 1e-6:
             parts.append(f"the last iterate still violates constraints by {viol:.2e}")
         if viol0 > 1e3:

@@ -23,6 +23,7 @@ from scipy.integrate import solve_ivp
 ACADOS_OCP_COST = 2242.166372615176
 ACADOS_OCP_X_FINAL = [-0.007265486390082931, 0.005776803585998, -0.1574766917522382,
                       0.19881298348943005]   # acados' x_N, same run
+ACADOS_LINEAR_MASS_COST = 316.5326816395561    # acados_linear_mass_obstacle.py, get_cost()
 ACADOS_TOL = 1e-6   # acados' default SQP tolerances (stationarity, feasibility) are 1e-6
 
 Q = np.diag([1e3, 1e3, 1e-2, 1e-2])
@@ -169,3 +170,55 @@ def test_sx_transfer_replays_the_pendulum_and_the_quadrotor():
         xv, uv = rng.normal(size=13), rng.uniform(0, 7, size=4)
         # the same operations replayed in the same order: equal to the last bit
         assert np.array_equal(np.ravel(replayed(xv, uv)), np.ravel(original(xv, uv)))
+
+
+def _double_integrator_path(x0: np.ndarray, u: np.ndarray, h: float, samples: int = 20
+                            ) -> tuple[np.ndarray, np.ndarray]:
+    """Exact motion of the unit point mass under held u (closed form, not RK4): the nodes
+    (N+1, 4) and min over each interval of qx² + qy² sampled at ``samples`` points (N,)."""
+    x, nodes, inner = np.array(x0, float), [np.array(x0, float)], []
+    tau = np.linspace(0.0, h, samples)[:, None]
+    for uk in u:
+        q = x[:2] + x[2:] * tau + uk * tau ** 2 / 2
+        inner.append(float(np.min(np.sum(q ** 2, axis=1))))
+        x = np.concatenate([x[:2] + h * x[2:] + h ** 2 / 2 * uk, x[2:] + h * uk])
+        nodes.append(x)
+    return np.array(nodes), np.array(inner)
+
+
+def test_linear_mass_obstacle(tmp_path):
+    from ocp import InfeasibleError, solve
+
+    example = load_example("peers/acados_linear_mass_obstacle")
+    result = example.main(tmp_path)
+    traj = result["traj"]
+    rounds = traj.refinement.rounds
+    assert rounds[0].N == 20 and rounds[0].converged
+    assert rounds[0].cost == pytest.approx(ACADOS_LINEAR_MASS_COST, rel=ACADOS_TOL)
+    goal = [0.0, -1.1, 0.0, 0.0]
+    # acados' grid itself: the exact motion under its controls reaches the goal (RK4 is exact
+    # on the double integrator) and its cost is Σ dt 10 |u|², but it enters the disc between
+    # the nodes (validation's finding, checked here in closed form)
+    coarse = solve(example.point_mass_around_disc(), validate=False)
+    nodes, inner = _double_integrator_path(example.X0, coarse.u[:20], 0.1)
+    np.testing.assert_allclose(nodes, coarse.x, atol=1e-9)
+    assert 0.1 * 10 * np.sum(coarse.u[:20] ** 2) == pytest.approx(coarse.cost, rel=1e-9)
+    assert np.min(inner) < 1 - 1e-4
+    assert np.all(np.sum(coarse.x[:, :2] ** 2, axis=1) >= 1 - 1e-6)
+    # the returned trajectory: the goal reached, the disc kept clear between the nodes too
+    # (validation's bound_tol 1e-6), the bounds held; its cost above acados' by the margin's
+    # price (< 0.1 %)
+    assert traj.ok
+    nodes, inner = _double_integrator_path(example.X0, traj.u[:traj.t.size - 1],
+                                           float(traj.t[1] - traj.t[0]))
+    np.testing.assert_allclose(nodes[-1], goal, atol=1e-6)
+    assert np.min(inner) >= 1 - 1e-6
+    assert np.all(np.abs(traj.u) <= 5 * (1 + 1e-6))     # IPOPT relaxes bounds by 1e-8 rel.
+    assert ACADOS_LINEAR_MASS_COST < traj.cost < ACADOS_LINEAR_MASS_COST * 1.001
+    # acados' initialisation (x0 at every node) leaves IPOPT on top of the disc: the error
+    # says the problem may be infeasible or the guess blocked, not that it is infeasible
+    blocked = example.point_mass_around_disc()
+    blocked.guess(x=example.X0, u=[0.0, 0.0])
+    with pytest.raises(InfeasibleError) as info:
+        solve(blocked, validate=False)
+    assert "guess" in info.value.hint and "obstacle" in info.value.hint
