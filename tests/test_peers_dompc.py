@@ -162,3 +162,7 @@ def test_dip_swing_up_ocp_is_dompcs(tmp_path):
     assert np.max(np.abs(one_step[:, 1:3])) < 2e-3
     assert np.max(np.abs(one_step[:, 4])) > 1e-3 * np.max(np.abs(x[:, 4]))
     assert not traj.ok and not traj.validation.ok
+    # ... and the re-simulations ran to the end (IDAS, z made consistent at every segment):
+    # without the offset of z0 in models.integrators.idas, IDACalcIC failed on [1.72, 1.76] s
+    # of the collocation solution, from an exactly consistent z
+    assert traj.validation.error == "" and colloc.validation.error == ""
