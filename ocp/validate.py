@@ -230,8 +230,8 @@ def _simulate(traj: Trajectory, model: Any, pv: np.ndarray, st: _Settings) -> _S
         try:
             out = np.array(integ(xk, coeffs, a - upp.breaks[k], b - a, pv).full())
         except RuntimeError as exc:
-            solver = "IDAS" if getattr(model, "nz", 0) else "CVODES"
-            error = f"{solver} failed on [{a:.6g}, {b:.6g}] s: {str(exc).splitlines()[-1][:200]}"
+            error = (f"{_simulator_name(model)} failed on [{a:.6g}, {b:.6g}] s: "
+                     f"{str(exc).splitlines()[-1][:200]}")
             continue
         if not np.all(np.isfinite(out)):
             error = f"the simulated state became non-finite on [{a:.6g}, {b:.6g}] s"
@@ -391,7 +391,14 @@ def validate(
         x_fine=_ro(x_fine), x_sim_nodes=_ro(sim.x_sim_nodes), rtol=st.rtol, atol=st.atol,
         bound_tol=st.bound_tol, n_fine=st.n_fine, restart=st.restart, label=traj.label,
         error=sim.error, controls=tuple(controls), control_tol=st.control_tol,
-        local_ok=local_ok)
+        local_ok=local_ok, simulator=_simulator_name(model))
+
+
+def _simulator_name(model: Any) -> str:
+    """The name of what re-simulates ``model`` in ``validate`` (for the report)."""
+    if getattr(model, "is_discrete", False):
+        return "the discrete map"
+    return "IDAS" if getattr(model, "nz", 0) else "CVODES"
 
 
 def _local_verdict(traj: Trajectory, model: Any, pv: np.ndarray, st: _Settings,

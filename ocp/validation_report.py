@@ -119,6 +119,7 @@ class ValidationReport:
         rtol, atol, bound_tol, n_fine, restart, control_tol: the settings used.
         error: message when the simulation itself failed, else "".
         controls: one ``ControlCheck`` per control (node controls against ``u_interp``).
+        simulator: what re-simulated it: "CVODES" (ODE), "IDAS" (DAE) or "the discrete map".
         local_ok: None unless the re-simulation from x(0) missed a state tolerance; then
             whether it is open-loop growth: True when, restarted at every node, the states
             pass and the deviation exceeds ``ocp.validate.OPEN_LOOP_GROWTH`` (10) times the
@@ -145,6 +146,7 @@ class ValidationReport:
     controls: tuple[ControlCheck, ...] = ()
     control_tol: float = 1e-6
     local_ok: bool | None = None
+    simulator: str = "CVODES"
 
     @property
     def max_deviation(self) -> np.ndarray:
@@ -192,7 +194,7 @@ class ValidationReport:
         if self.label:
             head += f" ({self.label})"
         mode = "restarted at each node" if self.restart else "from x(0)"
-        lines = [head, f"  re-simulated with CVODES (IDAS for a DAE) {mode}; fine grid "
+        lines = [head, f"  re-simulated with {self.simulator} {mode}; fine grid "
                        f"{self.t_fine.size} points ({self.n_fine} per interval); rtol "
                        f"{self.rtol:g}, atol "
                        f"{self.atol:g}, bound_tol {self.bound_tol:g}"]

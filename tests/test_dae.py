@@ -145,6 +145,7 @@ def _betts(N: int) -> OCP:
 def test_betts_pendulum_dae_by_collocation_reaches_the_published_optimum():
     traj = solve(_betts(120), Collocation(3, "radau"), refine=False)
     assert traj.converged and traj.ok
+    assert traj.validation.simulator == "IDAS"  # a DAE is re-simulated by IDAS, not CVODES
     # Radau collocation of degree 3, u piecewise linear: 4e-7 relative at N = 120
     assert traj.cost == pytest.approx(BETTS_OPTIMUM, rel=2e-6)
     assert np.all(traj.z >= -1 - 1e-6) and np.all(traj.z <= 15 + 1e-6)

@@ -71,6 +71,20 @@ def test_exact_closed_form_solution_passes() -> None:
     np.testing.assert_allclose(rep.x_sim, traj.x_at(rep.t_fine), atol=1e-8)
     assert traj.validate().ok
     assert rep.raise_if_failed() is rep
+    assert rep.simulator == "CVODES" and "re-simulated with CVODES" in rep.summary()
+
+
+def test_a_discrete_model_is_checked_by_its_map_and_the_report_says_so() -> None:
+    """x+ = x + dt u re-applied to the exact discrete sequence: zero deviation, and the report
+    names the discrete map (not CVODES) as what re-simulated it."""
+    x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    model = Model.discrete("discrete integrator", x, u, x + 0.1 * u, dt=0.1)
+    t = np.linspace(0.0, 1.0, 11)
+    controls = np.linspace(-1.0, 1.0, 10)
+    states = np.concatenate([[0.0], 0.1 * np.cumsum(controls)])  # the closed form of the map
+    rep = validate(Trajectory(t, states[:, None], controls[:, None], model=model))
+    assert rep.ok, rep.summary()
+    assert rep.simulator == "the discrete map" and "the discrete map" in rep.summary()
 
 
 def test_nonlinear_simulation_agrees_with_scipy() -> None:
