@@ -52,16 +52,16 @@ def test_straight_line_equals_closed_form(method, grid):
     assert res.worst_ratio <= 1 + 1e-6
 
 
-def test_lp_log_accounts_for_the_coarse_and_the_fine_grid():
-    """``stats["lp_log"]``: one entry per LP, the coarse grid's (every 4th point) first, then
-    the fine grid's; the pivots and LPs add up to the reported counts, HiGHS's time lies
-    within the LP part's."""
+def test_lp_log_accounts_for_every_lp_on_the_knots():
+    """``stats["lp_log"]``: one entry per LP with the number of knots (the LP's unknown
+    pairs: every 4th of the 500 points, the end points and the 24 next to each end), the
+    pivots and LPs add up to the reported counts, HiGHS's time lies within the LP part's."""
     res = parametrize_jerk(LinePath(np.zeros(6), Q1), qd_max=2.0, qdd_max=5.0,
                            qddd_max=50.0, grid=500)
     log = res.stats["lp_log"]
-    points = [entry[0] for entry in log]
+    knots = set(range(0, 500, 4)) | set(range(24)) | set(range(476, 500))
     assert len(log) == res.stats["lps"] and sum(e[2] for e in log) == res.stats["lp_pivots"]
-    assert points == sorted(points) and points[0] == 126 and points[-1] == 500
+    assert [entry[0] for entry in log] == [len(knots)] * len(log)
     assert 0 < sum(e[3] for e in log) <= res.stats["lp_s"]
 
 

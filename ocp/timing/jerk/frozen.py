@@ -37,6 +37,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ocp.timing.jerk.derivatives import third_derivative
+from ocp.timing.jerk.knots import KnotMap, Knots, RowMap, make_knots, node_row_map, row_map
 from ocp.timing.jerk.lp import BASIC, LOWER, UPPER, WarmLP, near_bounds
 from ocp.timing.limits import PathLimit
 from ocp.timing.limits.jerk import JerkTerms, ThirdOrderLimit
@@ -54,6 +55,11 @@ on the P3 path: without them the second LP of each grid needs a second working-s
 COARSE_TOL = 1e-2
 """The tolerance of the coarse grid's iteration (relative step in ṡ): the fine grid starts
 3e-3 away from its own solution whatever the coarse one's accuracy (measured on the P3 path)."""
+END_KNOTS = 24
+"""On a grid with knots (``frozen_speed_lp``), the END_KNOTS points next to each end are all
+knots: near rest s̈ grows like s^(1/3), which the frozen-time interpolation between knots
+misses (measured on the 1,000-point P3 path: T 1.9e-4 over the all-points optimum with 10 such
+points, 9e-5 with 24; the straight lines 2.8-4.6e-5 from Ruckig with 24, 0.6 % with none)."""
 STRIDE = 4
 """The coarser grid: every STRIDE-th point (measured on the 1,000-point P3 grid: 2 and 3 were
 no faster)."""
@@ -92,10 +98,10 @@ def end_terms(path: JointPath, grid: np.ndarray, jerk: Sequence[ThirdOrderLimit]
 
 def _second_order(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
                   x_estimate: np.ndarray | None,
-                  ) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray, np.ndarray]:
-    """The second-order node rows A a_i + B x_i <= -C as (matrix over (x, a), upper side, node,
-    row kind), keeping of the rows without an a term (speed limits) only the tightest per
-    node."""
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The second-order node rows A a_i + B x_i <= -C as (node i, A, B, upper side -C, row
+    kind), each (rows,), keeping of the rows without an a term (speed limits) only the
+    tightest per node."""
     nodes = grid.size
     rows, _ = build_rows(path, grid, limits, np.zeros(1), x_estimate)
     R = rows.a.shape[-1]
@@ -109,21 +115,21 @@ def _second_order(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit]
         best = np.flatnonzero(speed)[np.argmin(cap, axis=1)]
         keep[np.arange(nodes), best] = True
     i, k = np.nonzero(keep)
-    n_rows = i.size
-    r = np.arange(n_rows)
-    M = sp.csr_matrix((np.concatenate([B[i, k], A[i, k]]),
-                       (np.concatenate([r, r]), np.concatenate([i, nodes + i]))),
-                      shape=(n_rows, 2 * nodes))
-    return M, -C[i, k], i, k
+    return i, A[i, k], B[i, k], -C[i, k], k
+
+
+def _dynamics_rows(on_ak: np.ndarray, on_ak1: np.ndarray) -> sp.csr_matrix:
+    """x_{k+1} - x_k - on_ak a_k - on_ak1 a_{k+1} = 0 over (x, a) of K + 1 knots ((K,) each)."""
+    K = on_ak.size
+    k = np.arange(K)
+    vals = np.concatenate([np.ones(K), -np.ones(K), -on_ak, -on_ak1])
+    cols = np.concatenate([k + 1, k, K + 1 + k, K + 2 + k])
+    return sp.csr_matrix((vals, (np.tile(k, 4), cols)), shape=(K, 2 * K + 2))
 
 
 def _dynamics(d: np.ndarray, f: np.ndarray) -> sp.csr_matrix:
     """x_{i+1} - x_i - f_i Δ_i (a_i + a_{i+1}) = 0."""
-    N = d.size
-    k = np.arange(N)
-    vals = np.concatenate([np.ones(N), -np.ones(N), -f * d, -f * d])
-    cols = np.concatenate([k + 1, k, N + 1 + k, N + 2 + k])
-    return sp.csr_matrix((vals, (np.tile(k, 4), cols)), shape=(N, 2 * N + 2))
+    return _dynamics_rows(f * d, f * d)
 
 
 def _mean_speed(sd_bar: np.ndarray) -> np.ndarray:
@@ -185,26 +191,6 @@ def _stack_rows(fixed: sp.csr_matrix, cols: np.ndarray, vals: np.ndarray) -> sp.
                          shape=(fixed.shape[0] + m, fixed.shape[1]))
 
 
-def _row_labels(N: int, s2_node: np.ndarray, s2_kind: np.ndarray,
-                terms: list[tuple[JerkTerms, JerkTerms]], cuts: int,
-                ) -> tuple[np.ndarray, np.ndarray]:
-    """Per row of the LP (dynamics, second-order rows, jerk rows, cuts): its position (grid
-    interval or node) and its kind (the same limit component: one kind per column of
-    a block), for the working set's windows (``WarmLP.solve``)."""
-    pos, kinds = [np.arange(N), s2_node], [np.zeros(N, dtype=int), 1 + s2_kind]
-    base = 1 + (int(s2_kind.max()) + 1 if s2_kind.size else 0)
-    for ends in terms:
-        for d1, _, _ in ends:
-            r = d1.shape[1]
-            pos.append(np.repeat(np.arange(N), r))
-            kinds.append(base + np.tile(np.arange(r), N))
-            base += r
-    for c in range(cuts):
-        pos.append(np.arange(N))
-        kinds.append(np.full(N, base + c))
-    return np.concatenate(pos), np.concatenate(kinds)
-
-
 def _crash_basis(N: int, rows: int) -> tuple[np.ndarray, np.ndarray]:
     """A dual-feasible start for the first LP (column and row status codes): every x_i on
     its upper bound (the second-order optimum; the cost of x is negative, of a zero), the
@@ -245,6 +231,132 @@ def _tangent_rows(cols: np.ndarray, vals: np.ndarray, n_jerk: int, node: np.ndar
     return (np.concatenate([cols, cols[:n_jerk]]), np.concatenate([upper, lower]), lo, hi)
 
 
+@dataclass
+class _NodeRows:
+    """The rows at grid nodes that do not change: the second-order rows
+    on_a a_p + on_x x_p <= hi at every node and 0 <= x_p <= x_top_p at the nodes between
+    knots, with their node p, sides, and kind (one per limit component)."""
+
+    node: np.ndarray
+    on_a: np.ndarray
+    on_x: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    kind: np.ndarray
+
+
+def _node_rows(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
+               x_estimate: np.ndarray | None, x_top: np.ndarray, knots: Knots) -> _NodeRows:
+    """The ``_NodeRows`` of the grid and its knots (kinds from 1: 0 is the dynamics')."""
+    i, on_a, on_x, hi, kind = _second_order(path, grid, limits, x_estimate)
+    inner = np.setdiff1d(np.arange(grid.size), knots.index)
+    cap = np.maximum(x_top[inner], 0.0) * (1 + 1e-9)
+    base = 1 + (int(kind.max()) + 1 if kind.size else 0)
+    return _NodeRows(np.concatenate([i, inner]), np.concatenate([on_a, np.zeros(inner.size)]),
+                     np.concatenate([on_x, np.ones(inner.size)]),
+                     np.concatenate([np.full(i.size, -np.inf), np.zeros(inner.size)]),
+                     np.concatenate([hi, cap]),
+                     np.concatenate([1 + kind, np.full(inner.size, base)]))
+
+
+def _jerk_labels(N: int, terms: list[tuple[JerkTerms, JerkTerms]], cuts: int, base: int,
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Per third-order row (``_jerk_entries``' order: jerk rows, then cuts) its grid interval
+    and its kind (one per limit component and side, from ``base``), for the working set's
+    windows (``WarmLP.solve``)."""
+    pos, kinds = [], []
+    for ends in terms:
+        for d1, _, _ in ends:
+            r = d1.shape[1]
+            pos.append(np.repeat(np.arange(N), r))
+            kinds.append(base + np.tile(np.arange(r), N))
+            base += r
+    for c in range(cuts):
+        pos.append(np.arange(N))
+        kinds.append(np.full(N, base + c))
+    return np.concatenate(pos), np.concatenate(kinds)
+
+
+class _KnotRows:
+    """The rows of every LP of one grid over the knots' (x, a): the dynamics of the knots,
+    the node rows (``_NodeRows``) and the third-order rows (with their tangents) of every
+    grid interval, built on a fixed pattern (values refilled in place at each iteration),
+    with the rows' positions and kinds (``WarmLP.solve``'s windows) and which rows lie at
+    knots."""
+
+    def __init__(self, path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
+                 jerk: Sequence[ThirdOrderLimit], x_estimate: np.ndarray | None,
+                 x_top: np.ndarray, knots: Knots) -> None:
+        self.knots, self.jerk, self.d = knots, jerk, np.diff(grid)
+        self.N, self.K = grid.size - 1, knots.index.size - 1
+        self.nodes = _node_rows(path, grid, limits, x_estimate, x_top, knots)
+        self.terms = end_terms(path, grid, jerk)
+        self.A: sp.csr_matrix | None = None
+        self._maps: tuple[RowMap, RowMap] | None = None
+        self.position = self.kind = self.at_knot = np.zeros(0, dtype=int)
+        zero = np.zeros(self.K)
+        self._lo = np.concatenate([zero, self.nodes.lo])
+        self._hi = np.concatenate([zero, self.nodes.hi])
+
+    def build(self, sd_bar: np.ndarray, x: np.ndarray, y_prev: np.ndarray | None,
+              ) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray, KnotMap]:
+        """(A, lo, hi, the knot map) at the frozen speeds ṡ̄ (N+1,) and x̄ = x (the tangents),
+        the cuts from the grid values y_prev (None: no cuts)."""
+        nr, K = self.nodes, self.K
+        mean = _mean_speed(sd_bar)
+        km = self.knots.map(self.d / np.maximum(mean, 1e-300))
+        cols, vals, n_jerk, n_cut, node = _jerk_entries(self.d, self.terms, self.jerk, sd_bar,
+                                                        mean, y_prev)
+        cols, vals, lo, hi = _tangent_rows(cols, vals, n_jerk, node, x)
+        if self._maps is None or self._maps[1].cols.shape[0] != cols.shape[0]:
+            self._maps = (node_row_map(self.knots, nr.node), row_map(self.knots, cols))
+            self._labels(n_jerk, n_cut, node)
+            self.A = _stack_rows(_dynamics_rows(km.dyn[:, 0], km.dyn[:, 1]),
+                                 np.concatenate([m.cols for m in self._maps]),
+                                 np.zeros((self.position.size - K, 3)))
+        A = self.A
+        dyn = A.data[:4 * K].reshape(K, 4)         # x_k, x_{k+1}, a_k, a_{k+1} (sorted)
+        dyn[:, 0], dyn[:, 1], dyn[:, 2], dyn[:, 3] = -1.0, 1.0, -km.dyn[:, 0], -km.dyn[:, 1]
+        n3 = 4 * K + 3 * nr.node.size
+        A.data[4 * K:n3] = self._maps[0].values(km, np.zeros(nr.node.size), nr.on_a,
+                                                nr.on_x).ravel()
+        A.data[n3:] = self._maps[1].values(km, vals[:, 0], vals[:, 1], vals[:, 2]).ravel()
+        return A, np.concatenate([self._lo, lo]), np.concatenate([self._hi, hi]), km
+
+    def _labels(self, n_jerk: int, n_cut: int, node: np.ndarray) -> None:
+        nr, K, N = self.nodes, self.K, self.N
+        j_pos, j_kind = _jerk_labels(N, self.terms, n_cut // N, int(nr.kind.max()) + 1)
+        self.position = np.concatenate([self.knots.index[:-1], nr.node, j_pos,
+                                        j_pos[:n_jerk]])
+        self.kind = np.concatenate([np.zeros(K, dtype=int), nr.kind, j_kind, j_kind[:n_jerk]])
+        is_knot = np.zeros(N + 1, bool)
+        is_knot[self.knots.index] = True
+        self.at_knot = np.concatenate([np.ones(K, bool), is_knot[nr.node], is_knot[node],
+                                       is_knot[node[:n_jerk]]])
+
+
+def _converged(step: float, last_step: float, tol: float) -> bool:
+    """The step (relative, in ṡ), or the distance left estimated from the rate of the last
+    two steps (linear; quadratic at the end), below ``tol``."""
+    rate = step / last_step if np.isfinite(last_step) else 1.0
+    return step < tol or (rate < 0.5 and step * rate / (1.0 - rate) < tol)
+
+
+def _bounds(x_top: np.ndarray, knots: Knots, d: np.ndarray,
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(lb, ub) of the knots' (x, a): x in [0, x_top], s̈ in a box far outside any
+    feasible one, rest at both ends; and TOPP-RA's s̈ on the grid (N+1,)."""
+    K, at = knots.index.size - 1, knots.index
+    a_top = np.concatenate([[0.0], np.diff(x_top) / (2 * d)])   # per interval
+    a_cap = 4.0 * np.max(np.abs(a_top)) + 1.0
+    lb = np.concatenate([np.zeros(K + 1), np.full(K + 1, -a_cap)])
+    ub = np.concatenate([np.maximum(x_top[at], 0.0) * (1 + 1e-9), np.full(K + 1, a_cap)])
+    for i in (0, K):
+        ub[i] = 0.0
+        lb[K + 1 + i] = ub[K + 1 + i] = 0.0
+    return lb, ub, np.clip(a_top, -a_cap, a_cap)
+
+
 def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
                     jerk: Sequence[ThirdOrderLimit], x_top: np.ndarray,
                     x_estimate: np.ndarray | None, max_iter: int = 12, tol: float = 1e-5,
@@ -253,85 +365,49 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
     until ṡ̄ moves, or is estimated to have left to move, by less than ``tol`` relative to
     max √x (at most ``max_iter`` LPs).
 
-    A grid of more than ``coarse`` points is first solved on every 4th point (recursively)
-    and the fine iteration starts from that solution, interpolated: most iterations then run
-    on LPs a quarter of the size, and the fine ones start with a working set near the end."""
+    A grid of more than ``coarse`` points has its unknowns on every ``STRIDE``-th point and
+    the ``END_KNOTS`` points next to each end (``ocp.timing.jerk.knots``): LPs of about a
+    quarter of the columns, every row still at every grid point (the first iterations, to
+    ``COARSE_TOL``, with the rows at the knots only)."""
     N = grid.size - 1
-    start = None
-    if grid.size > coarse:
-        pick = np.unique(np.append(np.arange(0, grid.size, STRIDE), grid.size - 1))
-        est = None if x_estimate is None else x_estimate[pick]
-        rough = frozen_speed_lp(path, grid[pick], limits, jerk, x_top[pick], est, max_iter,
-                                max(tol, COARSE_TOL), coarse)
-        start = (np.minimum(np.interp(grid, grid[pick], rough.x), x_top),
-                 np.interp(grid, grid[pick], rough.a))
-    d = np.diff(grid)
-    S2, s2_hi, s2_node, s2_kind = _second_order(path, grid, limits, x_estimate)
-    terms = end_terms(path, grid, jerk)
-    nodes = N + 1
-    a_top = np.concatenate([[0.0], np.diff(x_top) / (2 * d)])   # TOPP-RA's s̈, per interval
-    a_cap = 4.0 * np.max(np.abs(a_top)) + 1.0        # a box far outside any feasible s̈
-    lb = np.concatenate([np.zeros(nodes), np.full(nodes, -a_cap)])
-    ub = np.concatenate([np.maximum(x_top, 0.0) * (1 + 1e-9), np.full(nodes, a_cap)])
-    for i in (0, N):
-        ub[i] = 0.0
-        lb[nodes + i] = ub[nodes + i] = 0.0
+    knots = make_knots(grid, np.concatenate([
+        np.arange(0, N + 1, STRIDE if grid.size > coarse else 1),
+        np.arange(END_KNOTS), N - np.arange(END_KNOTS)]))
+    K, at, d = knots.index.size - 1, knots.index, np.diff(grid)
+    rows = _KnotRows(path, grid, limits, jerk, x_estimate, x_top, knots)
+    lb, ub, a_top = _bounds(x_top, knots, d)
     span = np.concatenate([[0.0], d]) + np.concatenate([d, [0.0]])
-    sd_bar = np.sqrt(np.maximum(x_top, 0.0))
-    factor = np.ones(N)
-    factor[0] = factor[-1] = 1.5                # constant-jerk phases from and to rest
-    mean = _mean_speed(sd_bar)
-    y = None
     x = np.maximum(x_top, 0.0)
-    y_ref = np.concatenate([x, np.clip(a_top, -a_cap, a_cap)])
-    if start is not None:
-        x = np.maximum(start[0], 0.0)
-        y = y_ref = np.concatenate([x, np.clip(start[1], -a_cap, a_cap)])
-        sd_bar = np.sqrt(x)
-        mean = _mean_speed(sd_bar)
-    iterations = lps = 0
-    if start is not None:
-        iterations, lps = rough.iterations, rough.lps
-    fine = 0
+    sd_bar, grid_y = np.sqrt(x), None
+    y_ref = np.concatenate([x[at], a_top[at]])
+    iterations, last_step, coarse_phase = 0, np.inf, not knots.identity
     solver = WarmLP()
-    fixed = sp.vstack([_dynamics(d, factor), S2]).tocsr()      # the rows that do not change
-    last_step = np.inf
-    while fine < max_iter:
-        fine += 1
+    while iterations < max_iter:
         iterations += 1
-        j_cols, j_vals, n_jerk, n_cut, node = _jerk_entries(d, terms, jerk, sd_bar, mean, y)
-        j_cols, j_vals, j_lo, j_hi = _tangent_rows(j_cols, j_vals, n_jerk, node, x)
-        A = _stack_rows(fixed, j_cols, j_vals)
-        lo = np.concatenate([np.zeros(N), np.full(S2.shape[0], -np.inf), j_lo])
-        hi = np.concatenate([np.zeros(N), s2_hi, j_hi])
+        A, lo, hi, km = rows.build(sd_bar, x, grid_y)
         xs = np.maximum(x, 1e-6 * np.max(x))
-        cost = np.concatenate([-0.25 * span * xs ** -1.5, np.zeros(nodes)])
-        position, kind = _row_labels(N, s2_node, s2_kind, terms, n_cut // N)
-        jerk_rows = slice(N + S2.shape[0], N + S2.shape[0] + n_jerk)   # the lower sides'
-        position = np.concatenate([position, position[jerk_rows]])
-        kind = np.concatenate([kind, kind[jerk_rows]])
-        if fine == 1:
-            solver.seed(*_crash_basis(N, A.shape[0]))
+        cost = km.restrict_x(-0.25 * span * xs ** -1.5)
+        if iterations == 1:
+            solver.seed(*_crash_basis(K, A.shape[0]))
         # the rows next to the rests always: their end-interval factors move most per step
-        ends = (position < END_ROWS) | (position >= N - END_ROWS)
-        y, rounds = solver.solve(cost, A, lo, hi, lb, ub,
-                                 near_bounds(A @ y_ref, lo, hi, 0.05) | ends, position, kind)
-        lps += rounds
-        y_ref = y
-        x = np.maximum(y[:nodes], 0.0)
+        ends = (rows.position < END_ROWS) | (rows.position >= N - END_ROWS)
+        y, _ = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05)
+                            | ends, rows.position, rows.kind,
+                            allowed=rows.at_knot if coarse_phase else None)
+        y_ref, grid_y = y, km.prolong(y)
+        x = np.maximum(grid_y[:N + 1], 0.0)
         step = np.max(np.abs(np.sqrt(x) - sd_bar)) / max(np.max(np.sqrt(x)), 1e-300)
         sd_bar = np.sqrt(x)
-        mean = _mean_speed(sd_bar)
-        # linear-rate estimate of the distance left to the fixed point (quadratic at the end)
-        rate = step / last_step if fine > 1 else 1.0
-        if step < tol or (rate < 0.5 and step * rate / (1.0 - rate) < tol):
+        if coarse_phase and _converged(step, last_step, COARSE_TOL):
+            coarse_phase, last_step = False, np.inf      # on to every row of the grid
+            continue
+        if not coarse_phase and _converged(step, last_step, tol):
             break
         last_step = step
-    third = slice(N + S2.shape[0], A.shape[0])
+    third = slice(K + rows.nodes.node.size, A.shape[0])
     active = np.zeros(N, bool)
     on_bound = near_bounds(A[third] @ y, lo[third], hi[third], 1e-6)
-    active[position[third][on_bound]] = True
-    pivots = solver.pivots + (rough.pivots if start is not None else 0)
-    log = (rough.lp_log if start is not None else []) + [(nodes, *entry)
-                                                         for entry in solver.history]
-    return FrozenResult(x, y[nodes:], iterations, lps, active, pivots, log)
+    active[rows.position[third][on_bound]] = True
+    log = [(at.size, *entry) for entry in solver.history]
+    return FrozenResult(x, grid_y[N + 1:], iterations, solver.solves, active, solver.pivots,
+                        log)

@@ -51,11 +51,11 @@ def near_bounds(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: floa
     return up | dn | (lo == hi)
 
 
-def _pass_model(h: highspy.Highs, cost: np.ndarray, A: sp.csc_matrix, lo: np.ndarray,
+def _pass_model(h: highspy.Highs, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray,
                 hi: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
-    """Hand min cost · y, lo <= A y <= hi, lb <= y <= ub to HiGHS (arrays, no copies)."""
+    """Hand min cost · y, lo <= A y <= hi, lb <= y <= ub to HiGHS (A row-wise)."""
     m, n = A.shape
-    h.passModel(n, m, A.nnz, int(highspy.MatrixFormat.kColwise),
+    h.passModel(n, m, A.nnz, int(highspy.MatrixFormat.kRowwise),
                 int(highspy.ObjSense.kMinimize), 0.0, cost, lb, ub,
                 np.where(np.isfinite(lo), lo, -_INF), np.where(np.isfinite(hi), hi, _INF),
                 A.indptr[:-1].astype(np.int32), A.indices.astype(np.int32), A.data,
@@ -135,7 +135,7 @@ class WarmLP:
                lb: np.ndarray, ub: np.ndarray, work: np.ndarray) -> np.ndarray:
         """One LP over the rows in ``work``; records its basis. Raises SolverError."""
         h = self._highs
-        sub = A[work].tocsc()
+        sub = A[work]
         status = None
         for warm, solver, presolve in _ATTEMPTS:
             basis = self._basis(work) if warm else None
@@ -167,7 +167,8 @@ class WarmLP:
     def solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
               lb: np.ndarray, ub: np.ndarray, work: np.ndarray, position: np.ndarray,
               kind: np.ndarray, margin: float = 0.05, viol_tol: float = 1e-9,
-              max_rounds: int = 30) -> tuple[np.ndarray, int]:
+              max_rounds: int = 30, allowed: np.ndarray | None = None,
+              ) -> tuple[np.ndarray, int]:
         """argmin cost · y subject to lo <= A y <= hi (m rows; inf sides: none) and
         lb <= y <= ub, from the working set ``work`` (m,) bool joined to the last call's
         (module doc).
@@ -176,11 +177,15 @@ class WarmLP:
         bounds and the rows of the same ``kind`` (m,) int (one limit component) within a
         window of ``position`` (m,) int (grid interval) around each violated one, the window
         doubling per round (a front of violations moving along the path is caught in log2(N)
-        rounds, not N), and solves again; after the last round the rows off their bounds (basic, and
-        farther than ``margin`` from them) leave the set for the next call (the basis stays
-        valid, the LPs small). Returns (the (n,) solution, LPs solved); raises SolverError
-        when HiGHS finds no optimum."""
+        rounds, not N), and solves again; after the last round the rows off their bounds
+        (basic, and farther than ``margin`` from them) leave the set for the next call (the
+        basis stays valid, the LPs small). With ``allowed`` (m,) bool only those rows (and
+        the equalities) enter the working set: the LP of that subset of the rows. Returns
+        (the (n,) solution, LPs solved); raises SolverError when HiGHS finds no optimum."""
         work = work | (lo == hi)
+        if allowed is not None:
+            allowed = allowed | (lo == hi)
+            work &= allowed
         if self._rows is not None and self._rows.size > work.size:    # another LP: cold
             self._cols = self._rows = self._work = None
         if self._work is not None:
@@ -195,10 +200,14 @@ class WarmLP:
             viol = (val > hi + viol_tol * (1.0 + np.abs(hi))) | (val < lo - viol_tol
                                                                   * (1.0 + np.abs(lo)))
             viol &= ~work
+            if allowed is not None:
+                viol &= allowed
             if not np.any(viol):
                 break
             work = np.ones_like(work) if rounds == max_rounds else (
                 work | near_bounds(val, lo, hi, margin) | _window(viol, position, kind, width))
+            if allowed is not None:
+                work &= allowed
             width *= 2
         slack = self._rows == _BASIC if self._rows is not None else np.zeros_like(work)
         self._work = work & ~(slack & ~near_bounds(val, lo, hi, margin))
