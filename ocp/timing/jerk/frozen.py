@@ -52,9 +52,10 @@ COARSE = 400
 END_ROWS = 2
 """The rows of the first and last END_ROWS intervals are in every LP's working set (measured
 on the P3 path: without them the second LP of each grid needs a second working-set round)."""
-COARSE_TOL = 1e-2
-"""The tolerance of the coarse grid's iteration (relative step in ṡ): the fine grid starts
-3e-3 away from its own solution whatever the coarse one's accuracy (measured on the P3 path)."""
+COARSE_TOL = 5e-2
+"""The tolerance of the first iterations with the rows at the knots only (relative step in
+ṡ): 1 iteration on the P3 path, 2 on the lines (measured at 1,000 points: 1e-2 adds an
+iteration on the P3 path, and 0, every row from the start, needs as many LPs)."""
 END_KNOTS = 24
 """On a grid with knots (``frozen_speed_lp``), the END_KNOTS points next to each end are all
 knots: near rest s̈ grows like s^(1/3), which the frozen-time interpolation between knots
@@ -336,10 +337,14 @@ class _KnotRows:
 
 
 def _converged(step: float, last_step: float, tol: float) -> bool:
-    """The step (relative, in ṡ), or the distance left estimated from the rate of the last
-    two steps (linear; quadratic at the end), below ``tol``."""
+    """The step (relative, in ṡ), or the distance left estimated from the rate r of the last
+    two steps, below ``tol``: step r / (1 - r) for a linear rate r < 0.5, step r² once
+    r < 0.25 (quadratic convergence, the Newton steps of the tangent rows: measured on the
+    P3 path and the lines, steps 1.8e-3, 2.8e-4, 1e-6 and 1.0e-3, 1.4e-4, 4.6e-6)."""
     rate = step / last_step if np.isfinite(last_step) else 1.0
-    return step < tol or (rate < 0.5 and step * rate / (1.0 - rate) < tol)
+    if step < tol or rate >= 0.5:
+        return step < tol
+    return (step * rate ** 2 if rate < 0.25 else step * rate / (1.0 - rate)) < tol
 
 
 def _bounds(x_top: np.ndarray, knots: Knots, d: np.ndarray,

@@ -67,8 +67,10 @@ def _window(rows: np.ndarray, position: np.ndarray, kind: np.ndarray, width: int
     """(m,) bool: the rows of the same kind as one of ``rows`` (m,) bool within ``width``
     positions of it."""
     span = int(position.max()) + 1
-    hit = np.zeros((int(kind.max()) + 1, span + 2 * width + 1))
-    np.add.at(hit, (kind[rows], position[rows] + width + 1), 1.0)
+    cols = span + 2 * width + 1
+    kinds = int(kind.max()) + 1
+    hit = np.bincount(kind[rows] * cols + position[rows] + width + 1,
+                      minlength=kinds * cols).reshape(kinds, cols)
     total = np.cumsum(hit, axis=1)
     near = total[:, 2 * width + 1:] - total[:, :span]     # hits in [p - width, p + width]
     return near[kind, position] > 0
