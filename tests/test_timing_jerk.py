@@ -43,7 +43,8 @@ def test_straight_line_equals_closed_form(method, grid):
     assert expected == pytest.approx(0.906226, abs=1e-6)     # the value
     # 1e-4, the bound: "nlp" (exact intervals) places the 7 jerk switches on the
     # 300-point grid to about 3e-5; "slp" (s̈ linear in s per interval, then the projection
-    # onto exact intervals) is 1e-5 off at 1000 points (1.0e-4 at 300)
+    # onto exact intervals) is 5.5e-5 off at 1000 points (unknowns on knots: every 4th point
+    # and 24 at each end), 1.0e-4 at 300 (every point)
     assert res.duration == pytest.approx(expected, rel=1e-4)
     assert res.duration >= expected * (1 - 1e-9)            # never faster than the optimum
     # second order: bang-bang at 6.25 s^-2 over s = 1: T = 2 sqrt(1/6.25) = 0.8 s

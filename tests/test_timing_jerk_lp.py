@@ -1,7 +1,8 @@
 """The jerk solver's linear algebra against independent solvers: the warm-started working-set
 LPs (``ocp.timing.jerk.lp``) against scipy's interior-point LP on the full problem, the
-crash basis of the first LP, the tangent rows against the exact 1/√x bound, and the banded
-normal-equation solve of the exact profile against a dense solve."""
+crash basis of the first LP, the tangent rows against the exact 1/√x bound, the banded
+normal-equation solve of the exact profile against a dense solve, and the knot map
+(``ocp.timing.jerk.knots``) against a direct evaluation on the grid."""
 
 from types import SimpleNamespace
 
@@ -10,6 +11,7 @@ import pytest
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
+from ocp.timing import JerkLimit, SplinePath, parametrize
 from ocp.timing.jerk import exact
 from ocp.timing.jerk.frozen import (
     _crash_basis,
@@ -17,8 +19,11 @@ from ocp.timing.jerk.frozen import (
     _jerk_entries,
     _stack_rows,
     _tangent_rows,
+    frozen_speed_lp,
 )
+from ocp.timing.jerk.knots import make_knots, node_row_map, row_map
 from ocp.timing.jerk.lp import WarmLP, near_bounds
+from ocp.timing.parametrize import make_grid, resolve_limits
 
 
 def _random_lp(rng, m=300, n=80, eq=20):
@@ -228,3 +233,84 @@ def test_tangent_rows_are_conservative_and_exact_to_first_order():
     h = 1e-6 * x_bar
     slope = (caps(x_bar + h)[0] - caps(x_bar - h)[0])[1:] / (2 * h[1:])
     np.testing.assert_allclose(slope, -0.5 / x_bar[1:], rtol=1e-7)   # d√(x̄/x)/dx at x̄
+
+
+def _knot_values(km, K, rng):
+    """(x, a) on the knots that satisfy the knots' dynamics (x from a, by the map's sums)."""
+    a = rng.normal(size=K + 1)
+    x = np.concatenate([[0.0], np.cumsum(km.dyn[:, 0] * a[:-1] + km.dyn[:, 1] * a[1:])])
+    return np.concatenate([x, a])
+
+
+@pytest.mark.parametrize("stride", [1, 4])
+def test_knot_map_follows_the_grid_dynamics_and_maps_every_row(stride):
+    """The knot map against a direct evaluation on the grid: knot values that satisfy the
+    knots' dynamics give grid values that satisfy the grid's trapezoid dynamics (end intervals
+    weighted 3/2) and equal the knot values at the knots; between two knots s̈ changes at a
+    constant rate per frozen time (one s⃛ per knot interval); a row of a grid interval mapped
+    onto the knots, a node row and the cost have the grid's values at the prolonged point
+    (all to rounding, 1e-12); with every point a knot the map is the identity."""
+    rng = np.random.default_rng(7)
+    N = 37
+    grid = np.sort(np.concatenate([[0.0, 1.0], rng.uniform(0.0, 1.0, N - 1)]))
+    knots = make_knots(grid, np.arange(0, N + 1, stride))
+    K = knots.index.size - 1
+    h = rng.uniform(0.5, 2.0, N)
+    km = knots.map(h)
+    y = _knot_values(km, K, rng)
+    fine = km.prolong(y)
+    x, a = fine[:N + 1], fine[N + 1:]
+    d, f = np.diff(grid), np.ones(N)
+    f[0] = f[-1] = 1.5
+    np.testing.assert_allclose(np.diff(x), f * d * (a[:-1] + a[1:]), atol=1e-12)
+    np.testing.assert_allclose(x[knots.index], y[:K + 1], atol=1e-12)
+    np.testing.assert_allclose(a[knots.index], y[K + 1:], atol=1e-12)
+    rate = np.diff(a) / h
+    for k in range(K):
+        inside = knots.interval == k
+        np.testing.assert_allclose(rate[inside], rate[inside][0], rtol=1e-10, atol=1e-12)
+    i = rng.integers(0, N, 60)
+    e = i + rng.integers(0, 2, 60)
+    cols = np.column_stack([N + 2 + i, N + 1 + i, e])
+    vals = rng.normal(size=(60, 3))
+    rows = row_map(knots, cols)
+    mapped = rows.values(km, vals[:, 0], vals[:, 1], vals[:, 2])
+    np.testing.assert_allclose(np.sum(mapped * y[rows.cols], axis=1),
+                               np.sum(vals * fine[cols], axis=1), atol=1e-12)
+    node = rng.integers(0, N + 1, 60)
+    on_a, on_x = rng.normal(size=60), rng.normal(size=60)
+    nodes = node_row_map(knots, node)
+    mapped = nodes.values(km, np.zeros(60), on_a, on_x)
+    np.testing.assert_allclose(np.sum(mapped * y[nodes.cols], axis=1),
+                               on_a * a[node] + on_x * x[node], atol=1e-12)
+    c = rng.normal(size=N + 1)
+    assert km.restrict_x(c) @ y == pytest.approx(c @ x, abs=1e-12)
+    if stride == 1:
+        np.testing.assert_array_equal(fine, y)
+
+
+def test_knot_lp_stays_near_the_all_points_lp():
+    """The sequential LPs with their unknowns on knots (every 4th point, 24 at each end) and
+    with every grid point a knot, on a 6-DOF spline path of 800 points: the same limits at
+    every grid point, so the knot solution is at most as fast; 1e-3 (measured 4.0e-4 here, 9e-5
+    on the 1,000-point P3 path: the s̈ a knot interval cannot follow)."""
+    waypoints = np.array([[0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.5, -0.3, 0.4, 0.2, -0.2, 0.1],
+                          [0.9, -0.6, 0.2, 0.5, -0.4, 0.3], [0.6, -0.2, -0.1, 0.3, 0.0, 0.5]])
+    path = SplinePath.from_waypoints(waypoints, s="chord", bc="not-a-knot")
+    grid = make_grid(path, 800)
+    limits = resolve_limits(path, None, None, qd_max=2.0, qdd_max=5.0)
+    x_top = parametrize(path, limits, grid=grid).sd ** 2
+    jerk = (JerkLimit(50.0, 6),)
+    d, f = np.diff(grid), np.full(grid.size - 1, 2.0)
+    f[0] = f[-1] = 3.0
+
+    def duration(sol):
+        v = np.sqrt(sol.x)
+        return float(np.sum(f * d / (v[:-1] + v[1:])))
+
+    on_knots = frozen_speed_lp(path, grid, limits, jerk, x_top, None)
+    every_point = frozen_speed_lp(path, grid, limits, jerk, x_top, None, coarse=10 ** 6)
+    assert on_knots.lp_log[0][0] < 0.35 * grid.size            # a third of the unknowns
+    assert every_point.lp_log[0][0] == grid.size
+    ratio = duration(on_knots) / duration(every_point)
+    assert 1 - 1e-6 <= ratio <= 1 + 1e-3

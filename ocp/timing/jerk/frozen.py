@@ -22,8 +22,13 @@ that maximises the linearised time gain Σ w_i x_i (HiGHS, over a working set of
 warm-started from the last LP's basis: ``ocp.timing.jerk.lp``; the first LP of a grid from
 the dual-feasible basis at the second-order optimum, ``_crash_basis``), then takes ṡ̄ = √x;
 it stops when the step, or the distance left estimated from the last two steps' rate, is
-below the tolerance. Grids of more than ``COARSE`` points start from the solution on every
-``STRIDE``-th point (to ``COARSE_TOL``). The first ṡ̄ is the second-order optimum. A norm
+below the tolerance. On grids of more than ``COARSE`` points the LP's unknowns are (x, a) on
+knots (every ``STRIDE``-th point and ``END_KNOTS`` points at each end; s̈ linear in the
+frozen time between knots, ``ocp.timing.jerk.knots``) while every row stays at every grid
+point: LPs of a quarter of the columns, without the fine grid's chattering of s̈ (measured
+on the 1,000-point P3 path: 424 pivots against 951, T 9e-5 longer than with every point a
+knot); their first iterations, to ``COARSE_TOL``, impose the rows at the knots only. The
+first ṡ̄ is the second-order optimum. A norm
 limit (tool jerk) adds to its per-axis box, at each sample, the cut along the direction of
 its value at the previous iterate (with the same tangent).
 """
@@ -48,31 +53,31 @@ from ocp.timing.samples import PathSamples
 __all__ = ["COARSE", "FrozenResult", "end_terms", "frozen_speed_lp"]
 
 COARSE = 400
-"""Grids of more points start from the solution on a coarser grid (``frozen_speed_lp``)."""
+"""Grids of more points have the LP's unknowns on knots (``frozen_speed_lp``)."""
 END_ROWS = 2
 """The rows of the first and last END_ROWS intervals are in every LP's working set (measured
 on the P3 path: without them the second LP of each grid needs a second working-set round)."""
 COARSE_TOL = 5e-2
 """The tolerance of the first iterations with the rows at the knots only (relative step in
 ṡ): 1 iteration on the P3 path, 2 on the lines (measured at 1,000 points: 1e-2 adds an
-iteration on the P3 path, and 0, every row from the start, needs as many LPs)."""
+iteration on the P3 path; without that phase the first LP's working-set rounds pivot 297 +
+139 + 41 times instead of 105 + 74 + 48)."""
 END_KNOTS = 24
 """On a grid with knots (``frozen_speed_lp``), the END_KNOTS points next to each end are all
 knots: near rest s̈ grows like s^(1/3), which the frozen-time interpolation between knots
 misses (measured on the 1,000-point P3 path: T 1.9e-4 over the all-points optimum with 10 such
 points, 9e-5 with 24; the straight lines 2.8-4.6e-5 from Ruckig with 24, 0.6 % with none)."""
 STRIDE = 4
-"""The coarser grid: every STRIDE-th point (measured on the 1,000-point P3 grid: 2 and 3 were
-no faster)."""
+"""The knots: every STRIDE-th point (measured on the 1,000-point lines: 6 and 8 put the
+duration up to 1.0e-4 and 2.5e-4 from Ruckig's, 4 up to 5.5e-5)."""
 
 
 @dataclass
 class FrozenResult:
-    """The path-domain solution: x = ṡ² (N+1,) in 1/s², a = s̈ (N+1,) in 1/s², the number of
-    sequential-LP iterations, of LPs solved (working-set rounds) and of simplex pivots
-    (coarse grids included), per interval (N,) whether a third-order limit is on its
-    bound there, and per LP, coarse grids first, (grid points, working-set rows, pivots,
-    seconds in HiGHS)."""
+    """The path-domain solution on the grid: x = ṡ² (N+1,) in 1/s², a = s̈ (N+1,) in 1/s²,
+    the number of sequential-LP iterations, of LPs solved (working-set rounds) and of simplex
+    pivots, per interval (N,) whether a third-order limit is on its bound there, and per LP
+    (knots, working-set rows, pivots, seconds in HiGHS)."""
 
     x: np.ndarray
     a: np.ndarray

@@ -42,8 +42,8 @@ class JerkTimingResult:
         chain, friction: the chain of the torque limits (or None), friction included.
         stats: the method, its iterations, the time split (``second_order_s``,
             ``third_order_s``, ``check_s``, ``compute_s``; "slp": ``lp_s``, ``exact_s``),
-            grid size; "slp" also ``lp_log``: per LP, coarse grids first, (grid points,
-            working-set rows, simplex pivots, seconds in HiGHS).
+            grid size; "slp" also ``lp_log``: per LP (knots, i.e. the LP's pairs of unknowns
+            (x, a), working-set rows, simplex pivots, seconds in HiGHS).
     """
 
     path: JointPath
