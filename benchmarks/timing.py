@@ -36,7 +36,7 @@ and against an independent uniform-time-grid NLP (CasADi Opti, IPOPT) on the P3 
 with "not-a-knot" spline ends and jerk limits (50, 50, 50, 80, 80, 80) rad/s³, both methods
 ("slp", the default: warm-started HiGHS LPs, median of 3 runs; "nlp", IPOPT, one run) with
 their time split, iterations, LPs and simplex pivots, and for "slp" the LPs' anatomy (time in
-HiGHS, in Python, in the exact profile; rows, pivots and time of every LP); the goal is a
+HiGHS, in Python, in the exact profile; knots, rows, pivots and time of every LP); the goal is a
 6-DOF 1,000-point path in <= 50 ms (``--jerk-grid``, default 300 and 1000).
 
 Run: .venv/bin/python benchmarks/timing.py [--repeat 7] [--json out.json] [--jerk]
@@ -313,11 +313,12 @@ def _jerk_run(path, n_points: int, method: str, repeat: int):
 
 def _lp_anatomy(res, st: dict) -> str:
     """One line on the sequential LPs of ``res``: time in HiGHS / in Python row building and
-    bookkeeping / exact profile (medians, ms), then per LP "grid:rows/pivots/ms"."""
+    bookkeeping / exact profile (medians, ms), then per LP "knots:rows/pivots/ms" (knots: the
+    LP's pairs of unknowns, every grid point up to 400 points)."""
     log = " ".join(f"{pts}:{rows}/{piv}/{1e3 * sec:.1f}"
                    for pts, rows, piv, sec in res.stats["lp_log"])
     return (f"    LPs: HiGHS {1e3 * st['highs_s']:.0f} / Python {1e3 * st['lp_python_s']:.0f} / "
-            f"exact profile {1e3 * st['exact_s']:.0f} ms; per LP (grid points:working-set "
+            f"exact profile {1e3 * st['exact_s']:.0f} ms; per LP (knots:working-set "
             f"rows/pivots/ms): {log}")
 
 
