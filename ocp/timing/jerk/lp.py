@@ -53,13 +53,13 @@ def near_bounds(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: floa
 
 def _pass_model(h: highspy.Highs, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray,
                 hi: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
-    """Hand min cost · y, lo <= A y <= hi, lb <= y <= ub to HiGHS (A row-wise)."""
+    """Hand min cost · y, lo <= A y <= hi, lb <= y <= ub to HiGHS (A row-wise; lo, hi with
+    HiGHS's infinity for no side)."""
     m, n = A.shape
     h.passModel(n, m, A.nnz, int(highspy.MatrixFormat.kRowwise),
-                int(highspy.ObjSense.kMinimize), 0.0, cost, lb, ub,
-                np.where(np.isfinite(lo), lo, -_INF), np.where(np.isfinite(hi), hi, _INF),
-                A.indptr[:-1].astype(np.int32), A.indices.astype(np.int32), A.data,
-                np.zeros(n, dtype=np.int32))
+                int(highspy.ObjSense.kMinimize), 0.0, cost, lb, ub, lo, hi,
+                np.asarray(A.indptr[:-1], dtype=np.int32),
+                np.asarray(A.indices, dtype=np.int32), A.data, np.zeros(n, dtype=np.int32))
 
 
 def _window(rows: np.ndarray, position: np.ndarray, kind: np.ndarray, width: int,
@@ -113,16 +113,17 @@ class WarmLP:
         basis.alien = False
         return basis
 
-    def _record(self, work: np.ndarray, y: np.ndarray, lb: np.ndarray, ub: np.ndarray,
-                lo: np.ndarray, hi: np.ndarray) -> None:
+    def _record(self, work: np.ndarray, y: np.ndarray, row_values: np.ndarray,
+                lb: np.ndarray, ub: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
         """Keep the basis HiGHS found (rows outside ``work`` keep theirs: basic): its basic
-        variables, the others nonbasic at the bound nearer to their value."""
+        variables, the others nonbasic at the bound nearer to their value (``row_values``:
+        the working set's rows at y)."""
         ok, basic = self._highs.getBasicVariables()
         if ok != highspy.HighsStatus.kOk:
             self._cols = self._rows = None
             return
         n = y.size
-        values = np.concatenate([y, np.array(self._highs.getSolution().row_value)])
+        values = np.concatenate([y, row_values])
         lower, upper = np.concatenate([lb, lo]), np.concatenate([ub, hi])
         with np.errstate(invalid="ignore"):
             status = np.where(np.abs(upper - values) < np.abs(values - lower), _UPPER, _LOWER)
@@ -135,7 +136,8 @@ class WarmLP:
 
     def _solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
                lb: np.ndarray, ub: np.ndarray, work: np.ndarray) -> np.ndarray:
-        """One LP over the rows in ``work``; records its basis. Raises SolverError."""
+        """One LP over the rows in ``work`` (lo, hi: infinite sides as HiGHS's infinity);
+        the caller records its basis (``_record``). Raises SolverError."""
         h = self._highs
         sub = A[work]
         status = None
@@ -162,9 +164,7 @@ class WarmLP:
             raise SolverError(f"jerk-limited LP: HiGHS returned {h.modelStatusToString(status)};"
                               " expected an optimum", status="failed",
                               hint="raise the grid size or check that the limits admit rest")
-        y = np.array(h.getSolution().col_value, dtype=float)
-        self._record(work, y, lb, ub, lo[work], hi[work])
-        return y
+        return np.array(h.getSolution().col_value, dtype=float)
 
     def solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
               lb: np.ndarray, ub: np.ndarray, work: np.ndarray, position: np.ndarray,
@@ -196,12 +196,13 @@ class WarmLP:
             self._rows = np.concatenate([self._rows, np.full(work.size - self._rows.size,
                                                              _BASIC, dtype=int)])
         width = 1
+        lo_h, hi_h = np.maximum(lo, -_INF), np.minimum(hi, _INF)
+        lo_t, hi_t = lo - viol_tol * (1.0 + np.abs(lo)), hi + viol_tol * (1.0 + np.abs(hi))
         for rounds in range(1, max_rounds + 2):
-            y = self._solve(cost, A, lo, hi, lb, ub, work)
+            y = self._solve(cost, A, lo_h, hi_h, lb, ub, work)
             val = A @ y
-            viol = (val > hi + viol_tol * (1.0 + np.abs(hi))) | (val < lo - viol_tol
-                                                                  * (1.0 + np.abs(lo)))
-            viol &= ~work
+            self._record(work, y, val[work], lb, ub, lo[work], hi[work])
+            viol = ((val > hi_t) | (val < lo_t)) & ~work
             if allowed is not None:
                 viol &= allowed
             if not np.any(viol):
