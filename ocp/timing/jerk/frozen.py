@@ -321,8 +321,10 @@ class _KnotRows:
                                  np.concatenate([m.cols for m in self._maps]),
                                  np.zeros((self.position.size - K, 3)))
         A = self.A
-        dyn = A.data[:4 * K].reshape(K, 4)         # x_k, x_{k+1}, a_k, a_{k+1} (sorted)
-        dyn[:, 0], dyn[:, 1], dyn[:, 2], dyn[:, 3] = -1.0, 1.0, -km.dyn[:, 0], -km.dyn[:, 1]
+        if A is None:
+            raise AssertionError("the LP pattern is built above")
+        # the dynamics rows' values in the order of their CSR construction (4 per row)
+        A.data[:4 * K] = _dynamics_rows(km.dyn[:, 0], km.dyn[:, 1]).data
         n3 = 4 * K + 3 * nr.node.size
         A.data[4 * K:n3] = self._maps[0].values(km, np.zeros(nr.node.size), nr.on_a,
                                                 nr.on_x).ravel()
@@ -388,13 +390,13 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
     lb, ub, a_top = _bounds(x_top, knots, d)
     span = np.concatenate([[0.0], d]) + np.concatenate([d, [0.0]])
     x = np.maximum(x_top, 0.0)
-    sd_bar, grid_y = np.sqrt(x), None
+    sd_bar, grid_y = np.sqrt(x), np.zeros(2 * N + 2)
     y_ref = np.concatenate([x[at], a_top[at]])
     iterations, last_step, coarse_phase = 0, np.inf, not knots.identity
     solver = WarmLP()
     while iterations < max_iter:
         iterations += 1
-        A, lo, hi, km = rows.build(sd_bar, x, grid_y)
+        A, lo, hi, km = rows.build(sd_bar, x, grid_y if iterations > 1 else None)
         xs = np.maximum(x, 1e-6 * np.max(x))
         cost = km.restrict_x(-0.25 * span * xs ** -1.5)
         if iterations == 1:

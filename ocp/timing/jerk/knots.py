@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["KnotMap", "Knots", "make_knots"]
+__all__ = ["KnotMap", "Knots", "RowMap", "make_knots", "node_row_map", "row_map"]
 
 
 @dataclass
