@@ -169,7 +169,7 @@ class WarmLP:
     def solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
               lb: np.ndarray, ub: np.ndarray, work: np.ndarray, position: np.ndarray,
               kind: np.ndarray, margin: float = 0.05, viol_tol: float = 1e-9,
-              max_rounds: int = 30, allowed: np.ndarray | None = None,
+              max_rounds: int = 30, allowed: np.ndarray | None = None, window: int = 4,
               ) -> tuple[np.ndarray, int]:
         """argmin cost · y subject to lo <= A y <= hi (m rows; inf sides: none) and
         lb <= y <= ub, from the working set ``work`` (m,) bool joined to the last call's
@@ -178,11 +178,13 @@ class WarmLP:
         A round that finds violated rows adds them, every row within ``margin`` of its
         bounds and the rows of the same ``kind`` (m,) int (one limit component) within a
         window of ``position`` (m,) int (grid interval) around each violated one, the window
-        doubling per round (a front of violations moving along the path is caught in log2(N)
-        rounds, not N), and solves again; after the last round the rows off their bounds
-        (basic, and farther than ``margin`` from them) leave the set for the next call (the
-        basis stays valid, the LPs small). With ``allowed`` (m,) bool only those rows (and
-        the equalities) enter the working set: the LP of that subset of the rows. Returns
+        (``window`` positions to each side at first) doubling per round (a front of
+        violations moving along the path is caught in log2(N) rounds, not N; measured on the
+        P3 path at 1,000 points: 7 LPs from a window of 4, 9 from 1 or 2, 7 from 8), and
+        solves again; after the last round the rows off their bounds (basic, and farther
+        than ``margin`` from them) leave the set for the next call (the basis stays valid,
+        the LPs small). With ``allowed`` (m,) bool only those rows (and the equalities)
+        enter the working set: the LP of that subset of the rows. Returns
         (the (n,) solution, LPs solved); raises SolverError when HiGHS finds no optimum."""
         work = work | (lo == hi)
         if allowed is not None:
@@ -195,7 +197,7 @@ class WarmLP:
         if self._rows is not None and self._rows.size < work.size:   # rows appended (cuts)
             self._rows = np.concatenate([self._rows, np.full(work.size - self._rows.size,
                                                              _BASIC, dtype=int)])
-        width = 1
+        width = window
         lo_h, hi_h = np.maximum(lo, -_INF), np.minimum(hi, _INF)
         lo_t, hi_t = lo - viol_tol * (1.0 + np.abs(lo)), hi + viol_tol * (1.0 + np.abs(hi))
         for rounds in range(1, max_rounds + 2):
