@@ -143,22 +143,24 @@ def test_crash_basis_start_reaches_the_full_optimum():
     assert solver.pivots < A.shape[0]
 
 
-def test_banded_normal_solve_matches_dense_solve():
-    """(J D² Jᵀ) y = r by the banded Cholesky in interval order equals numpy's dense solve,
-    on the exact-profile Jacobian of a random profile (well conditioned: relative 1e-10)."""
+def test_banded_gauss_newton_step_matches_dense_solve():
+    """The exact profile's Gauss-Newton step D² Jᵀ (J D² Jᵀ)⁻¹ r (normal matrix assembled in
+    banded form from the intervals' Jacobians) equals numpy's dense solve with J from central
+    differences of the residual, on a random profile (the residual is a polynomial of degree
+    4: the difference error, step 1e-6, is ~1e-12 of J; well conditioned: relative 1e-7)."""
     rng = np.random.default_rng(3)
     N = 30
     d = rng.uniform(0.01, 0.05, N)
     z = np.concatenate([rng.uniform(0.5, 1.5, N + 1), rng.normal(size=N + 1),
                         rng.normal(size=N), rng.uniform(0.05, 0.2, N)])
-    J = exact._jacobian(z, d)
     scale = rng.uniform(0.5, 2.0, z.size)
-    r = rng.normal(size=3 * N)
-    order = (np.arange(3)[None, :] * N + np.arange(N)[:, None]).ravel()
-    y = exact._normal_solve(J, scale, r, order)
-    Jd = J.toarray()
-    dense = np.linalg.solve(Jd @ np.diag(scale ** 2) @ Jd.T, r)
-    assert np.allclose(y, dense, rtol=1e-10, atol=1e-10 * np.max(np.abs(dense)))
+    step = exact._step(z, d, scale)
+    eps = 1e-6
+    J = np.column_stack([(exact._residual(z + eps * e, d) - exact._residual(z - eps * e, d))
+                         / (2 * eps) for e in np.eye(z.size)])
+    dense = scale ** 2 * (J.T @ np.linalg.solve(J @ np.diag(scale ** 2) @ J.T,
+                                                exact._residual(z, d)))
+    np.testing.assert_allclose(step, dense, rtol=1e-7, atol=1e-7 * np.max(np.abs(dense)))
 
 
 def test_jerk_rows_equal_the_third_derivative_formula():

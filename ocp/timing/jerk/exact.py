@@ -17,7 +17,6 @@ relative change, the jerk j changed least (quadratic convergence; a few steps to
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.linalg import solveh_banded
 
 from ocp.timing.jerk.problem import JerkProfile
@@ -35,23 +34,19 @@ def _residual(z: np.ndarray, d: np.ndarray) -> np.ndarray:
                            a[1:] - a0 - j * h])
 
 
-def _jacobian(z: np.ndarray, d: np.ndarray) -> sp.csc_matrix:
+def _local_jacobian(z: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """(N, 3, 6): the derivatives of interval i's three equations (position, speed, s̈) with
+    respect to its variables (v_i, v_{i+1}, a_i, a_{i+1}, j_i, h_i)."""
     N = d.size
     v, a, j, h = z[:N + 1], z[N + 1:2 * N + 2], z[2 * N + 2:3 * N + 2], z[3 * N + 2:]
     v0, a0 = v[:-1], a[:-1]
-    k = np.arange(N)
-    iv0, iv1, ia0, ia1 = k, k + 1, N + 1 + k, N + 2 + k
-    ij, ih = 2 * N + 2 + k, 3 * N + 2 + k
-    one = np.ones(N)
-    entries = [  # (row block, column, value)
-        (0, iv0, h), (0, ia0, h ** 2 / 2), (0, ij, h ** 3 / 6),
-        (0, ih, v0 + a0 * h + j * h ** 2 / 2),
-        (1, iv1, one), (1, iv0, -one), (1, ia0, -h), (1, ij, -h ** 2 / 2), (1, ih, -a0 - j * h),
-        (2, ia1, one), (2, ia0, -one), (2, ij, -h), (2, ih, -j)]
-    rows = np.concatenate([blk * N + k for blk, _, _ in entries])
-    cols = np.concatenate([c for _, c, _ in entries])
-    vals = np.concatenate([val for _, _, val in entries])
-    return sp.csc_matrix((vals, (rows, cols)), shape=(3 * N, 4 * N + 2))
+    J = np.zeros((N, 3, 6))
+    J[:, 0, 0], J[:, 0, 2], J[:, 0, 4] = h, h ** 2 / 2, h ** 3 / 6
+    J[:, 0, 5] = v0 + a0 * h + j * h ** 2 / 2
+    J[:, 1, 0], J[:, 1, 1], J[:, 1, 2], J[:, 1, 4] = -1.0, 1.0, -h, -h ** 2 / 2
+    J[:, 1, 5] = -a0 - j * h
+    J[:, 2, 2], J[:, 2, 3], J[:, 2, 4], J[:, 2, 5] = -1.0, 1.0, -h, -j
+    return J
 
 
 # weights of the relative changes of (v, a, j, h); the jerk of the intervals where the LP put
@@ -67,19 +62,28 @@ BAND = 5
 """Half-bandwidth of the normal matrix with the equations ordered by interval."""
 
 
-def _normal_solve(J: sp.csc_matrix, scale: np.ndarray, r: np.ndarray, order: np.ndarray,
-                  ) -> np.ndarray:
-    """y with (J D² Jᵀ) y = r, D = diag(scale), by banded Cholesky in the interval order
-    ``order`` of the equations."""
-    Jo = J[order]
-    M = (Jo @ sp.diags(scale ** 2) @ Jo.T).tocsr()
-    size = r.size
-    ab = np.zeros((BAND + 1, size))
-    for k in range(BAND + 1):
-        ab[BAND - k, k:] = M.diagonal(k)
-    y = np.empty(size)
-    y[order] = solveh_banded(ab, r[order], check_finite=False)
-    return y
+def _step(z: np.ndarray, d: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """The minimum-norm Gauss-Newton step D² Jᵀ (J D² Jᵀ)⁻¹ r (to subtract from z), D =
+    diag(scale), r the residual: the normal matrix assembled directly in banded form from
+    the intervals' 3 x 6 Jacobians (equations by interval; neighbouring intervals share
+    v_{i+1}, a_{i+1}), one banded Cholesky solve."""
+    N = d.size
+    J = _local_jacobian(z, d)
+    k = np.arange(N)
+    var = np.stack([k, k + 1, N + 1 + k, N + 2 + k, 2 * N + 2 + k, 3 * N + 2 + k], axis=1)
+    w = (scale ** 2)[var]                                            # (N, 6)
+    diag = np.einsum("nrv,nv,nsv->nrs", J, w, J)                     # M[3i+r, 3i+s]
+    off = (J[:-1, :, 1, None] * w[:-1, 1, None, None] * J[1:, None, :, 0]
+           + J[:-1, :, 3, None] * w[:-1, 3, None, None] * J[1:, None, :, 2])  # M[3i+r, 3i+3+s]
+    ab = np.zeros((BAND + 1, 3 * N))
+    for r in range(3):
+        for c in range(3):
+            if c >= r:
+                ab[BAND - (c - r), 3 * k + c] = diag[:, r, c]
+            ab[BAND - (3 + c - r), 3 * k[1:] + c] = off[:, r, c]
+    y = solveh_banded(ab, _residual(z, d).reshape(3, N).T.ravel(), check_finite=False)
+    g = np.einsum("nrv,nr->nv", J, y.reshape(N, 3))                  # Jᵀ y per interval
+    return np.bincount(var.ravel(), g.ravel(), minlength=z.size) * scale ** 2
 
 
 def _relative(values: np.ndarray) -> np.ndarray:
@@ -107,7 +111,6 @@ def exact_profile(grid: np.ndarray, x: np.ndarray, a: np.ndarray,
     jerk_weight = np.full(N, WEIGHTS[2])
     if keep_jerk is not None:
         jerk_weight[keep_jerk] = KEEP_JERK
-    order = (np.arange(3)[None, :] * N + np.arange(N)[:, None]).ravel()   # by interval
     steps = 0
     while steps < max_iter:
         steps += 1
@@ -115,9 +118,7 @@ def exact_profile(grid: np.ndarray, x: np.ndarray, a: np.ndarray,
                                 _relative(z[N + 1:2 * N + 2]) * WEIGHTS[1],
                                 _relative(z[2 * N + 2:3 * N + 2]) * jerk_weight,
                                 z[3 * N + 2:] * WEIGHTS[3]]) * free
-        J = _jacobian(z, d)
-        y = _normal_solve(J, scale, _residual(z, d), order)
-        z = z - (J.T @ y) * scale ** 2
+        z = z - _step(z, d, scale)
         if np.max(np.abs(_residual(z, d))) <= 1e-13 * max(np.max(d), 1.0):
             break
     if np.any(z[3 * N + 2:] <= 0) or np.max(np.abs(_residual(z, d))) > 1e-9 * np.max(d):
