@@ -43,7 +43,8 @@ def test_straight_line_equals_closed_form(method, grid):
     assert expected == pytest.approx(0.906226, abs=1e-6)     # the issue's value
     # 1e-4, the issue's bound: "nlp" (exact intervals) places the 7 jerk switches on the
     # 300-point grid to about 3e-5; "slp" (s̈ linear in s per interval, then the projection
-    # onto exact intervals) is 1e-5 off at 1000 points (1.0e-4 at 300)
+    # onto exact intervals) is 5.5e-5 off at 1000 points (unknowns on knots: every 4th point
+    # and 24 at each end), 1.0e-4 at 300 (every point)
     assert res.duration == pytest.approx(expected, rel=1e-4)
     assert res.duration >= expected * (1 - 1e-9)            # never faster than the optimum
     # second order: bang-bang at 6.25 s^-2 over s = 1: T = 2 sqrt(1/6.25) = 0.8 s
@@ -52,16 +53,16 @@ def test_straight_line_equals_closed_form(method, grid):
     assert res.worst_ratio <= 1 + 1e-6
 
 
-def test_lp_log_accounts_for_the_coarse_and_the_fine_grid():
-    """``stats["lp_log"]``: one entry per LP, the coarse grid's (every 4th point) first, then
-    the fine grid's; the pivots and LPs add up to the reported counts, HiGHS's time lies
-    within the LP part's."""
+def test_lp_log_accounts_for_every_lp_on_the_knots():
+    """``stats["lp_log"]``: one entry per LP with the number of knots (the LP's unknown
+    pairs: every 4th of the 500 points, the end points and the 24 next to each end), the
+    pivots and LPs add up to the reported counts, HiGHS's time lies within the LP part's."""
     res = parametrize_jerk(LinePath(np.zeros(6), Q1), qd_max=2.0, qdd_max=5.0,
                            qddd_max=50.0, grid=500)
     log = res.stats["lp_log"]
-    points = [entry[0] for entry in log]
+    knots = set(range(0, 500, 4)) | set(range(24)) | set(range(476, 500))
     assert len(log) == res.stats["lps"] and sum(e[2] for e in log) == res.stats["lp_pivots"]
-    assert points == sorted(points) and points[0] == 126 and points[-1] == 500
+    assert [entry[0] for entry in log] == [len(knots)] * len(log)
     assert 0 < sum(e[3] for e in log) <= res.stats["lp_s"]
 
 

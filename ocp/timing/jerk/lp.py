@@ -51,15 +51,15 @@ def near_bounds(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: floa
     return up | dn | (lo == hi)
 
 
-def _pass_model(h: highspy.Highs, cost: np.ndarray, A: sp.csc_matrix, lo: np.ndarray,
+def _pass_model(h: highspy.Highs, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray,
                 hi: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
-    """Hand min cost · y, lo <= A y <= hi, lb <= y <= ub to HiGHS (arrays, no copies)."""
+    """Hand min cost · y, lo <= A y <= hi, lb <= y <= ub to HiGHS (A row-wise; lo, hi with
+    HiGHS's infinity for no side)."""
     m, n = A.shape
-    h.passModel(n, m, A.nnz, int(highspy.MatrixFormat.kColwise),
-                int(highspy.ObjSense.kMinimize), 0.0, cost, lb, ub,
-                np.where(np.isfinite(lo), lo, -_INF), np.where(np.isfinite(hi), hi, _INF),
-                A.indptr[:-1].astype(np.int32), A.indices.astype(np.int32), A.data,
-                np.zeros(n, dtype=np.int32))
+    h.passModel(n, m, A.nnz, int(highspy.MatrixFormat.kRowwise),
+                int(highspy.ObjSense.kMinimize), 0.0, cost, lb, ub, lo, hi,
+                np.asarray(A.indptr[:-1], dtype=np.int32),
+                np.asarray(A.indices, dtype=np.int32), A.data, np.zeros(n, dtype=np.int32))
 
 
 def _window(rows: np.ndarray, position: np.ndarray, kind: np.ndarray, width: int,
@@ -67,8 +67,10 @@ def _window(rows: np.ndarray, position: np.ndarray, kind: np.ndarray, width: int
     """(m,) bool: the rows of the same kind as one of ``rows`` (m,) bool within ``width``
     positions of it."""
     span = int(position.max()) + 1
-    hit = np.zeros((int(kind.max()) + 1, span + 2 * width + 1))
-    np.add.at(hit, (kind[rows], position[rows] + width + 1), 1.0)
+    cols = span + 2 * width + 1
+    kinds = int(kind.max()) + 1
+    hit = np.bincount(kind[rows] * cols + position[rows] + width + 1,
+                      minlength=kinds * cols).reshape(kinds, cols)
     total = np.cumsum(hit, axis=1)
     near = total[:, 2 * width + 1:] - total[:, :span]     # hits in [p - width, p + width]
     return near[kind, position] > 0
@@ -111,16 +113,17 @@ class WarmLP:
         basis.alien = False
         return basis
 
-    def _record(self, work: np.ndarray, y: np.ndarray, lb: np.ndarray, ub: np.ndarray,
-                lo: np.ndarray, hi: np.ndarray) -> None:
+    def _record(self, work: np.ndarray, y: np.ndarray, row_values: np.ndarray,
+                lb: np.ndarray, ub: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
         """Keep the basis HiGHS found (rows outside ``work`` keep theirs: basic): its basic
-        variables, the others nonbasic at the bound nearer to their value."""
+        variables, the others nonbasic at the bound nearer to their value (``row_values``:
+        the working set's rows at y)."""
         ok, basic = self._highs.getBasicVariables()
         if ok != highspy.HighsStatus.kOk:
             self._cols = self._rows = None
             return
         n = y.size
-        values = np.concatenate([y, np.array(self._highs.getSolution().row_value)])
+        values = np.concatenate([y, row_values])
         lower, upper = np.concatenate([lb, lo]), np.concatenate([ub, hi])
         with np.errstate(invalid="ignore"):
             status = np.where(np.abs(upper - values) < np.abs(values - lower), _UPPER, _LOWER)
@@ -133,9 +136,10 @@ class WarmLP:
 
     def _solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
                lb: np.ndarray, ub: np.ndarray, work: np.ndarray) -> np.ndarray:
-        """One LP over the rows in ``work``; records its basis. Raises SolverError."""
+        """One LP over the rows in ``work`` (lo, hi: infinite sides as HiGHS's infinity);
+        the caller records its basis (``_record``). Raises SolverError."""
         h = self._highs
-        sub = A[work].tocsc()
+        sub = A[work]
         status = None
         for warm, solver, presolve in _ATTEMPTS:
             basis = self._basis(work) if warm else None
@@ -160,14 +164,13 @@ class WarmLP:
             raise SolverError(f"jerk-limited LP: HiGHS returned {h.modelStatusToString(status)};"
                               " expected an optimum", status="failed",
                               hint="raise the grid size or check that the limits admit rest")
-        y = np.array(h.getSolution().col_value, dtype=float)
-        self._record(work, y, lb, ub, lo[work], hi[work])
-        return y
+        return np.array(h.getSolution().col_value, dtype=float)
 
     def solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
               lb: np.ndarray, ub: np.ndarray, work: np.ndarray, position: np.ndarray,
               kind: np.ndarray, margin: float = 0.05, viol_tol: float = 1e-9,
-              max_rounds: int = 30) -> tuple[np.ndarray, int]:
+              max_rounds: int = 30, allowed: np.ndarray | None = None, window: int = 4,
+              ) -> tuple[np.ndarray, int]:
         """argmin cost · y subject to lo <= A y <= hi (m rows; inf sides: none) and
         lb <= y <= ub, from the working set ``work`` (m,) bool joined to the last call's
         (module doc).
@@ -175,12 +178,18 @@ class WarmLP:
         A round that finds violated rows adds them, every row within ``margin`` of its
         bounds and the rows of the same ``kind`` (m,) int (one limit component) within a
         window of ``position`` (m,) int (grid interval) around each violated one, the window
-        doubling per round (a front of violations moving along the path is caught in log2(N)
-        rounds, not N), and solves again; after the last round the rows off their bounds (basic, and
-        farther than ``margin`` from them) leave the set for the next call (the basis stays
-        valid, the LPs small). Returns (the (n,) solution, LPs solved); raises SolverError
-        when HiGHS finds no optimum."""
+        (``window`` positions to each side at first) doubling per round (a front of
+        violations moving along the path is caught in log2(N) rounds, not N; measured on the
+        P3 path at 1,000 points: 7 LPs from a window of 4, 9 from 1 or 2, 7 from 8), and
+        solves again; after the last round the rows off their bounds (basic, and farther
+        than ``margin`` from them) leave the set for the next call (the basis stays valid,
+        the LPs small). With ``allowed`` (m,) bool only those rows (and the equalities)
+        enter the working set: the LP of that subset of the rows. Returns
+        (the (n,) solution, LPs solved); raises SolverError when HiGHS finds no optimum."""
         work = work | (lo == hi)
+        if allowed is not None:
+            allowed = allowed | (lo == hi)
+            work &= allowed
         if self._rows is not None and self._rows.size > work.size:    # another LP: cold
             self._cols = self._rows = self._work = None
         if self._work is not None:
@@ -188,17 +197,22 @@ class WarmLP:
         if self._rows is not None and self._rows.size < work.size:   # rows appended (cuts)
             self._rows = np.concatenate([self._rows, np.full(work.size - self._rows.size,
                                                              _BASIC, dtype=int)])
-        width = 1
+        width = window
+        lo_h, hi_h = np.maximum(lo, -_INF), np.minimum(hi, _INF)
+        lo_t, hi_t = lo - viol_tol * (1.0 + np.abs(lo)), hi + viol_tol * (1.0 + np.abs(hi))
         for rounds in range(1, max_rounds + 2):
-            y = self._solve(cost, A, lo, hi, lb, ub, work)
+            y = self._solve(cost, A, lo_h, hi_h, lb, ub, work)
             val = A @ y
-            viol = (val > hi + viol_tol * (1.0 + np.abs(hi))) | (val < lo - viol_tol
-                                                                  * (1.0 + np.abs(lo)))
-            viol &= ~work
+            self._record(work, y, val[work], lb, ub, lo[work], hi[work])
+            viol = ((val > hi_t) | (val < lo_t)) & ~work
+            if allowed is not None:
+                viol &= allowed
             if not np.any(viol):
                 break
             work = np.ones_like(work) if rounds == max_rounds else (
                 work | near_bounds(val, lo, hi, margin) | _window(viol, position, kind, width))
+            if allowed is not None:
+                work &= allowed
             width *= 2
         slack = self._rows == _BASIC if self._rows is not None else np.zeros_like(work)
         self._work = work & ~(slack & ~near_bounds(val, lo, hi, margin))
