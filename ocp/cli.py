@@ -27,6 +27,8 @@ def run_demo(outdir: Path, only: Sequence[str] | None = None) -> list[DemoResult
 
     Raises:
         SystemExit: a name in ``only`` is not a section.
+        InvalidInputError: ``outdir`` cannot be made a folder (a file in the way, not
+            writable).
     """
     import matplotlib
 
@@ -35,7 +37,11 @@ def run_demo(outdir: Path, only: Sequence[str] | None = None) -> list[DemoResult
     if unknown:
         raise SystemExit(f"ocp demo: unknown section(s) {unknown}; expected some of "
                          f"{list(SECTIONS)}")
-    outdir.mkdir(parents=True, exist_ok=True)
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidInputError(f"ocp demo --out: cannot make the folder {str(outdir)!r} "
+                                f"({exc.strerror})") from None
     results = []
     for name in [s for s in SECTIONS if not only or s in only]:
         print(f"== {SECTIONS[name].title} ==", flush=True)
@@ -80,10 +86,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     try:
         examples_dir()
+        results = run_demo(args.out, args.only)
     except InvalidInputError as err:
         print(err, file=sys.stderr)
         return 1
-    results = run_demo(args.out, args.only)
     failed = [r.name for r in results if not r.ok and not r.skipped]
     skipped = [r.name for r in results if r.skipped]
     ran = len(results) - len(skipped)

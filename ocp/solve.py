@@ -42,6 +42,7 @@ from ocp.sqp_riccati import RICCATI_SQP, RiccatiSQP
 from ocp.terms import node_sums
 from ocp.transcription import PhaseBlock, Transcription, make_transcription
 from ocp.validate import validate as validate_trajectory
+from solvers.checks import boolean, float_array
 from solvers.nlp import NLPResult, NLPSolver
 
 
@@ -193,16 +194,18 @@ class OCPSolver:
         if guess is None:
             return [None] * n
         if isinstance(guess, MultiPhaseSolution):
-            return list(guess.phases)
-        if isinstance(guess, (list, tuple)):
+            trajs = list(guess.phases)
+        elif isinstance(guess, (list, tuple)):
             if len(guess) != n:
                 raise DimensionError(f"guess: expected {n} trajectories, got {len(guess)}")
-            return list(guess)
-        if not hasattr(guess, "x_at"):
-            raise InvalidInputError(f"guess: expected a Trajectory, got {type(guess).__name__}")
-        if n != 1:
+            trajs = list(guess)
+        elif n != 1:
             raise InvalidInputError("guess: a multi-phase problem needs one Trajectory per phase")
-        return [guess]
+        else:
+            trajs = [guess]
+        for b, g in zip(self.blocks, trajs):
+            _check_guess(g, b.ocp)
+        return trajs
 
     # ------------------------------------------------------------------ parameters
     def parameter_vector(self, params: Mapping[str, Any] | None = None,
@@ -210,6 +213,9 @@ class OCPSolver:
         """The NLP parameter vector: fixed model parameters ``p`` (np,) and problem parameters
         ``params`` ({name: value}; for multi-phase, names may be prefixed ``"i:name"``)."""
         parts = []
+        if params is not None and not isinstance(params, Mapping):
+            raise InvalidInputError(f"params: expected a mapping {{name: value}} or None, got "
+                                    f"{type(params).__name__}")
         params = dict(params or {})
         for i, b in enumerate(self.blocks):
             ocp = b.ocp
@@ -219,7 +225,8 @@ class OCPSolver:
                     mine[key.split(":", 1)[1]] = params.pop(key)
                 elif key in ocp.params:
                     mine[key] = params[key]
-            pv = np.array(ocp.p_value if p is None else p, dtype=float).reshape(-1)
+            pv = float_array(ocp.p_value if p is None else p, "p",
+                             f"{ocp.n_p} model parameters").reshape(-1)
             if pv.shape != (ocp.n_p,):
                 raise DimensionError(f"p: expected {ocp.n_p} model parameters, got {pv.shape}")
             parts += [pv, ocp.param_values(mine)]
@@ -258,6 +265,9 @@ class OCPSolver:
                   p: Any = None, warm_start: bool = False, best_iterate: bool = False,
                   check: bool = True) -> tuple[NLPResult, np.ndarray]:
         """Like ``solve`` without building the trajectory: (``NLPResult``, NLP parameters)."""
+        for name, value in (("warm_start", warm_start), ("best_iterate", best_iterate),
+                            ("check", check)):
+            boolean(value, name)
         P = self.parameter_vector(params, p)
         if check:
             self._precheck(guess, params, p)
@@ -386,6 +396,16 @@ def _values_key(params: Mapping[str, Any] | None, p: Any) -> tuple[Any, ...] | N
         return items, None if p is None else np.asarray(p, dtype=float).tobytes()
     except (TypeError, ValueError):
         return None
+
+
+def _check_guess(guess: Any, ocp: OCP) -> None:
+    """A guess ``Trajectory`` of the phase's sizes: (K, nx) states and (K-1, nu) controls."""
+    if not hasattr(guess, "x_at") or not hasattr(guess, "u_at"):
+        raise InvalidInputError(f"guess: expected a Trajectory, got {type(guess).__name__}")
+    nx, nu = np.shape(guess.x)[-1], np.shape(guess.u)[-1]
+    if (nx, nu) != (ocp.nx, ocp.nu):
+        raise DimensionError(f"guess: expected a Trajectory of {ocp.nx} states and {ocp.nu} "
+                             f"controls, got {nx} states and {nu} controls")
 
 
 def _check_boundary_values(ocp: OCP) -> None:

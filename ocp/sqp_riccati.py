@@ -52,6 +52,7 @@ from ocp.mpc.inputs import stage_matrix
 from ocp.mpc.stages import Stages, build_stages
 from ocp.transcription.shooting import MultipleShooting
 from solvers.buffers import BoundBuffers
+from solvers.checks import boolean, integer, positive
 from solvers.jit import compile_function
 from solvers.nlp import NLPResult
 
@@ -94,6 +95,13 @@ def check_supported(problem: Any, transcription: Any, multiphase: bool) -> None:
         raise InvalidInputError(f"{what}: got a MultiPhaseOCP")
     if not isinstance(transcription, MultipleShooting):
         raise InvalidInputError(f"{what}: got the transcription {transcription!r}")
+    if transcription.integrator == "cvodes":
+        raise InvalidInputError(f"{what}: got integrator='cvodes' (no expression per interval)")
+    if transcription.implicit and transcription.newton_iterations is None:
+        raise InvalidInputError(f"{what}: got {transcription!r}, whose implicit stage "
+                                "equations are NLP variables; pass newton_iterations=k (the "
+                                "Newton solve unrolled into each interval) or an explicit "
+                                "integrator")
     if problem.free_time is not None:
         raise InvalidInputError(f"{what}: got a free final time")
     if np.isnan(problem.x_initial).any():
@@ -128,10 +136,12 @@ class RiccatiSQP:
                                    f"expected some of {list(OPTIONS)}")
         problem, tr = ocp_solver.problem, ocp_solver.transcriptions[0]
         check_supported(problem, tr, ocp_solver.multiphase)
-        self.tol = float(options.get("tol", 1e-8))
-        self.max_iter = int(options.get("max_iter", 200))
-        self.verbose = bool(options.get("verbose", False))
-        jit = bool(options.get("jit", False))
+        self.tol = positive(options.get("tol", 1e-8), "tol")
+        self.max_iter = integer(options.get("max_iter", 200), "max_iter")
+        self.verbose = boolean(options.get("verbose", False), "verbose")
+        jit = options.get("jit")         # None: the default (no JIT), as NLPSolver's jit=None
+        jit = False if jit is None else boolean(jit, "jit")
+        qp_tol = positive(options.get("qp_tol", 1e-9), "qp_tol")
         st = build_stages(problem, reference=None, transcription=tr, input_rate=None,
                           soft_states=(), soft_constraints=())
         self.st, self.problem = st, problem
@@ -143,7 +153,7 @@ class RiccatiSQP:
             raise InvalidInputError(f"solver='riccati-sqp': expected an NLP of node states and "
                                     f"interval controls ({self.xi.size + self.ui.size} "
                                     f"variables), got {self.n_w}")
-        qp_options = {"tol": float(options.get("qp_tol", 1e-9)), "max_iter": 100}
+        qp_options = {"tol": qp_tol, "max_iter": 100}
         self.engine = SparseEngine(st, soft_weight=1.0, regularization=1e-8, exact_hessian=True,
                                    **engine_options("riccati", None, qp_options, "sqp", 1,
                                                     0.0, jit))

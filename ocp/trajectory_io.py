@@ -34,7 +34,10 @@ VERSION = 1
 _ARRAYS = ("t", "x", "u", "x_breaks", "x_coeffs", "u_breaks", "u_coeffs")
 _META = ("state_names", "control_names", "state_units", "control_units", "cost", "stats",
          "converged", "label", "p", "bounds", "extras", "constraints")
-_READ_ERRORS = (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error)
+_READ_ERRORS = (OSError, EOFError, ValueError, KeyError, NotImplementedError,
+                zipfile.BadZipFile, zlib.error)
+"""What reading a damaged file raises (zipfile: NotImplementedError for a corrupt version or
+compression field)."""
 
 
 def json_safe(value: Any) -> Any:
@@ -104,8 +107,11 @@ def write_trajectory(path: str | os.PathLike[str], traj: Any) -> Path:
     }
     for i, name in enumerate(sorted(traj.extras)):
         arrays[f"extra_{i}"] = np.asarray(traj.extras[name])
-    target.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(target, **arrays)  # type: ignore[arg-type]
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(target, **arrays)  # type: ignore[arg-type]
+    except (OSError, ValueError) as exc:      # not writable, a file in the way, a NUL byte
+        raise InvalidInputError(f"save: cannot write {str(target)!r} ({exc})") from None
     return target
 
 
@@ -129,6 +135,8 @@ def _open(src: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
                                         f"(entries: {sorted(data.files)[:10]})")
             text = str(data["meta"])
             arrays = {k: np.array(data[k]) for k in data.files if k != "meta"}
+    except InvalidInputError:
+        raise
     except _READ_ERRORS as exc:
         raise InvalidInputError(f"{where} is truncated or corrupt ({exc})") from None
     try:

@@ -132,3 +132,20 @@ def ordered_bounds(lower: np.ndarray, upper: np.ndarray, name: str) -> None:
         i = int(bad[0])
         raise InvalidInputError(f"{name}: expected lower <= upper, got lower[{i}] = "
                                 f"{lower[i]} > upper[{i}] = {upper[i]} ({bad.size} entries)")
+
+
+def integer(value: Any, name: str, minimum: int = 1) -> int:
+    """``value`` as an int >= ``minimum`` (a Python or numpy integer, not a bool, a float or a
+    string), or ``InvalidInputError`` naming ``name`` and the value."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
+            or value < minimum:
+        raise InvalidInputError(f"{name}: expected an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def boolean(value: Any, name: str) -> bool:
+    """``value`` as a bool (True, False or a numpy bool; not 0/1, None or a string), or
+    ``InvalidInputError`` naming ``name`` and the value."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InvalidInputError(f"{name}: expected True or False, got {value!r}")
+    return bool(value)

@@ -24,7 +24,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from solvers.checks import merge_options, vector
+from solvers.checks import boolean, merge_options, positive, vector
 from solvers.errors import (
     ConflictingBoundsError,
     DimensionError,
@@ -138,6 +138,17 @@ class _IterationCallback(ca.Callback):
         return [0]
 
 
+def _check_flags(*, tol: Any, verbose: Any, expand: Any, jit: Any) -> None:
+    """``NLPSolver``'s tolerance (a finite number > 0 or None) and flags (True / False; None
+    too for ``expand`` and ``jit``: chosen automatically), or a toolbox error naming them."""
+    if tol is not None:
+        positive(tol, "tol")
+    boolean(verbose, "verbose")
+    for name, value in (("expand", expand), ("jit", jit)):
+        if value is not None:
+            boolean(value, name)
+
+
 def _violation(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> float:
     if g.size == 0:
         return 0.0
@@ -222,6 +233,7 @@ class NLPSolver:
     ) -> None:
         solver = "sqpmethod" if solver == "sqp" else solver
         name = casadi_identifier(name, "nlp")
+        _check_flags(tol=tol, verbose=verbose, expand=expand, jit=jit)
         if solver not in SOLVERS:
             raise UnknownNameError(f"solver: unknown {solver!r}; expected one of {list(SOLVERS)}"
                                    " (or 'sqp')")

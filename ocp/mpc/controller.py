@@ -70,7 +70,7 @@ from ocp.mpc.engine_condensed import CondensedEngine
 from ocp.mpc.engine_gn import GaussNewtonEngine, engine_options
 from ocp.mpc.engine_nlp import NLPEngine
 from ocp.mpc.engine_sparse import SparseEngine
-from ocp.mpc.export import export_c
+from ocp.mpc.export import export_with_options
 from ocp.mpc.health import (
     PlanCheck,
     StepChecks,
@@ -446,7 +446,7 @@ class MPC:
 
     def export_c(self, folder: Any, name: str = "mpc", **options: Any) -> Any:
         """This controller as a standalone C library in ``folder`` (``ocp.mpc.export``)."""
-        return export_c(self, folder, name, **options)
+        return export_with_options(self, folder, name, options)
 
     # ------------------------------------------------------------------ bookkeeping
     def _finish(self, ok: bool, status: str, iters: int, elapsed: float, feedback: float,

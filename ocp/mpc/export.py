@@ -24,13 +24,16 @@ what the OCP declares as parameters (``ocp.parameter``) stays adjustable through
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ocp.errors import InvalidInputError, SolverError
+from models.tableaus import EXPLICIT_TABLEAUS
+from ocp.errors import InvalidInputError, SolverError, UnknownNameError
 from ocp.mpc.export_functions import (
     iteration_function,
     parameters_function,
@@ -38,6 +41,7 @@ from ocp.mpc.export_functions import (
     shift_function,
 )
 from ocp.mpc.export_templates import C_SOURCE, CMAKE, HEADER, MAKEFILE
+from solvers.checks import integer
 from solvers.names import casadi_identifier
 from solvers.riccati_c import conic_function
 
@@ -48,6 +52,13 @@ their own headers (``osqp/osqp.h``, ``daqp/api.h``, ``interfaces/highs_c_api.h``
 their C libraries, which the CasADi wheel does not ship; qpOASES' is an ``#error``), and the
 toolbox's structured ``"riccati"`` solver (``solvers.riccati_c``: its C source is written
 into the folder as ``<name>_riccati.c``, called by the generated code)."""
+OPTIONS = ("plant_integrator", "plant_substeps")
+"""The keyword options of ``export_c`` (and ``MPC.export_c``)."""
+PLANT_INTEGRATORS = (*sorted(EXPLICIT_TABLEAUS), "semi_implicit_euler")
+"""Plant integrators whose step CasADi generates as plain C (an implicit tableau's Newton
+solver and CVODES cannot be code-generated)."""
+MAX_NAME = 200
+"""The longest C name prefix: file names ``<name>_riccati.c`` stay within 255 bytes."""
 
 
 def export_c(mpc: Any, folder: str | Path, name: str = "mpc", *, plant_integrator: str = "rk4",
@@ -70,15 +81,18 @@ def export_c(mpc: Any, folder: str | Path, name: str = "mpc", *, plant_integrato
         raise InvalidInputError(f"export_c: the QP solver must generate C code: expected one of "
                                 f"{list(CODEGEN_QP_SOLVERS)}, got {engine.conic.solver!r} "
                                 f"(build the MPC with qp_solver='qrqp' or 'riccati')")
-    cname = casadi_identifier(name)
-    out = Path(folder)
-    out.mkdir(parents=True, exist_ok=True)
+    cname = _c_name(name)
+    if plant_integrator not in PLANT_INTEGRATORS:
+        raise UnknownNameError(f"plant_integrator: expected one of {list(PLANT_INTEGRATORS)} "
+                               f"(generated as plain C), got {plant_integrator!r}")
+    plant_substeps = integer(plant_substeps, "plant_substeps")
+    out = _folder(folder)
     st = mpc.st
     qp_function = None
     if engine.conic.solver == "riccati":
         qp_name = f"{cname}_riccati"
         source = engine.conic.structured.conic_source(qp_name)
-        (out / f"{qp_name}.c").write_text(source)
+        _write(out / f"{qp_name}.c", source)
         qp_function = conic_function(qp_name, source)
     functions = [iteration_function(engine, f"{cname}_iteration", qp_function),
                  shift_function(engine, f"{cname}_shift"),
@@ -87,12 +101,59 @@ def export_c(mpc: Any, folder: str | Path, name: str = "mpc", *, plant_integrato
                                 f"{cname}_plant")]
     _generate(functions, out, f"{cname}_casadi")
     sizes = _sizes(mpc, engine, functions, cname)
-    (out / f"{cname}.h").write_text(_fill(HEADER, cname, sizes))
-    (out / f"{cname}.c").write_text(_fill(C_SOURCE, cname, sizes))
-    (out / f"{cname}_data.c").write_text(_data(mpc, cname))
-    (out / "Makefile").write_text(_fill(MAKEFILE, cname, sizes))
-    (out / "CMakeLists.txt").write_text(_fill(CMAKE, cname, sizes))
+    _write(out / f"{cname}.h", _fill(HEADER, cname, sizes))
+    _write(out / f"{cname}.c", _fill(C_SOURCE, cname, sizes))
+    _write(out / f"{cname}_data.c", _data(mpc, cname))
+    _write(out / "Makefile", _fill(MAKEFILE, cname, sizes))
+    _write(out / "CMakeLists.txt", _fill(CMAKE, cname, sizes))
     return out
+
+
+def _c_name(name: Any) -> str:
+    """The C name prefix made from ``name`` (a non-empty str), or a toolbox error."""
+    if not isinstance(name, str) or not name.strip():
+        raise InvalidInputError(f"name: expected a non-empty string (the C name prefix), got "
+                                f"{name!r}")
+    cname = casadi_identifier(name)
+    if len(cname) > MAX_NAME:
+        raise InvalidInputError(f"name: expected at most {MAX_NAME} characters, got "
+                                f"{len(cname)}")
+    return cname
+
+
+def _folder(folder: Any) -> Path:
+    """``folder`` (a str or os.PathLike path, created if missing) as a Path, or a toolbox
+    error naming it: not a path, empty, a NUL byte, an existing file, or not creatable."""
+    if not isinstance(folder, (str, os.PathLike)) or not os.fspath(folder) \
+            or "\0" in str(os.fspath(folder)):
+        raise InvalidInputError(f"folder: expected a non-empty folder path (str or "
+                                f"os.PathLike), got {folder!r}")
+    out = Path(folder)
+    if out.exists() and not out.is_dir():
+        raise InvalidInputError(f"folder: expected a folder, got the existing file {str(out)!r}")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidInputError(f"folder: cannot create {str(out)!r} ({exc.strerror})") from None
+    return out
+
+
+def _write(target: Path, text: str) -> None:
+    """``text`` into ``target``, or a toolbox error naming the file (not writable)."""
+    try:
+        target.write_text(text)
+    except OSError as exc:
+        raise InvalidInputError(f"folder: cannot write {str(target)!r} ({exc.strerror})") from None
+
+
+def export_with_options(mpc: Any, folder: Any, name: Any, options: Mapping[str, Any]) -> Path:
+    """``export_c(mpc, folder, name, **options)`` with the option names checked first
+    (``MPC.export_c``): an unknown one is a toolbox error listing ``OPTIONS``."""
+    unknown = sorted(set(options) - set(OPTIONS))
+    if unknown:
+        raise UnknownNameError(f"export_c: unknown options {unknown}; expected some of "
+                               f"{list(OPTIONS)}")
+    return export_c(mpc, folder, name, **options)
 
 
 def _generate(functions: list[ca.Function], out: Path, base: str) -> None:

@@ -125,6 +125,9 @@ def plot_solve_times(result: Any, path: str | os.PathLike[str] | None = None,
     the median MPC step of each run)."""
     from matplotlib.ticker import MaxNLocator
 
+    if not callable(getattr(result, "column", None)):
+        raise InvalidInputError(f"result: expected an ocp.BatchResult, got "
+                                f"{type(result).__name__}")
     v = 1e3 * result.column(column)
     v = v[np.isfinite(v)]
     fig = new_figure(6.0, 3.8)

@@ -15,11 +15,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ocp.errors import InvalidInputError
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = ["BOUND_STYLE", "LINE_STYLES", "axis_label", "joint_labels", "legend", "line_style",
-           "new_figure", "readable", "save", "set_title"]
+           "new_figure", "readable", "save", "set_title", "figure_path", "write_figure"]
 
 BOUND_STYLE: dict[str, Any] = {"color": "0.35", "linestyle": "--", "linewidth": 1.0}
 """Line style of bounds (dashed grey)."""
@@ -47,11 +49,30 @@ def save(fig: Any, path: str | os.PathLike[str] | None, dpi: int = 110) -> None:
     """
     if path is None:
         return
-    target = Path(path)
+    target = figure_path(path)
     if target.suffix.lower() not in (".png", ".pdf", ".svg"):
         target = target.with_suffix(".png")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(target, dpi=dpi)
+    write_figure(fig, target, dpi)
+
+
+def figure_path(path: Any) -> Path:
+    """``path`` (str or os.PathLike, not empty, no NUL byte) as a Path, or a toolbox error."""
+    if not isinstance(path, (str, os.PathLike)) or not os.fspath(path) \
+            or "\0" in str(os.fspath(path)):
+        raise InvalidInputError(f"path: expected a file path (str or os.PathLike) or None, got "
+                                f"{path!r}")
+    return Path(path)
+
+
+def write_figure(fig: Any, target: Path, dpi: int) -> None:
+    """``fig.savefig(target)`` with its folder created, or a toolbox error naming the file
+    (a file in the way, not writable, a format matplotlib does not know)."""
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(target, dpi=dpi)
+    except (OSError, ValueError) as exc:
+        raise InvalidInputError(f"path: cannot write the figure {str(target)!r} ({exc})") \
+            from None
 
 
 def axis_label(name: str, unit: str | None) -> str:

@@ -14,7 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from ocp.plot.style import joint_labels, legend, readable, set_title
+from ocp.errors import InvalidInputError
+from ocp.plot.style import figure_path, joint_labels, legend, readable, set_title, write_figure
+from solvers.checks import integer
 
 __all__ = ["plot_limits", "plot_phase_plane", "plot_tracking"]
 
@@ -26,15 +28,25 @@ def _figure(size: tuple[float, float]) -> Any:
 
 
 def _save(fig: Any, path: str | os.PathLike[str] | None, dpi: int) -> Any:
-    if path is not None:
-        fig.savefig(os.fspath(path), dpi=dpi)
+    if path is not None:              # the format follows the suffix, as matplotlib's
+        write_figure(fig, figure_path(path), dpi)
     return fig
+
+
+def _require(value: Any, attributes: tuple[str, ...], name: str, expected: str) -> None:
+    """A toolbox error unless ``value`` has every one of ``attributes`` (e.g. a string)."""
+    missing = [a for a in attributes if not hasattr(value, a)]
+    if missing:
+        raise InvalidInputError(f"{name}: expected {expected}, got {type(value).__name__} "
+                                f"(no {', '.join(missing)})")
 
 
 def plot_phase_plane(result: Any, path: str | os.PathLike[str] | None = None, *,
                      dpi: int = 110) -> Any:
     """(s, ṡ) phase plane of a ``TimingResult``: the profile and the maximum velocity curve
     (largest ṡ at which the limits can still be met at s). Returns the Figure."""
+    _require(result, ("grid", "sd", "velocity_limit_curve", "duration", "worst_ratio"),
+             "result", "an ocp.timing TimingResult")
     s_fine = np.linspace(result.grid[0], result.grid[-1], max(400, result.grid.size))
     s_mvc, sd_mvc = result.velocity_limit_curve(s_fine)
     fig = _figure((6.5, 4.2))
@@ -58,6 +70,9 @@ def plot_limits(result: Any, path: str | os.PathLike[str] | None = None, *,
     """Every limit of a ``TimingResult`` (``result.limits``: joint velocities,
     accelerations, torques, tool speed, or any ``PathLimit``) over time, each component
     divided by its limit (the dashed ±1 lines are the limits). Returns the Figure."""
+    _require(result, ("duration", "normalized", "limits", "joints"), "result",
+             "an ocp.timing TimingResult")
+    n_points = integer(n_points, "n_points", 2)
     t = np.linspace(0.0, result.duration, n_points)
     values = result.normalized(t)
     panels = []
@@ -88,6 +103,8 @@ def plot_tracking(report: Any, path: str | os.PathLike[str] | None = None, *,
                   dpi: int = 110) -> Any:
     """A ``TrackingReport``: reference (dashed) against simulated joints, the joint errors,
     and the torques against their limits (dashed). Returns the Figure."""
+    _require(report, ("t", "q", "q_ref", "error", "tau", "tau_max", "tol", "mismatch"),
+             "report", "an ocp.timing.tracking TrackingReport")
     fig = _figure((8.2, 8.0))
     t = report.t
     n = report.q.shape[1]

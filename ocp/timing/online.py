@@ -21,8 +21,8 @@ import numpy as np
 
 from ocp.timing.jerk.derivatives import LinePath
 from ocp.timing.jerk.export import joint_trajectory
-from solvers.checks import numeric_vector, vector
-from solvers.errors import InvalidInputError, SolverError
+from solvers.checks import float_array, integer, numeric_vector, vector
+from solvers.errors import DimensionError, InvalidInputError, NonFiniteError, SolverError
 
 __all__ = ["OnlineMotion", "online_motion", "ruckig_available", "through_waypoints"]
 
@@ -68,8 +68,15 @@ class OnlineMotion:
 
     def sample(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(q, q̇, q̈, q⃛), each (M, n), at times t (M,) clipped to [0, duration]; q⃛ is the
-        forward difference of Ruckig's piecewise-linear q̈ (exact between its switches)."""
-        tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration)
+        forward difference of Ruckig's piecewise-linear q̈ (exact between its switches).
+        A non-finite or 2-D t is refused (Ruckig crashes the process on a NaN time)."""
+        tt = float_array(t, "t (s)", "a time or an (M,) array of times")
+        if tt.ndim > 1:
+            raise DimensionError(f"t (s): expected a scalar or shape (M,), got {tt.shape}")
+        if not np.all(np.isfinite(tt)):
+            raise NonFiniteError("t (s): expected finite times, bad at indices "
+                                 f"{np.flatnonzero(~np.isfinite(tt.reshape(-1)))[:10].tolist()}")
+        tt = np.clip(tt.reshape(-1), 0.0, self.duration)
         eps = 1e-7 * max(self.duration, 1e-3)
         out = np.empty((4, tt.size, self.n))
         for i, ti in enumerate(tt):
@@ -81,9 +88,8 @@ class OnlineMotion:
 
     def trajectory(self, n_samples: int = 401, label: str = "") -> Any:
         """The motion as an ``ocp.trajectory.Trajectory`` at ``n_samples`` uniform times."""
-        if n_samples < 2:
-            raise InvalidInputError(f"n_samples: expected >= 2, got {n_samples}")
-        t = np.linspace(0.0, self.duration, int(n_samples))
+        n_samples = integer(n_samples, "n_samples", 2)
+        t = np.linspace(0.0, self.duration, n_samples)
         q, qd, qdd, qddd = self.sample(t)
         return joint_trajectory(t, q, qd, qdd, qddd, label or "Ruckig", {
             "duration": self.duration, "compute_s": self.compute_s,
@@ -155,7 +161,7 @@ def through_waypoints(waypoints: Any, *, qd_max: Any, qdd_max: Any, qddd_max: An
                       synchronization: str = "phase") -> list[OnlineMotion]:
     """Ruckig segment by segment through (K, n) waypoints, at rest at each: K - 1 motions
     (the total duration is the sum of their durations)."""
-    w = np.asarray(waypoints, dtype=float)
+    w = float_array(waypoints, "waypoints", "a (K, n) array")
     if w.ndim != 2 or w.shape[0] < 2:
         raise InvalidInputError(f"waypoints: expected shape (K >= 2, n), got {w.shape}")
     return [online_motion(w[i], w[i + 1], qd_max=qd_max, qdd_max=qdd_max, qddd_max=qddd_max,

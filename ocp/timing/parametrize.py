@@ -42,6 +42,7 @@ from ocp.timing.result import TimingResult
 from ocp.timing.robot import ChainDynamics
 from ocp.timing.rows import StageRows, build_rows
 from ocp.timing.samples import PathSamples
+from solvers.checks import float_array
 from solvers.errors import DimensionError, InvalidInputError, SolverError
 
 __all__ = ["make_grid", "parametrize", "refined_grid", "resolve_limits", "time_optimal"]
@@ -61,7 +62,8 @@ def make_grid(path: JointPath, grid: Any) -> np.ndarray:
         g = s0 + (s1 - s0) * 0.5 * (1.0 - np.cos(np.pi * k))
         g[0], g[-1] = s0, s1
         return g
-    g = np.asarray(grid, dtype=float).reshape(-1)
+    g = float_array(grid, "grid", "a number of points or an (N+1,) array of path "
+                    "coordinates").reshape(-1)
     if g.size < 3 or not np.all(np.diff(g) > 0):
         raise InvalidInputError("grid: expected >= 3 strictly increasing path coordinates")
     if abs(g[0] - s0) > 1e-12 or abs(g[-1] - s1) > 1e-12:

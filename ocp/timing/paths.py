@@ -21,7 +21,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from solvers.checks import is_symbolic
+from solvers.checks import float_array, is_symbolic
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError
 
 __all__ = ["SPLINE_END_CONDITIONS", "FunctionPath", "JointPath", "SplinePath"]
@@ -191,7 +191,7 @@ class SplinePath(JointPath):
         """Spline through (K, n) waypoints; ``s`` = "uniform" (K points evenly on [0, 1]),
         "chord" (cumulative joint-space distance, normalised to [0, 1]) or an explicit (K,)
         array; ``bc`` as for ``SplinePath`` (default "not-a-knot", toppra's)."""
-        w = np.asarray(waypoints, dtype=float)
+        w = float_array(waypoints, "waypoints", "a (K, n) array")
         if w.ndim != 2 or w.shape[0] < 2:
             raise DimensionError(f"waypoints: expected shape (K >= 2, n), got {w.shape}")
         if isinstance(s, str):

@@ -22,6 +22,7 @@ from ocp.timing.limits.joint_velocity import JointVelocityLimit
 from ocp.timing.limits.tool_jerk import ToolJerkLimit
 from ocp.timing.limits.tool_speed import ToolSpeedLimit
 from ocp.timing.robot import ChainDynamics
+from solvers.checks import boolean, vector
 from solvers.errors import InvalidInputError
 
 __all__ = ["JerkLimit", "JointAccelerationLimit", "JointTorqueLimit", "JointVelocityLimit",
@@ -46,9 +47,11 @@ def limits_from_keywords(n: int, chain: ChainDynamics | None = None, *, qd_max: 
     vel = _finite(qd_max, n, "qd_max")
     acc = _finite(qdd_max, n, "qdd_max")
     tau = _finite(tau_max, n, "tau_max")
-    ee = None if ee_speed_max is None or not np.isfinite(ee_speed_max) else float(ee_speed_max)
-    if ee is not None and ee <= 0:
+    ee = None if ee_speed_max is None else float(vector(ee_speed_max, 1, "ee_speed_max")[0])
+    ee = None if ee == np.inf else ee            # inf: no limit; NaN is refused above
+    if ee is not None and not ee > 0:
         raise InvalidInputError(f"ee_speed_max: expected > 0, got {ee_speed_max}")
+    friction = boolean(friction, "friction")
     if (tau is not None or ee is not None) and chain is None:
         raise InvalidInputError("tau_max and ee_speed_max need a chain")
     out: list[PathLimit] = []

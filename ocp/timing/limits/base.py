@@ -24,7 +24,7 @@ import numpy as np
 from ocp.timing.paths import JointPath
 from ocp.timing.robot import ChainDynamics
 from ocp.timing.samples import PathSamples
-from solvers.checks import float_array
+from solvers.checks import float_array, integer
 from solvers.errors import DimensionError, InvalidInputError
 
 __all__ = ["LimitBase", "LimitRows", "PathLimit", "joint_limit_vector"]
@@ -124,6 +124,8 @@ class LimitBase:
 def joint_limit_vector(value: Any, n: int | None, name: str) -> tuple[np.ndarray, int]:
     """(limits (n,), n) from a scalar (needs n) or an (n,) vector of positive limits (inf:
     none)."""
+    if n is not None:
+        n = integer(n, "n (joints)")
     arr = float_array(value, name, f"a positive number or {n or 'n'} positive numbers (inf "
                                    f"for none)").reshape(-1)
     if arr.size == 1 and n is not None:
