@@ -46,8 +46,8 @@ import casadi as ca
 import numpy as np
 
 from solvers.buffers import FastFunction
-from solvers.checks import positive
-from solvers.errors import DimensionError, InvalidInputError
+from solvers.checks import boolean, float_array, integer, positive
+from solvers.errors import DimensionError, InvalidInputError, NonFiniteError
 from solvers.jit import jit_options
 from solvers.riccati_c import WARM_STEPS, c_available, stage_function
 
@@ -194,6 +194,9 @@ class RiccatiQP:
     def __init__(self, N: int, nx: int, nu: int, ng: int = 0, ng_N: int = 0, *,
                  tol: float = 1e-9, max_iter: int = 60, warm_steps: int = WARM_STEPS,
                  jit: bool = False, implementation: str | None = None) -> None:
+        for name, value, low in (("N", N, 1), ("nx", nx, 1), ("nu", nu, 1), ("ng", ng, 0),
+                                 ("ng_N", ng_N, 0)):
+            integer(value, f"RiccatiQP {name}", low)
         if N < 1 or nx < 1 or nu < 1 or ng < 0 or ng_N < 0:
             raise InvalidInputError(f"RiccatiQP: expected N, nx, nu >= 1 and ng, ng_N >= 0, "
                                     f"got N={N}, nx={nx}, nu={nu}, ng={ng}, ng_N={ng_N}")
@@ -210,7 +213,7 @@ class RiccatiQP:
                                     f"{warm_steps!r}")
         self.warm_steps = int(warm_steps)
         self.nw = nx + nu
-        self.jit = bool(jit)
+        self.jit = boolean(jit, "RiccatiQP jit")
         self.ni, self.ni_N = 2 * self.nw + 2 * ng, 2 * nx + 2 * ng_N
         self.implementation = choose_implementation(implementation)
         self._c_solver: FastFunction | None = None      # compiled at the first solve
@@ -512,6 +515,8 @@ class RiccatiQP:
         rows_up[:N, :ng], rows_lo[:N, :ng] = stages[:, 2 * nw:2 * nw + ng], stages[:, 2 * nw + ng:]
         rows_up[N, :ngN], rows_lo[N, :ngN] = last[2 * nx:2 * nx + ngN], last[2 * nx + ngN:]
         X = np.vstack([W[:nx].T, XN])
+        if not (np.all(np.isfinite(W)) and np.all(np.isfinite(XN)) and np.all(np.isfinite(pi))):
+            success, residual = False, float("inf")     # e.g. a non-convex H: never "solved"
         return RiccatiSolution(X, W[nx:].T.copy(), pi.T.copy(), up, lo, rows_up, rows_lo,
                                it, success, residual, lam.copy(), warm, warm_solves)
 
@@ -560,12 +565,18 @@ def _neighbourhood(t: np.ndarray, dt: np.ndarray, lam: np.ndarray, dl: np.ndarra
 
 def _array(value: np.ndarray | None, shape: tuple[int, ...], fill: float | None,
            name: str) -> np.ndarray:
-    """``value`` as a float array of ``shape`` (``fill`` where None and allowed)."""
+    """``value`` as a float array of ``shape`` (``fill`` where None and allowed); NaN is
+    refused, ±inf too except in the bounds (those filled with ±inf by default)."""
     if value is None:
         if fill is None:
             raise InvalidInputError(f"RiccatiQP.solve: {name} is required")
         return np.full(shape, fill)
-    arr = np.asarray(value, dtype=float)
+    arr = float_array(value, f"RiccatiQP.solve: {name}", f"an array of shape {shape}")
     if arr.shape != shape:
         raise DimensionError(f"RiccatiQP.solve: {name}: expected shape {shape}, got {arr.shape}")
+    bad = np.isnan(arr) if fill in (np.inf, -np.inf) else ~np.isfinite(arr)
+    if bad.any():
+        raise NonFiniteError(f"RiccatiQP.solve: {name}: expected "
+                             f"{'non-NaN' if fill in (np.inf, -np.inf) else 'finite'} values, "
+                             f"bad at flat indices {np.flatnonzero(bad)[:10].tolist()}")
     return arr
