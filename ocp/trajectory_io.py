@@ -122,23 +122,7 @@ def _open(src: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
         raise InvalidInputError(f"load: no such file {str(src)!r}")
     if not src.is_file():
         raise InvalidInputError(f"{where} is not a file")
-    try:
-        data = np.load(src, allow_pickle=False)
-    except _READ_ERRORS as exc:
-        raise InvalidInputError(f"{where} is not a readable .npz file ({exc})") from None
-    if not isinstance(data, np.lib.npyio.NpzFile):
-        raise InvalidInputError(f"{where} is a single .npy array, not a saved Trajectory (.npz)")
-    try:
-        with data:
-            if "meta" not in data.files:
-                raise InvalidInputError(f"{where} is not a saved Trajectory: no 'meta' entry "
-                                        f"(entries: {sorted(data.files)[:10]})")
-            text = str(data["meta"])
-            arrays = {k: np.array(data[k]) for k in data.files if k != "meta"}
-    except InvalidInputError:
-        raise
-    except _READ_ERRORS as exc:
-        raise InvalidInputError(f"{where} is truncated or corrupt ({exc})") from None
+    text, arrays = _read_npz(src, where)
     try:
         meta = json.loads(text)
     except ValueError as exc:
@@ -155,6 +139,30 @@ def _open(src: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     if missing:
         raise InvalidInputError(f"{where}: missing entries {missing}")
     return meta, arrays
+
+
+def _read_npz(src: Path, where: str) -> tuple[str, dict[str, np.ndarray]]:
+    """The metadata text and the arrays of the .npz file ``src``, or InvalidInputError. The
+    file is opened here, so it is closed whatever numpy or zipfile raise while reading."""
+    try:
+        with open(src, "rb") as handle:
+            try:
+                data = np.load(handle, allow_pickle=False)
+            except _READ_ERRORS as exc:
+                raise InvalidInputError(f"{where} is not a readable .npz file ({exc})") from None
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise InvalidInputError(f"{where} is a single .npy array, not a saved "
+                                        "Trajectory (.npz)")
+            with data:
+                if "meta" not in data.files:
+                    raise InvalidInputError(f"{where} is not a saved Trajectory: no 'meta' "
+                                            f"entry (entries: {sorted(data.files)[:10]})")
+                return str(data["meta"]), {k: np.array(data[k]) for k in data.files
+                                           if k != "meta"}
+    except InvalidInputError:
+        raise
+    except _READ_ERRORS as exc:
+        raise InvalidInputError(f"{where} is truncated or corrupt ({exc})") from None
 
 
 def _bounds(meta: dict[str, Any], model: Any, where: str) -> dict[str, Any]:

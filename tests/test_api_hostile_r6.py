@@ -1,0 +1,253 @@
+"""Hostile inputs to the newest solver surface (round r6): ``OCPSolver(...,
+solver="riccati-sqp")`` and its options, ``NLPSolver``'s options through ``OCPSolver``, the
+guesses and parameters of ``OCPSolver.solve``, ``MPC(qp_solver="riccati")`` with
+``MPC.export_c``, and ``solvers.riccati.RiccatiQP``.
+
+Each case is (call, expected toolbox error class, a regular expression the message must match:
+the argument's name, and the given value where it helps). Every case failed before this round
+with a foreign error (ValueError / TypeError from ``float()``, ``int()``, ``pathlib``, CasADi's
+``Function::call``, IPOPT's option parser) or was silently accepted (``tol=inf`` "converged"
+at the guess, ``jit="yes"``, a C export whose plant cannot be compiled, a Riccati QP with NaN
+data reported as solved).
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from models.model import Model
+from ocp import MPC, OCP, OCPSolver, Trajectory
+from ocp.errors import (
+    DimensionError,
+    InvalidInputError,
+    NonFiniteError,
+    ToolboxError,
+    UnknownNameError,
+)
+from ocp.transcription import MultipleShooting
+from solvers.riccati import RiccatiQP
+
+NAN, INF = float("nan"), float("inf")
+RK4 = MultipleShooting("rk4")
+
+
+def _model() -> Model:
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
+    return Model.from_expressions("double_integrator", x, u, ca.vertcat(x[1], u),
+                                  u_lb=-1.0, u_ub=1.0)
+
+
+def _ocp() -> OCP:
+    """Drive a double integrator from (1, 0) towards rest: ∫ u² + x₁² dt, N = 10, T = 1 s."""
+    prob = OCP(_model(), N=10, T=1.0, name="di")
+    weight = prob.parameter("w", 1)
+    prob.running_cost(weight[0] * prob.u[0] ** 2 + prob.x[0] ** 2)
+    prob.initial_state([1.0, 0.0])
+    return prob
+
+
+def _sqp(**options: Any) -> OCPSolver:
+    return OCPSolver(_ocp(), RK4, solver="riccati-sqp", **options)
+
+
+@functools.cache
+def _ipopt() -> OCPSolver:
+    return OCPSolver(_ocp(), RK4)
+
+
+def _guess(nx: int, nu: int | None) -> Trajectory:
+    t = np.linspace(0.0, 1.0, 5)
+    return Trajectory(t, np.zeros((5, nx)), None if nu is None else np.zeros((4, nu)))
+
+
+@functools.cache
+def _mpc() -> MPC:
+    prob = OCP(_model(), N=10, T=1.0, name="di_mpc")
+    ref = prob.parameter("x_ref", 2)
+    prob.running_cost(prob.u[0] ** 2 + ca.sumsqr(prob.x - ref))
+    prob.control_bounds([-1.0], [1.0])
+    return MPC(prob, reference="x_ref", qp_solver="riccati", qp_fallback=None)
+
+
+def _a_file(d: Path) -> Path:
+    path = d / "a_file"
+    path.write_text("not a folder")
+    return path
+
+
+N_QP, NX_QP, NU_QP = 3, 2, 1
+
+
+def _qp_data(**changes: Any) -> dict[str, Any]:
+    """A well-posed stage QP (N = 3, nx = 2, nu = 1): identity costs, x⁺ = x + [1, 1] u."""
+    nw = NX_QP + NU_QP
+    data = {"H": np.tile(np.eye(nw), (N_QP, 1, 1)), "g": np.zeros((N_QP, nw)),
+            "A": np.tile(np.eye(NX_QP), (N_QP, 1, 1)), "B": np.ones((N_QP, NX_QP, NU_QP)),
+            "c": np.zeros((N_QP, NX_QP)), "x0": np.ones(NX_QP), "HN": np.eye(NX_QP),
+            "gN": np.zeros(NX_QP)}
+    data.update(changes)
+    return data
+
+
+@functools.cache
+def _qp() -> RiccatiQP:
+    return RiccatiQP(N_QP, NX_QP, NU_QP, implementation="casadi")
+
+
+Case = tuple[str, Callable[[Path], Any], type[Exception], str]
+
+CASES: list[Case] = [
+    # ------------------------------------------------ riccati-sqp options (were float()/int())
+    ("sqp tol text", lambda d: _sqp(tol="abc"), InvalidInputError, r"tol: .*'abc'"),
+    ("sqp tol NaN", lambda d: _sqp(tol=NAN), NonFiniteError, "tol"),
+    ("sqp tol negative", lambda d: _sqp(tol=-1.0), InvalidInputError, r"tol: .*> 0"),
+    ("sqp tol inf (was: converged at the guess)", lambda d: _sqp(tol=INF), NonFiniteError,
+     "tol"),
+    ("sqp max_iter text", lambda d: _sqp(max_iter="abc"), InvalidInputError,
+     r"max_iter: expected an integer >= 1, got 'abc'"),
+    ("sqp max_iter 0 (was: 0 iterations)", lambda d: _sqp(max_iter=0), InvalidInputError,
+     "max_iter"),
+    ("sqp max_iter 2.5 (was: truncated)", lambda d: _sqp(max_iter=2.5), InvalidInputError,
+     "max_iter"),
+    ("sqp max_iter True", lambda d: _sqp(max_iter=True), InvalidInputError, "max_iter"),
+    ("sqp verbose text (was: printing)", lambda d: _sqp(verbose="no"), InvalidInputError,
+     r"verbose: expected True or False, got 'no'"),
+    ("sqp jit text", lambda d: _sqp(jit="yes"), InvalidInputError, r"jit: .*'yes'"),
+    ("sqp qp_tol text", lambda d: _sqp(qp_tol="x"), InvalidInputError, r"qp_tol: .*'x'"),
+    ("sqp qp_tol zero (was: named 'RiccatiQP tol')", lambda d: _sqp(qp_tol=0.0),
+     InvalidInputError, "qp_tol"),
+    ("sqp implicit integrator with stage variables",
+     lambda d: OCPSolver(_ocp(), MultipleShooting("gauss4"), solver="riccati-sqp"),
+     InvalidInputError, r"riccati-sqp.*gauss4.*newton_iterations"),
+    ("sqp cvodes", lambda d: OCPSolver(_ocp(), MultipleShooting("cvodes"),
+                                       solver="riccati-sqp"), InvalidInputError,
+     r"riccati-sqp.*integrator='cvodes'"),
+    # ------------------------------------------------ NLPSolver options (IPOPT's parser)
+    ("ipopt tol text", lambda d: OCPSolver(_ocp(), RK4, tol="abc"), InvalidInputError,
+     r"tol: .*'abc'"),
+    ("ipopt tol NaN (was: solved)", lambda d: OCPSolver(_ocp(), RK4, tol=NAN),
+     NonFiniteError, "tol"),
+    ("ipopt verbose text", lambda d: OCPSolver(_ocp(), RK4, verbose="x"), InvalidInputError,
+     r"verbose: .*'x'"),
+    ("ipopt jit text", lambda d: OCPSolver(_ocp(), RK4, jit="x"), InvalidInputError,
+     r"jit: .*'x'"),
+    ("ipopt expand text", lambda d: OCPSolver(_ocp(), RK4, expand="x"), InvalidInputError,
+     r"expand: .*'x'"),
+    # ------------------------------------------------ OCPSolver.solve arguments
+    ("guess of another state size (was: CasADi Function::call)",
+     lambda d: _ipopt().solve(guess=_guess(3, 1)), DimensionError,
+     r"guess: expected a Trajectory of 2 states and 1 controls, got 3 states"),
+    ("guess of another control size", lambda d: _ipopt().solve(guess=_guess(2, 2)),
+     DimensionError, r"guess: .*1 controls, got 2 states and 2 controls"),
+    ("guess without controls (was: numpy broadcast)",
+     lambda d: _ipopt().solve(guess=_guess(2, None)), DimensionError, r"guess: .*0 controls"),
+    ("params a list (was: dict() TypeError)", lambda d: _ipopt().solve(params=[1.0]),
+     InvalidInputError, r"params: expected a mapping"),
+    ("p text", lambda d: _ipopt().solve(p="a", params={"w": 1.0}), InvalidInputError,
+     r"p: .*'a'"),
+    ("warm_start text (was: truthy)", lambda d: _ipopt().solve(warm_start="yes"),
+     InvalidInputError, r"warm_start: expected True or False"),
+    ("best_iterate text", lambda d: _ipopt().solve(best_iterate="yes"), InvalidInputError,
+     "best_iterate"),
+    ("check text", lambda d: _ipopt().solve(check="no"), InvalidInputError, "check"),
+    # ------------------------------------------------ MPC.export_c (were pathlib / OSError)
+    ("export folder is a file", lambda d: _mpc().export_c(_a_file(d)), InvalidInputError,
+     r"folder: expected a folder, got the existing file"),
+    ("export folder below a file", lambda d: _mpc().export_c(_a_file(d) / "sub"),
+     InvalidInputError, r"folder: cannot create"),
+    ("export folder a number", lambda d: _mpc().export_c(3), InvalidInputError,
+     r"folder: expected a non-empty folder path .*got 3"),
+    ("export folder empty (was: the working directory)", lambda d: _mpc().export_c(""),
+     InvalidInputError, "folder"),
+    ("export folder with a NUL byte", lambda d: _mpc().export_c(f"{d}/a\0b"),
+     InvalidInputError, "folder"),
+    ("export name a number (was: accepted)", lambda d: _mpc().export_c(d / "c", name=3),
+     InvalidInputError, r"name: expected a non-empty string"),
+    ("export name empty (was: 'f')", lambda d: _mpc().export_c(d / "c", name=" "),
+     InvalidInputError, "name"),
+    ("export name too long for a file (was: OSError)",
+     lambda d: _mpc().export_c(d / "c", name="x" * 300), InvalidInputError,
+     r"name: expected at most 200 characters"),
+    ("export implicit plant (was: C that cannot compile)",
+     lambda d: _mpc().export_c(d / "c", plant_integrator="gauss4"), UnknownNameError,
+     r"plant_integrator: .*got 'gauss4'"),
+    ("export plant_substeps zero (was: named 'substeps')",
+     lambda d: _mpc().export_c(d / "c", plant_substeps=0), InvalidInputError,
+     r"plant_substeps: expected an integer >= 1"),
+    ("export unknown option (was: TypeError)", lambda d: _mpc().export_c(d / "c", speed=1),
+     UnknownNameError, r"export_c: unknown options \['speed'\]"),
+    # ------------------------------------------------ RiccatiQP
+    ("RiccatiQP N text (was: TypeError)", lambda d: RiccatiQP("a", 2, 1), InvalidInputError,
+     r"RiccatiQP N: expected an integer >= 1, got 'a'"),
+    ("RiccatiQP N 2.5 (was: accepted)", lambda d: RiccatiQP(2.5, 2, 1), InvalidInputError,
+     "RiccatiQP N"),
+    ("RiccatiQP ng 1.5", lambda d: RiccatiQP(3, 2, 1, 1.5), InvalidInputError, "RiccatiQP ng"),
+    ("RiccatiQP jit text", lambda d: RiccatiQP(3, 2, 1, jit="x"), InvalidInputError,
+     "RiccatiQP jit"),
+    ("RiccatiQP H NaN (was: success with NaN)",
+     lambda d: _qp().solve(**_qp_data(H=np.full((N_QP, 3, 3), NAN))), NonFiniteError,
+     r"RiccatiQP.solve: H: expected finite"),
+    ("RiccatiQP x0 NaN (was: success with NaN)",
+     lambda d: _qp().solve(**_qp_data(x0=[NAN, 0.0])), NonFiniteError, r"x0: .*\[0\]"),
+    ("RiccatiQP g text (was: ValueError)", lambda d: _qp().solve(**_qp_data(g="abc")),
+     InvalidInputError, r"RiccatiQP.solve: g: .*'abc'"),
+    ("RiccatiQP bounds NaN", lambda d: _qp().solve(**_qp_data(), lb=np.full((N_QP, 3), NAN)),
+     NonFiniteError, r"lb: expected non-NaN"),
+    ("RiccatiQP lam0 NaN", lambda d: _qp().solve(**_qp_data(), lam0=np.full(22, NAN)),
+     NonFiniteError, "lam0"),
+]
+
+
+@pytest.mark.parametrize("name, call, error, pattern", CASES, ids=[c[0] for c in CASES])
+def test_hostile_input_gets_the_toolboxs_error(tmp_path: Path, name: str,
+                                               call: Callable[[Path], Any],
+                                               error: type[Exception], pattern: str) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")           # no RuntimeWarning either
+        with pytest.raises(error, match=pattern) as info:
+            call(tmp_path)
+    assert isinstance(info.value, ToolboxError)
+
+
+def test_refused_export_writes_nothing(tmp_path: Path) -> None:
+    # every export refusal above is found before any file is generated
+    for options in ({"name": 3}, {"plant_integrator": "cvodes"}, {"plant_substeps": 2.5}):
+        with pytest.raises(InvalidInputError):
+            _mpc().export_c(tmp_path / "out", **options)
+    assert not (tmp_path / "out").exists()
+
+
+def test_numpy_option_values_are_accepted_and_solve() -> None:
+    # the option checks accept numpy scalars, a size-1 array (qp_tol: was a TypeError of
+    # float()) and jit=None (the default); the SQP then reaches IPOPT's optimum of the same
+    # NLP (both stop at 1e-8 on the scaled KKT error: 1e-7 relative on the cost)
+    sqp = _sqp(tol=np.float64(1e-8), max_iter=np.int64(50), jit=None, qp_tol=np.array([1e-9]))
+    cost = sqp.solve(params={"w": 1.0}).cost
+    assert cost == pytest.approx(_ipopt().solve(params={"w": 1.0}).cost, rel=1e-7)
+
+
+def test_non_convex_riccati_qp_is_not_reported_solved() -> None:
+    # H = -I makes the QP unbounded below: the recursion has no answer, the solution must say
+    # so (before: success=True, residual 0, states NaN)
+    sol = _qp().solve(**_qp_data(H=-np.tile(np.eye(3), (N_QP, 1, 1))))
+    assert not sol.success and sol.residual == INF
+
+
+def test_riccati_mpc_step_from_an_overflowing_state_fails_honestly() -> None:
+    # x = 1e300 overflows the QP data (x² = inf): the step must report the failure and return a
+    # finite control within the bounds |u| <= 1, never NaN
+    mpc = _mpc()
+    mpc.reset()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)      # numpy's overflow in the QP data
+        u = mpc.step([1e300, 0.0], reference=[0.0, 0.0])
+    assert mpc.last.health == "failed" and mpc.last.fallback
+    assert np.all(np.isfinite(u)) and np.all(np.abs(u) <= 1.0)
