@@ -149,3 +149,14 @@ def boolean(value: Any, name: str) -> bool:
     if not isinstance(value, (bool, np.bool_)):
         raise InvalidInputError(f"{name}: expected True or False, got {value!r}")
     return bool(value)
+
+
+def mapping(value: Any, name: str) -> dict[str, Any]:
+    """An options mapping as a new dict (None: empty), or ``InvalidInputError`` naming
+    ``name`` (a string or a list is not a mapping of options)."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise InvalidInputError(f"{name}: expected a mapping of options or None, got "
+                                f"{value!r}")
+    return dict(value)

@@ -68,13 +68,21 @@ def _guess(nx: int, nu: int | None) -> Trajectory:
     return Trajectory(t, np.zeros((5, nx)), None if nu is None else np.zeros((4, nu)))
 
 
-@functools.cache
-def _mpc() -> MPC:
+def _mpc_ocp() -> OCP:
     prob = OCP(_model(), N=10, T=1.0, name="di_mpc")
     ref = prob.parameter("x_ref", 2)
     prob.running_cost(prob.u[0] ** 2 + ca.sumsqr(prob.x - ref))
     prob.control_bounds([-1.0], [1.0])
-    return MPC(prob, reference="x_ref", qp_solver="riccati", qp_fallback=None)
+    return prob
+
+
+def _new_mpc(**options: Any) -> MPC:
+    return MPC(_mpc_ocp(), reference="x_ref", **options)
+
+
+@functools.cache
+def _mpc() -> MPC:
+    return _new_mpc(qp_solver="riccati", qp_fallback=None)
 
 
 def _a_file(d: Path) -> Path:
@@ -158,6 +166,17 @@ CASES: list[Case] = [
     ("best_iterate text", lambda d: _ipopt().solve(best_iterate="yes"), InvalidInputError,
      "best_iterate"),
     ("check text", lambda d: _ipopt().solve(check="no"), InvalidInputError, "check"),
+    # ------------------------------------------------ MPC options
+    ("MPC qp_options a string (was: dict() ValueError)",
+     lambda d: _new_mpc(qp_solver="riccati", qp_options="tight"), InvalidInputError,
+     r"qp_options: expected a mapping of options or None, got 'tight'"),
+    ("MPC nlp_options a list", lambda d: _new_mpc(scheme="nlp", nlp_options=[1]),
+     InvalidInputError, r"nlp_options: expected a mapping"),
+    ("MPC riccati condensing text (was: 'got condensing=True')",
+     lambda d: _new_mpc(qp_solver="riccati", condensing="no"), InvalidInputError,
+     r"condensing: expected True or False, got 'no'"),
+    ("MPC condensing text (was: truthy)", lambda d: _new_mpc(condensing="no"),
+     InvalidInputError, r"condensing: expected True or False, got 'no'"),
     # ------------------------------------------------ MPC.export_c (were pathlib / OSError)
     ("export folder is a file", lambda d: _mpc().export_c(_a_file(d)), InvalidInputError,
      r"folder: expected a folder, got the existing file"),

@@ -24,12 +24,20 @@ import matplotlib
 import numpy as np
 import pytest
 
+from models import robots
 from ocp import Trajectory
 from ocp.cli import main as cli_main
 from ocp.errors import DimensionError, InvalidInputError, NonFiniteError, ToolboxError
 from ocp.plot import plot_solve_times, plot_trajectory
 from ocp.plot.timing import plot_limits, plot_phase_plane, plot_tracking
-from ocp.timing import JerkLimit, LinePath, SplinePath, parametrize, parametrize_jerk
+from ocp.timing import (
+    JerkLimit,
+    LinePath,
+    SplinePath,
+    ToolJerkLimit,
+    parametrize,
+    parametrize_jerk,
+)
 from ocp.timing.online import online_motion, through_waypoints
 
 matplotlib.use("Agg")
@@ -80,6 +88,9 @@ CASES: list[Case] = [
      InvalidInputError, r"n \(joints\)"),
     ("JerkLimit n zero (was: an empty limit)", lambda d: JerkLimit(1.0, 0),
      InvalidInputError, r"n \(joints\)"),
+    ("tool jerk norm text (was: truthy)",
+     lambda d: ToolJerkLimit(robots.puma560(), 1.0, norm="no"), InvalidInputError,
+     r"norm: expected True or False, got 'no'"),
     ("grid text (was: float() ValueError)",
      lambda d: parametrize_jerk(LINE, qd_max=1.0, qddd_max=1.0, grid="fine"),
      InvalidInputError, r"grid: .*'fine'"),

@@ -87,7 +87,7 @@ from ocp.problem import OCP
 from ocp.trajectory import Trajectory
 from ocp.transcription import MultipleShooting, make_transcription
 from solvers.buffers import FastFunction
-from solvers.checks import numeric_vector, positive
+from solvers.checks import boolean, mapping, numeric_vector, positive
 from solvers.qp import CASADI_CONIC
 
 SCHEMES = ("rti", "sqp", "nlp")
@@ -254,7 +254,7 @@ class MPC:
         if scheme == "nlp":
             self.engine = NLPEngine(st, declared, self.transcription, solver=solver,
                                     reference=reference, time_limit=time_limit, jit=jit,
-                                    options=dict(nlp_options or {}), max_iter=max_iter)
+                                    options=mapping(nlp_options, "nlp_options"), max_iter=max_iter)
             self.solver_name = solver
         else:
             if qp_solver == STRUCTURED_QP:
@@ -263,7 +263,7 @@ class MPC:
                 condensing = st.nxa <= 6 and st.N * st.nu <= 60
             if qp_solver is None:       # measured fastest: dense active set / sparse qrqp
                 qp_solver = "daqp" if condensing else "qrqp"
-            self.condensing = bool(condensing)
+            self.condensing = boolean(condensing, "condensing")
             self.solver_name = qp_solver
             kind = CondensedEngine if self.condensing else SparseEngine
             self.engine = kind(st, soft_weight=soft_weight, regularization=regularization,

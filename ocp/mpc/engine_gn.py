@@ -29,7 +29,7 @@ import numpy as np
 from ocp.mpc.health import QPDataCheck
 from ocp.mpc.stages import Stages
 from solvers.buffers import BoundBuffers
-from solvers.checks import merge_options
+from solvers.checks import mapping, merge_options
 from solvers.jit import compile_function
 from solvers.qp import ConicQP
 
@@ -199,5 +199,5 @@ def engine_options(qp_solver: str, qp_fallback: str | None,
                    jit: bool) -> dict[str, Any]:
     """The keyword arguments shared by the Gauss-Newton engines."""
     return {"qp_solver": qp_solver, "qp_fallback": qp_fallback,
-            "qp_options": dict(qp_options or {}), "scheme": scheme, "max_iter": max_iter,
+            "qp_options": mapping(qp_options, "qp_options"), "scheme": scheme, "max_iter": max_iter,
             "tol": tol, "jit": jit}

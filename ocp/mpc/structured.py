@@ -20,6 +20,7 @@ import numpy as np
 
 from ocp.errors import InvalidInputError, UnknownNameError
 from solvers.buffers import BoundBuffers
+from solvers.checks import boolean
 from solvers.riccati import RiccatiQP, RiccatiSolution
 from solvers.riccati_c import STATS, WARM_STEPS, conic_function, conic_source
 
@@ -33,10 +34,10 @@ start from the engine's shifted multipliers, 0 to start every QP cold)."""
 
 def structured_condensing(condensing: bool | None) -> bool:
     """``condensing`` for ``qp_solver="riccati"``: False (the sparse QP), refusing True."""
-    if condensing:
-        raise InvalidInputError("qp_solver='riccati' solves the stage-structured sparse QP: "
-                                "expected condensing=False or None, got condensing=True")
-    return False
+    if condensing is None or boolean(condensing, "condensing") is False:
+        return False
+    raise InvalidInputError("qp_solver='riccati' solves the stage-structured sparse QP: "
+                            "expected condensing=False or None, got condensing=True")
 
 
 def riccati_qp_options(options: Mapping[str, Any]) -> dict[str, Any]:

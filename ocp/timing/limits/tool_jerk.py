@@ -16,7 +16,7 @@ import numpy as np
 
 from ocp.timing.limits.jerk import JerkTerms, ThirdOrderLimit
 from ocp.timing.samples import PathSamples, map_eval
-from solvers.checks import numeric_vector
+from solvers.checks import boolean, numeric_vector
 from solvers.errors import InvalidInputError
 
 __all__ = ["ToolJerkLimit"]
@@ -68,7 +68,7 @@ class ToolJerkLimit(ThirdOrderLimit):
         arr = numeric_vector(jerk_max, 1 if norm or np.size(jerk_max) == 1 else 3, "jerk_max")
         if not np.all(arr > 0):
             raise InvalidInputError(f"jerk_max: expected values > 0, got {arr}")
-        self.norm = bool(norm)
+        self.norm = boolean(norm, "norm")
         self.bound = arr if norm else np.broadcast_to(arr, (3,)).copy()
         self._scale = np.broadcast_to(arr, (3,)).copy()
         self._derivatives = _taylor_function(fn, self.n)
