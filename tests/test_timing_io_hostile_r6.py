@@ -37,6 +37,7 @@ from ocp.timing import (
     ToolJerkLimit,
     parametrize,
     parametrize_jerk,
+    time_optimal_nlp,
 )
 from ocp.timing.online import online_motion, through_waypoints
 
@@ -103,6 +104,25 @@ CASES: list[Case] = [
     ("friction text (was: truthy)",
      lambda d: parametrize(LINE, qd_max=1.0, friction="no"), InvalidInputError,
      r"friction: expected True or False, got 'no'"),
+    ("subpoints text (was: TypeError)",
+     lambda d: parametrize(LINE, qd_max=1.0, grid=20, subpoints="a"), InvalidInputError,
+     r"subpoints: expected an integer >= 1, got 'a'"),
+    ("sd_start NaN (was: accepted)", lambda d: parametrize(LINE, qd_max=1.0, sd_start=NAN),
+     NonFiniteError, "sd_start"),
+    ("tol NaN (was: accepted)", lambda d: parametrize(LINE, qd_max=1.0, tol=NAN),
+     NonFiniteError, "tol"),
+    ("max_refine 1.5 (was: accepted)", lambda d: parametrize(LINE, qd_max=1.0, max_refine=1.5),
+     InvalidInputError, r"max_refine: expected an integer >= 0"),
+    ("timed trajectory samples text (was: TypeError)",
+     lambda d: _timing().trajectory("many"), InvalidInputError,
+     r"samples_per_interval: expected an integer >= 1, got 'many'"),
+    ("timing result at text times (was: float() ValueError)",
+     lambda d: _timing().joints("now"), InvalidInputError, r"t \(s\): .*'now'"),
+    ("velocity limit curve at text (was: float() ValueError)",
+     lambda d: _timing().velocity_limit_curve("all"), InvalidInputError, r"s: .*'all'"),
+    ("NLP cross-check options a string (was: AttributeError)",
+     lambda d: time_optimal_nlp(LINE, qd_max=1.0, grid=20, solver_options="fast"),
+     InvalidInputError, r"solver_options: expected a mapping"),
     ("spline waypoints text (was: float() ValueError)",
      lambda d: SplinePath.from_waypoints("abc"), InvalidInputError, r"waypoints: .*'abc'"),
     # ------------------------------------------------ Ruckig wrappers

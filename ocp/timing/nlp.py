@@ -14,6 +14,7 @@ from ocp.timing.parametrize import make_grid, resolve_limits
 from ocp.timing.paths import JointPath
 from ocp.timing.robot import ChainDynamics
 from ocp.timing.rows import build_rows, max_feasible_x
+from solvers.checks import mapping
 from solvers.nlp import NLPSolver
 
 __all__ = ["time_optimal_nlp"]
@@ -23,7 +24,7 @@ def _nested(options: Mapping[str, Any] | None) -> dict[str, Any]:
     """Plugin options as nested dictionaries: ``{"ipopt.tol": 1e-9}`` -> ``{"ipopt":
     {"tol": 1e-9}}`` (both forms accepted)."""
     out: dict[str, Any] = {}
-    for key, val in (options or {}).items():
+    for key, val in mapping(options, "solver_options").items():
         head, dot, tail = key.partition(".")
         if dot:
             out.setdefault(head, {})[tail] = val

@@ -42,7 +42,7 @@ from ocp.timing.result import TimingResult
 from ocp.timing.robot import ChainDynamics
 from ocp.timing.rows import StageRows, build_rows
 from ocp.timing.samples import PathSamples
-from solvers.checks import float_array
+from solvers.checks import float_array, integer, positive
 from solvers.errors import DimensionError, InvalidInputError, SolverError
 
 __all__ = ["make_grid", "parametrize", "refined_grid", "resolve_limits", "time_optimal"]
@@ -128,16 +128,21 @@ def _toppra(path: JointPath, g: np.ndarray, limits: list[PathLimit], theta: np.n
         x_hat = sd ** 2
 
 
-def _check_options(subpoints: int, check_points: int, refine: Any, sd_start: float,
-                   sd_end: float) -> None:
-    if subpoints < 1 or check_points < 2:
-        raise InvalidInputError(f"subpoints >= 1 and check_points >= 2 expected, got "
-                                f"{subpoints}, {check_points}")
+def _check_options(subpoints: Any, check_points: Any, refine: Any, sd_start: Any,
+                   sd_end: Any, tolerances: dict[str, Any]) -> None:
+    """``parametrize``'s counts (integers), end speeds (finite, >= 0) and ``tolerances``
+    (``tol``: finite > 0, ``refine_above``: finite >= 0, ``max_refine``: an integer >= 0),
+    or a toolbox error naming the argument."""
+    integer(subpoints, "subpoints", 1)
+    integer(check_points, "check_points", 2)
     if isinstance(refine, bool) or not isinstance(refine, (int, np.integer)) or refine < 0:
         raise InvalidInputError(f"refine: expected a number of grid points >= 0, got "
                                 f"{refine!r}")
-    if sd_start < 0 or sd_end < 0:
-        raise InvalidInputError(f"sd_start, sd_end: expected >= 0, got {sd_start}, {sd_end}")
+    for name, value in (("sd_start", sd_start), ("sd_end", sd_end)):
+        positive(value, name, allow_zero=True)
+    positive(tolerances["tol"], "tol")
+    positive(tolerances["refine_above"], "refine_above", allow_zero=True)
+    integer(tolerances["max_refine"], "max_refine", 0)
 
 
 def _solve_refined(path: JointPath, g: np.ndarray, limits: list[PathLimit],
@@ -263,7 +268,8 @@ def parametrize(
     t_start = time.perf_counter()
     lims = resolve_limits(path, limits, chain, qd_max=qd_max, qdd_max=qdd_max,
                           tau_max=tau_max, ee_speed_max=ee_speed_max, friction=friction)
-    _check_options(subpoints, check_points, refine, sd_start, sd_end)
+    _check_options(subpoints, check_points, refine, sd_start, sd_end,
+                   {"tol": tol, "refine_above": refine_above, "max_refine": max_refine})
     theta = np.linspace(0.0, 1.0, subpoints + 1)
     g, sd, rows, smp, passes, inserted = _solve_refined(path, make_grid(path, grid), lims,
                                                         theta, (sd_start, sd_end), refine)

@@ -12,7 +12,8 @@ from ocp.timing.paths import JointPath
 from ocp.timing.robot import ChainDynamics
 from ocp.timing.rows import build_rows, max_feasible_x
 from ocp.timing.samples import PathSamples, chain_functions, friction_torques, map_eval
-from solvers.errors import InfeasibleError, InvalidInputError
+from solvers.checks import float_array
+from solvers.errors import InfeasibleError, InvalidInputError, NonFiniteError
 
 __all__ = ["TimingInfeasibleError", "TimingResult"]
 
@@ -82,7 +83,10 @@ class TimingResult:
         """(s, ṡ, s̈) at times t (M,) in s, clipped to [0, duration]. s̈ jumps at the grid
         times: ``side="right"`` gives the values of the interval starting there, "left" of
         the one ending there."""
-        tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration)
+        tt = float_array(t, "t (s)", "a time or an (M,) array of times").reshape(-1)
+        if not np.all(np.isfinite(tt)):
+            raise NonFiniteError("t (s): expected finite times")
+        tt = np.clip(tt, 0.0, self.duration)
         if side not in ("right", "left"):
             raise InvalidInputError(f"side: expected 'right' or 'left', got {side!r}")
         i = np.clip(np.searchsorted(self.t, tt, side=side) - 1,  # type: ignore[call-overload]
@@ -132,7 +136,7 @@ class TimingResult:
         """(s, ṡ_max): the maximum velocity curve, the largest ṡ at which some s̈ meets every
         limit at s (speed limits directly, acceleration/torque through s̈). Defaults to the
         grid. Returns arrays (M,)."""
-        ss = self.grid if s is None else np.asarray(s, dtype=float).reshape(-1)
+        ss = self.grid if s is None else float_array(s, "s", "path coordinates").reshape(-1)
         x_hat = np.interp(ss, self.grid, self.sd ** 2) if self.friction else None
         rows, _ = build_rows(self.path, ss, self.limits, np.zeros(1), x_hat)
         return ss, np.sqrt(max_feasible_x(rows))
