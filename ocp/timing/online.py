@@ -27,6 +27,9 @@ from solvers.errors import DimensionError, InvalidInputError, NonFiniteError, So
 __all__ = ["OnlineMotion", "online_motion", "ruckig_available", "through_waypoints"]
 
 _SYNC = ("phase", "time", "none")
+MAX_SAMPLES = 1_000_000
+"""The most samples ``OnlineMotion.trajectory`` takes (two Ruckig evaluations each, 32 bytes
+per joint and sample in four arrays: 10⁶ samples of 7 joints are 0.2 GB)."""
 
 
 def ruckig_available() -> bool:
@@ -89,6 +92,8 @@ class OnlineMotion:
     def trajectory(self, n_samples: int = 401, label: str = "") -> Any:
         """The motion as an ``ocp.trajectory.Trajectory`` at ``n_samples`` uniform times."""
         n_samples = integer(n_samples, "n_samples", 2)
+        if n_samples > MAX_SAMPLES:
+            raise InvalidInputError(f"n_samples: expected at most {MAX_SAMPLES}, got {n_samples}")
         t = np.linspace(0.0, self.duration, n_samples)
         q, qd, qdd, qddd = self.sample(t)
         return joint_trajectory(t, q, qd, qdd, qddd, label or "Ruckig", {
