@@ -67,7 +67,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     demo = sub.add_parser("demo", help="run the example problems: solve, validate, plot")
     demo.add_argument("--out", type=Path, default=Path("ocp-demo"),
                       help="folder for the figures (default: ./ocp-demo/)")
-    demo.add_argument("--only", nargs="*", default=None, metavar="SECTION",
+    demo.add_argument("--only", nargs="+", default=None, metavar="SECTION",
                       help=f"run only these sections: {', '.join(SECTIONS)}")
     demo.add_argument("--list", action="store_true", help="list the sections and exit")
     docs = sub.add_parser("docs", help="build the documentation site into docs/_build/html")

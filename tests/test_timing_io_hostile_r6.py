@@ -201,6 +201,13 @@ def test_demo_out_on_a_file_is_an_error_exit(tmp_path: Path, capsys: Any) -> Non
     assert "--out: cannot make the folder" in captured.err and "==" not in captured.out
 
 
+def test_demo_only_without_a_section_is_a_usage_error(capsys: Any) -> None:
+    # "--only" with no name used to run every section (minutes); now argparse's usage error
+    with pytest.raises(SystemExit) as info:
+        cli_main(["demo", "--only"])
+    assert info.value.code == 2 and "--only" in capsys.readouterr().err
+
+
 def test_sampling_still_clips_to_the_motion() -> None:
     # finite times outside [0, T] are clipped (documented), at rest at 0 and 1 rad. The 1 rad
     # rest-to-rest move under v, a, j <= 1 saturates neither v nor a: the time-optimal jerk is
