@@ -11,6 +11,7 @@ import casadi as ca
 import numpy as np
 
 from ocp.errors import DimensionError, InvalidInputError
+from solvers.checks import vector
 
 
 @dataclass(frozen=True)
@@ -22,6 +23,8 @@ class FreeTime:
     ub: float = np.inf
 
     def __post_init__(self) -> None:
+        for name in ("guess", "lb", "ub"):        # numbers (ub may be inf), not text or arrays
+            vector(getattr(self, name), 1, f"FreeTime.{name}", broadcast=False)
         if not (np.isfinite(self.guess) and self.guess > 0):
             raise InvalidInputError(f"FreeTime.guess: expected a positive duration in s, "
                                     f"got {self.guess}")

@@ -45,6 +45,9 @@ class MultiPhaseOCP:
 
     def __init__(self, phases: Sequence[OCP], links: Sequence[Link] | None = None,
                  name: str = "multiphase") -> None:
+        if isinstance(phases, (str, bytes)) or not hasattr(phases, "__iter__"):
+            raise InvalidInputError(f"phases: expected a non-empty list of ocp.OCP, got "
+                                    f"{type(phases).__name__}")
         phases = list(phases)
         if len(phases) < 1 or not all(isinstance(p, OCP) for p in phases):
             raise InvalidInputError("phases: expected a non-empty list of ocp.OCP")

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from models.model import Model
-from ocp import MPC, OCP, OCPSolver, Trajectory
+from ocp import MPC, OCP, FreeTime, MultiPhaseOCP, OCPSolver, Trajectory, monte_carlo
 from ocp.errors import (
     DimensionError,
     InvalidInputError,
@@ -166,6 +166,19 @@ CASES: list[Case] = [
     ("best_iterate text", lambda d: _ipopt().solve(best_iterate="yes"), InvalidInputError,
      "best_iterate"),
     ("check text", lambda d: _ipopt().solve(check="no"), InvalidInputError, "check"),
+    # ------------------------------------------------ constructors found by a generic sweep
+    ("FreeTime guess text (was: numpy TypeError)", lambda d: FreeTime("long"),
+     InvalidInputError, r"FreeTime.guess: .*'long'"),
+    ("FreeTime bound NaN (was: accepted)", lambda d: FreeTime(1.0, lb=NAN), NonFiniteError,
+     "FreeTime.lb"),
+    ("MultiPhaseOCP of a number (was: TypeError)", lambda d: MultiPhaseOCP(3.0),
+     InvalidInputError, r"phases: expected a non-empty list of ocp.OCP, got float"),
+    ("monte_carlo n text (was: TypeError)", lambda d: monte_carlo("many"), InvalidInputError,
+     r"n \(runs\): expected an integer >= 1, got 'many'"),
+    ("monte_carlo n NaN (was: islice ValueError)", lambda d: monte_carlo(NAN),
+     InvalidInputError, r"n \(runs\)"),
+    ("monte_carlo distribution not callable (was: TypeError)",
+     lambda d: monte_carlo(3, mass=1.0), InvalidInputError, r"mass: expected a callable"),
     # ------------------------------------------------ MPC options
     ("MPC qp_options a string (was: dict() ValueError)",
      lambda d: _new_mpc(qp_solver="riccati", qp_options="tight"), InvalidInputError,

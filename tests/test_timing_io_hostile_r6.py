@@ -28,10 +28,11 @@ from models import robots
 from ocp import Trajectory
 from ocp.cli import main as cli_main
 from ocp.errors import DimensionError, InvalidInputError, NonFiniteError, ToolboxError
-from ocp.plot import plot_solve_times, plot_trajectory
+from ocp.plot import plot_envelope, plot_solve_times, plot_trajectory
 from ocp.plot.timing import plot_limits, plot_phase_plane, plot_tracking
 from ocp.timing import (
     JerkLimit,
+    JointTorqueLimit,
     LinePath,
     SplinePath,
     ToolJerkLimit,
@@ -89,6 +90,9 @@ CASES: list[Case] = [
      InvalidInputError, r"n \(joints\)"),
     ("JerkLimit n zero (was: an empty limit)", lambda d: JerkLimit(1.0, 0),
      InvalidInputError, r"n \(joints\)"),
+    ("torque limit without a chain (was: AttributeError)",
+     lambda d: JointTorqueLimit("puma"), InvalidInputError,
+     r"chain: a torque limit needs a chain .*got str"),
     ("tool jerk norm text (was: truthy)",
      lambda d: ToolJerkLimit(robots.puma560(), 1.0, norm="no"), InvalidInputError,
      r"norm: expected True or False, got 'no'"),
@@ -177,6 +181,8 @@ CASES: list[Case] = [
     ("tracking of a timing result (was: AttributeError)",
      lambda d: plot_tracking(_timing()), InvalidInputError,
      r"report: expected an ocp.timing.tracking TrackingReport, got TimingResult"),
+    ("envelope of a string (was: AttributeError)", lambda d: plot_envelope("runs"),
+     InvalidInputError, r"result: expected an ocp.BatchResult, got str"),
     ("solve times of a list (was: AttributeError)", lambda d: plot_solve_times([1.0, 2.0]),
      InvalidInputError, r"result: expected an ocp.BatchResult, got list"),
 ]

@@ -14,6 +14,7 @@ from ocp.batch.records import load_rows, results_file, row_key
 from ocp.batch.results import BatchResult
 from ocp.batch.sweep import check_sets, run_recorded
 from ocp.errors import InvalidInputError, ToolboxError
+from solvers.checks import integer
 
 __all__ = ["REQUIRED", "ScenarioFactory", "closed_loop_chunk", "closed_loop_many",
            "monte_carlo", "scenario"]
@@ -105,8 +106,10 @@ def monte_carlo(n: int, seed: int = 0, **distributions: Callable[[np.random.Gene
                 ) -> list[dict[str, float]]:
     """``n`` parameter sets drawn from ``distributions`` (name -> rng -> value), seeded,
     each with its own ``seed`` entry for the run's noise."""
-    if n < 1:
-        raise InvalidInputError(f"n: expected >= 1 runs, got {n}")
-    rng = np.random.default_rng(seed)
+    n = integer(n, "n (runs)", 1)
+    rng = np.random.default_rng(None if seed is None else integer(seed, "seed", 0))
+    for name, draw in distributions.items():
+        if not callable(draw):
+            raise InvalidInputError(f"{name}: expected a callable rng -> value, got {draw!r}")
     return [{**{k: float(d(rng)) for k, d in distributions.items()}, "seed": float(i)}
             for i in itertools.islice(itertools.count(), n)]

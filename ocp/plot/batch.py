@@ -78,6 +78,9 @@ def plot_envelope(result: Any, state: int = 0, path: str | os.PathLike[str] | No
         reference: optional (t (M,), values (M,)) drawn dashed black.
         criterion: the success criterion in words, shown in the caption with the rate.
     """
+    if not isinstance(getattr(result, "rows", None), list):
+        raise InvalidInputError(f"result: expected an ocp.BatchResult, got "
+                                f"{type(result).__name__}")
     rows = [r for r in result.rows if "x" in r]
     if not rows:
         raise InvalidInputError("plot_envelope: no trajectories in the table; run "

@@ -15,6 +15,7 @@ import numpy as np
 from ocp.timing.limits.base import LimitBase, LimitRows, joint_limit_vector
 from ocp.timing.robot import ChainDynamics
 from ocp.timing.samples import PathSamples, chain_functions, friction_torques
+from solvers.checks import boolean
 from solvers.errors import InvalidInputError
 
 __all__ = ["JointTorqueLimit"]
@@ -36,14 +37,15 @@ class JointTorqueLimit(LimitBase):
 
     def __init__(self, chain: ChainDynamics, tau_max: Any = None, friction: bool = True,
                  ) -> None:
-        if chain is None:
-            raise InvalidInputError("a torque limit needs a chain")
+        if not (hasattr(chain, "tau_max") and hasattr(chain, "n")):
+            raise InvalidInputError(f"chain: a torque limit needs a chain (with n and tau_max), "
+                                    f"got {type(chain).__name__}")
         self.chain = chain
         arr, self.n = joint_limit_vector(chain.tau_max if tau_max is None else tau_max,
                                          chain.n, "tau_max")
         self.joints = np.flatnonzero(np.isfinite(arr))
         self.bound = arr[self.joints]
-        self.friction = bool(friction and chain_functions(chain)[1] is not None)
+        self.friction = boolean(friction, "friction") and chain_functions(chain)[1] is not None
         self.uses_speed_estimate = self.friction
 
     def rows(self, samples: PathSamples) -> LimitRows:
