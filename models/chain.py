@@ -72,6 +72,9 @@ class SerialChain:
         (0-based index, default the last body). ``jit``: compile the numeric paths to
         machine code with the system C compiler (about 0.2 s per Function on first use,
         then several times faster calls); symbolic use is unaffected."""
+        if isinstance(bodies, (str, bytes)) or not hasattr(bodies, "__iter__"):
+            raise InvalidInputError(f"SerialChain: expected a list of Body, got "
+                                    f"{type(bodies).__name__}")
         bodies = list(bodies)
         if not bodies:
             raise InvalidInputError("SerialChain: expected at least one body, got none")

@@ -454,6 +454,10 @@ class HQP:
 def solve_hqp(levels: Sequence[Level], *, damping: float = 0.0, solver: str = "daqp",
               rank_tol: float = 1e-10, feas_tol: float = 1e-9, x0: Any = None) -> HQPResult:
     """Solve a stack once (see :class:`HQP`); build an :class:`HQP` to reuse its QP solvers."""
+    _check_sequence(levels, "levels", "Level objects")
+    if not all(isinstance(level, Level) for level in levels):
+        raise InvalidInputError(f"levels: expected Level objects, got "
+                                f"{[type(level).__name__ for level in levels]}")
     if len(levels) == 0:
         raise InvalidInputError("levels: expected at least one level, got none")
     return HQP(levels[0].n, damping=damping, solver=solver, rank_tol=rank_tol,
@@ -487,6 +491,7 @@ def weighted_pseudo_inverse(tasks: Sequence[tuple[Any, Any]], weights: Sequence[
         weights: per task a scalar or (m_i,) weights (W = diag of them; default 1).
         damping: λ: minimises ||W^½(w̄ - J̄q̇)||² + λ²||q̇||².
     """
+    _check_tasks(tasks)
     if len(tasks) == 0:
         raise InvalidInputError("tasks: expected at least one (J, w) pair")
     Js, ws, Ws = [], [], []
@@ -522,6 +527,7 @@ def nullspace_projection(tasks: Sequence[tuple[Any, Any]], *, damping: float = 0
     Args:
         tasks: pairs (J_i (m_i, n), w_i (m_i,)), highest priority first.
     """
+    _check_tasks(tasks)
     if len(tasks) == 0:
         raise InvalidInputError("tasks: expected at least one (J, w) pair")
     n = _arr2(tasks[0][0], None, "tasks[0] J").shape[1]
@@ -542,3 +548,18 @@ def nullspace_projection(tasks: Sequence[tuple[Any, Any]], *, damping: float = 0
         N = N - Vk.T @ Vk
         N = 0.5 * (N + N.T)
     return q
+
+
+def _check_sequence(value: Any, name: str, what: str) -> None:
+    """A toolbox error unless ``value`` is a list or tuple (of ``what``)."""
+    if not isinstance(value, (list, tuple)):
+        raise InvalidInputError(f"{name}: expected a list of {what}, got "
+                                f"{type(value).__name__}")
+
+
+def _check_tasks(tasks: Any) -> None:
+    """``tasks``: a list of (J, w) pairs, or a toolbox error naming the first bad entry."""
+    _check_sequence(tasks, "tasks", "(J, w) pairs")
+    for i, task in enumerate(tasks):
+        if not isinstance(task, (list, tuple)) or len(task) != 2:
+            raise InvalidInputError(f"tasks[{i}]: expected a pair (J, w), got {task!r}")

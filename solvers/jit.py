@@ -104,6 +104,10 @@ def jit_directory() -> str:
 def jit_options(flags: Sequence[str] = ("-O2",)) -> dict[str, Any]:
     """CasADi's own JIT options (system compiler at ``flags``; not cached on disk). The toolbox
     compiles through ``compile_function`` / ``compile_library``, which cache."""
+    if isinstance(flags, str) or not isinstance(flags, (list, tuple)) \
+            or not all(isinstance(f, str) for f in flags):
+        raise InvalidInputError(f"flags: expected a list of compiler flags (str), got "
+                                f"{flags!r}")
     return {"jit": True, "compiler": "shell",
             "jit_options": {"flags": [*flags, "-w"], "verbose": False,
                             "compiler": c_compiler(), "directory": jit_directory()}}
@@ -266,6 +270,8 @@ def compile_function(fn: ca.Function, flags: Sequence[str] = ("-O2",)) -> ca.Fun
     identical expressions share one copy per process. The copy evaluates numbers only (no
     derivatives). Raises ``ToolboxError`` naming the cause when no compiler is found or
     compilation fails."""
+    if not isinstance(fn, ca.Function):
+        raise InvalidInputError(f"fn: expected a casadi.Function, got {type(fn).__name__}")
     key = (fn.serialize(), tuple(flags))
     hit = _COMPILED.get(key)
     if hit is not None:

@@ -240,6 +240,9 @@ class NLPSolver:
         if solver == "sqpmethod" and qp_solver not in QP_SOLVERS:
             raise UnknownNameError(
                 f"qp_solver: unknown {qp_solver!r}; expected one of {list(QP_SOLVERS)}")
+        if not isinstance(nlp, Mapping):
+            raise InvalidInputError(f"nlp: expected a mapping with keys 'x', 'f' (and 'g', "
+                                    f"'p'), got {type(nlp).__name__}")
         if "x" not in nlp or "f" not in nlp:
             raise InvalidInputError(f"nlp: expected keys 'x' and 'f' (and 'g', 'p'), got "
                                     f"{sorted(nlp)}")

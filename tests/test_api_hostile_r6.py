@@ -1,7 +1,10 @@
 """Hostile inputs to the newest solver surface (round r6): ``OCPSolver(...,
 solver="riccati-sqp")`` and its options, ``NLPSolver``'s options through ``OCPSolver``, the
 guesses and parameters of ``OCPSolver.solve``, ``MPC(qp_solver="riccati")`` with
-``MPC.export_c``, and ``solvers.riccati.RiccatiQP``.
+``MPC.export_c``, ``solvers.riccati.RiccatiQP``, and the public constructors and functions
+that a generic sweep (each called with a string, NaN, None and a ragged list) found raising
+foreign errors (``FreeTime``, ``MultiPhaseOCP``, ``monte_carlo``, ``SerialChain``,
+``solve_ik``, ``solve_hqp``, ``NLPSolver``, ``compile_function``, ...).
 
 Each case is (call, expected toolbox error class, a regular expression the message must match:
 the argument's name, and the given value where it helps). Every case failed before this round
@@ -23,8 +26,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from models.chain import SerialChain
 from models.model import Model
 from ocp import MPC, OCP, FreeTime, MultiPhaseOCP, OCPSolver, Trajectory, monte_carlo
+from ocp.batch import classify_failure
 from ocp.errors import (
     DimensionError,
     InvalidInputError,
@@ -32,7 +37,11 @@ from ocp.errors import (
     ToolboxError,
     UnknownNameError,
 )
+from ocp.ik import solve_ik
 from ocp.transcription import MultipleShooting
+from solvers.hqp import nullspace_projection, solve_hqp, weighted_pseudo_inverse
+from solvers.jit import compile_function, jit_options
+from solvers.nlp import NLPSolver
 from solvers.riccati import RiccatiQP
 
 NAN, INF = float("nan"), float("inf")
@@ -179,6 +188,28 @@ CASES: list[Case] = [
      InvalidInputError, r"n \(runs\)"),
     ("monte_carlo distribution not callable (was: TypeError)",
      lambda d: monte_carlo(3, mass=1.0), InvalidInputError, r"mass: expected a callable"),
+    ("SerialChain of nothing (was: TypeError)", lambda d: SerialChain(None),
+     InvalidInputError, r"SerialChain: expected a list of Body, got NoneType"),
+    ("classify_failure of a number (was: TypeError)", lambda d: classify_failure(NAN),
+     InvalidInputError, r"outcomes: expected a sequence"),
+    ("solve_ik of a string (was: AttributeError)", lambda d: solve_ik("panda", np.zeros(7)),
+     InvalidInputError, r"stack: expected an ocp.ik TaskStack, got str"),
+    ("solve_hqp of a string (was: AttributeError)", lambda d: solve_hqp("levels"),
+     InvalidInputError, r"levels: expected a list of Level objects, got str"),
+    ("solve_hqp of numbers (was: AttributeError)", lambda d: solve_hqp([1.0]),
+     InvalidInputError, r"levels: expected Level objects, got \['float'\]"),
+    ("weighted_pseudo_inverse of None (was: TypeError)",
+     lambda d: weighted_pseudo_inverse(None), InvalidInputError,
+     r"tasks: expected a list of \(J, w\) pairs"),
+    ("nullspace_projection of a lone matrix (was: unpacking ValueError)",
+     lambda d: nullspace_projection([np.eye(2)]), InvalidInputError, r"tasks\[0\]: expected"),
+    ("NLPSolver of None (was: TypeError)", lambda d: NLPSolver(None), InvalidInputError,
+     r"nlp: expected a mapping .*got NoneType"),
+    ("compile_function of a string (was: AttributeError)",
+     lambda d: compile_function("f"), InvalidInputError,
+     r"fn: expected a casadi.Function, got str"),
+    ("jit_options flags a number (was: TypeError)", lambda d: jit_options(3),
+     InvalidInputError, r"flags: expected a list of compiler flags"),
     # ------------------------------------------------ MPC options
     ("MPC qp_options a string (was: dict() ValueError)",
      lambda d: _new_mpc(qp_solver="riccati", qp_options="tight"), InvalidInputError,

@@ -36,6 +36,9 @@ def classify_failure(outcomes: Sequence[str]) -> str:
     """The status of a set whose first solve reported infeasibility, from the outcomes of the
     extra starts ("infeasible", "failed"): "infeasible" only when there is at least one extra
     start and every one reported infeasibility, else "local failure"."""
+    if isinstance(outcomes, (str, bytes)) or not hasattr(outcomes, "__len__"):
+        raise InvalidInputError(f"outcomes: expected a sequence of outcome strings, got "
+                                f"{outcomes!r}")
     if outcomes and all(o == "infeasible" for o in outcomes):
         return "infeasible"
     return "local failure"

@@ -331,6 +331,9 @@ def solve_ik(stack: TaskStack, q0: Any = None, *, tol: Any = 1e-10, max_iter: in
         :class:`IKResult` (``converged`` False when no attempt met every goal: then the
         lexicographically best attempt).
     """
+    if not hasattr(stack, "chain"):
+        raise InvalidInputError(f"stack: expected an ocp.ik TaskStack, got "
+                                f"{type(stack).__name__}")
     chain = stack.chain
     if not isinstance(restarts, (int, np.integer)) or restarts < 0:
         raise InvalidInputError(f"restarts: expected a non-negative integer, got {restarts!r}")
