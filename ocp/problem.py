@@ -54,6 +54,7 @@ from ocp.constraints import (
 )
 from ocp.errors import DimensionError, InvalidInputError, NonFiniteError, UnknownNameError
 from ocp.terms import RateTerms
+from solvers.checks import float_array, integer, mapping
 
 __all__ = ["OCP", "Constraint", "Expr", "FreeTime", "RateTerms"]
 
@@ -181,6 +182,8 @@ class OCP:
 
     def param(self, name: str) -> ca.SX:
         """The symbol of the model parameter ``name`` or of a problem parameter ``name``."""
+        if not isinstance(name, str):
+            raise InvalidInputError(f"param: expected a parameter name (str), got {name!r}")
         if name in self.params:
             return self.params[name][0]
         return self.p[self.model.param_index(name)]
@@ -202,7 +205,7 @@ class OCP:
             raise InvalidInputError(f"{what}: expected an SX expression of ocp.x, ocp.u, ... "
                                     "(got MX); build expressions from the OCP's symbols")
         if isinstance(expr, (int, float, np.ndarray, ca.DM, list, tuple)):
-            expr = ca.SX(ca.DM(np.asarray(expr, dtype=float)))
+            expr = ca.SX(ca.DM(float_array(expr, what, "an SX expression or numbers")))
         if not isinstance(expr, ca.SX):
             raise InvalidInputError(f"{what}: expected a CasADi SX expression, got "
                                     f"{type(expr).__name__}")
@@ -450,6 +453,9 @@ class OCP:
     def parameter(self, name: str, n: int = 1, value: Any = 0.0) -> ca.SX:
         """A problem parameter: a symbol of ``n`` entries whose value may change between solves
         (``OCPSolver.solve(params={name: value})``) without rebuilding."""
+        if not isinstance(name, str) or not name:
+            raise InvalidInputError(f"parameter: expected a non-empty name (str), got {name!r}")
+        n = integer(n, f"parameter {name!r}: n", 1)
         if name in self.params:
             raise InvalidInputError(f"parameter: {name!r} already defined")
         sym = ca.SX.sym(name, n)
@@ -530,7 +536,7 @@ class OCP:
     def param_values(self, overrides: Mapping[str, Any] | None = None) -> np.ndarray:
         """Values of the problem parameters (definition order), with ``overrides`` by name."""
         vals = []
-        overrides = dict(overrides or {})
+        overrides = mapping(overrides, "params")
         for key, (sym, v) in self.params.items():
             if key in overrides:
                 v = _float_vector(overrides.pop(key), sym.numel(), f"parameter {key!r}")

@@ -42,7 +42,7 @@ from ocp.sqp_riccati import RICCATI_SQP, RiccatiSQP
 from ocp.terms import node_sums
 from ocp.transcription import PhaseBlock, Transcription, make_transcription
 from ocp.validate import validate as validate_trajectory
-from solvers.checks import boolean, float_array
+from solvers.checks import boolean, float_array, integer
 from solvers.nlp import NLPResult, NLPSolver
 
 
@@ -343,6 +343,9 @@ class OCPSolver:
         "u_scale": (nu,)}``: physical x_k = w[x[k]] * x_scale. For collocated controls "u"
         points at the control of the first collocation point of each interval.
         """
+        phase = integer(phase, "phase", 0)
+        if phase >= len(self.blocks):
+            raise InvalidInputError(f"phase: expected 0 to {len(self.blocks) - 1}, got {phase}")
         b = self.blocks[phase]
         ocp, N, ns, nv = b.ocp, b.ocp.N, b.ns, b.nv
         start = self._w_slices[phase].start

@@ -30,7 +30,7 @@ import numpy as np
 
 from ocp.errors import InvalidInputError
 from ocp.validation_report import BoundCheck
-from solvers.checks import numeric_matrix, numeric_vector, vector
+from solvers.checks import float_array, numeric_matrix, numeric_vector, vector
 
 
 @dataclass(frozen=True)
@@ -68,9 +68,7 @@ class RateTerms:
 
 def rate_weight(weight: Any, nu: int) -> np.ndarray:
     """R (nu, nu) from a scalar, a (nu,) diagonal or a (nu, nu) symmetric PSD matrix."""
-    arr = np.asarray(weight, dtype=float) if not isinstance(weight, str) else None
-    if arr is None:
-        raise InvalidInputError(f"rate_cost: weight expected numbers, got {weight!r}")
+    arr = float_array(weight, "rate_cost weight", "numbers")
     if arr.ndim == 2 and arr.shape != (1, 1):
         R = numeric_matrix(arr, (nu, nu), "rate_cost weight")
         if not np.allclose(R, R.T, rtol=0, atol=1e-12 * max(1.0, np.abs(R).max())):
