@@ -555,5 +555,7 @@ class Model:
         return cached
 
     def symbols(self, kind: type = ca.SX) -> tuple[Any, Any, Any]:
-        """Fresh symbols (x, u, p) of this model's sizes."""
+        """Fresh symbols (x, u, p) of this model's sizes; ``kind``: ``casadi.SX`` or ``MX``."""
+        if kind not in (ca.SX, ca.MX):
+            raise InvalidInputError(f"kind: expected casadi.SX or casadi.MX, got {kind!r}")
         return kind.sym("x", self.nx), kind.sym("u", self.nu), kind.sym("p", self.np)

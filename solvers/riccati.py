@@ -84,7 +84,9 @@ class RiccatiSolution:
         bounds of the stage vectors w (N, nx+nu) and (terminal) x_N (nx,) stacked as the last
         row's first nx entries; lam_rows_upper, lam_rows_lower: of the rows C w (N+1, ng).
         iterations: interior-point iterations (0 when the warm start's answer was taken).
-        success: the KKT residuals and the duality measure are below the tolerance.
+        success: the KKT residuals and the duality measure are below the tolerance, and the
+            answer is finite (False for a stage QP that is not convex on the dynamics: then
+            the arrays may hold NaN or inf and must not be used; ``residual`` is inf).
         residual: the largest of them. lam: every inequality row's multiplier, stacked
         (the layout of ``solve``'s ``lam0``: per stage [ub; lb; ug; lg] rows, the terminal
         stage last). warm: the answer is the warm start's (``RiccatiQP``). warm_solves:

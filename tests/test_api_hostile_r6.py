@@ -220,6 +220,8 @@ CASES: list[Case] = [
      r"tasks: expected a list of \(J, w\) pairs"),
     ("nullspace_projection of a lone matrix (was: unpacking ValueError)",
      lambda d: nullspace_projection([np.eye(2)]), InvalidInputError, r"tasks\[0\]: expected"),
+    ("Model.symbols of a string (was: AttributeError)", lambda d: _model().symbols("SX"),
+     InvalidInputError, r"kind: expected casadi.SX or casadi.MX, got 'SX'"),
     ("NLPSolver of None (was: TypeError)", lambda d: NLPSolver(None), InvalidInputError,
      r"nlp: expected a mapping .*got NoneType"),
     ("compile_function of a string (was: AttributeError)",
