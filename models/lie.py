@@ -104,6 +104,9 @@ class StateLayout:
     segments: tuple[tuple[str, int], ...]
 
     def __post_init__(self) -> None:
+        if isinstance(self.segments, (str, bytes)) or not hasattr(self.segments, "__iter__"):
+            raise InvalidInputError(f"layout: expected (kind, count) pairs, got "
+                                    f"{self.segments!r}")
         segs = tuple(self.segments)
         for seg in segs:
             if not (isinstance(seg, (tuple, list)) and len(seg) == 2):

@@ -12,6 +12,7 @@ import casadi as ca
 import numpy as np
 
 from models._checks import (
+    finite_scalar,
     is_symbolic,
 )
 from models._spatial_core import (
@@ -118,7 +119,7 @@ def _vec3(d: Any, axis: int) -> Any:
         parts[axis] = d
         return ca.vertcat(*parts)
     v = np.zeros(3)
-    v[axis] = float(d)
+    v[axis] = finite_scalar(d, "d (translation)")
     return v
 
 

@@ -27,7 +27,9 @@ import numpy as np
 import pytest
 
 from models.chain import SerialChain
+from models.lie import StateLayout
 from models.model import Model
+from models.transforms import trans_x, trans_z
 from ocp import MPC, OCP, FreeTime, MultiPhaseOCP, OCPSolver, Trajectory, monte_carlo
 from ocp.batch import classify_failure
 from ocp.errors import (
@@ -222,6 +224,12 @@ CASES: list[Case] = [
      lambda d: nullspace_projection([np.eye(2)]), InvalidInputError, r"tasks\[0\]: expected"),
     ("Model.symbols of a string (was: AttributeError)", lambda d: _model().symbols("SX"),
      InvalidInputError, r"kind: expected casadi.SX or casadi.MX, got 'SX'"),
+    ("trans_x of text (was: float() ValueError)", lambda d: trans_x("far"), InvalidInputError,
+     r"d \(translation\): expected a number, got 'far'"),
+    ("trans_z of NaN (was: a NaN transform)", lambda d: trans_z(NAN), NonFiniteError,
+     r"d \(translation\)"),
+    ("StateLayout of None (was: TypeError)", lambda d: StateLayout(None), InvalidInputError,
+     r"layout: expected \(kind, count\) pairs, got None"),
     ("NLPSolver of None (was: TypeError)", lambda d: NLPSolver(None), InvalidInputError,
      r"nlp: expected a mapping .*got NoneType"),
     ("compile_function of a string (was: AttributeError)",

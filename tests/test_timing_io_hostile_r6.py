@@ -40,6 +40,7 @@ from ocp.timing import (
     parametrize_jerk,
     time_optimal_nlp,
 )
+from ocp.timing.controllers import JointPD
 from ocp.timing.online import online_motion, through_waypoints
 
 matplotlib.use("Agg")
@@ -93,6 +94,9 @@ CASES: list[Case] = [
     ("torque limit without a chain (was: AttributeError)",
      lambda d: JointTorqueLimit("puma"), InvalidInputError,
      r"chain: a torque limit needs a chain .*got str"),
+    ("joint controller of 'two' joints (was: int() ValueError)",
+     lambda d: JointPD("two", 1.0, 1.0), InvalidInputError,
+     r"n \(joints\): expected an integer >= 1, got 'two'"),
     ("tool jerk norm text (was: truthy)",
      lambda d: ToolJerkLimit(robots.puma560(), 1.0, norm="no"), InvalidInputError,
      r"norm: expected True or False, got 'no'"),

@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 
 from ocp.timing.robot import ChainDynamics, ChainKinematics
-from solvers.checks import is_symbolic
+from solvers.checks import integer, is_symbolic
 from solvers.errors import DimensionError, InvalidInputError, NonFiniteError, SolverError
 
 __all__ = ["ComputedTorque", "JointController", "JointPD", "OperationalSpace", "PDGravity",
@@ -77,7 +77,7 @@ class JointController:
     name = "controller"
 
     def __init__(self, n: int) -> None:
-        self.n = int(n)
+        self.n = integer(n, "n (joints)", 1)
         self._fn: ca.Function | None = None
 
     def _law(self, q: Any, qd: Any, qr: Any, qdr: Any, qddr: Any) -> Any:
