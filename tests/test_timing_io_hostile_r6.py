@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from models import robots
-from ocp import Trajectory
+from ocp import BatchResult, Trajectory
 from ocp.cli import main as cli_main
 from ocp.errors import DimensionError, InvalidInputError, NonFiniteError, ToolboxError
 from ocp.plot import plot_envelope, plot_solve_times, plot_trajectory
@@ -57,6 +57,10 @@ def _motion() -> Any:
 @functools.cache
 def _timing() -> Any:
     return parametrize(LINE, qd_max=1.0, qdd_max=2.0, grid=20)
+
+
+def _batch() -> BatchResult:
+    return BatchResult([{"a": 1.0, "success": True, "objective": 2.0}], ["a"])
 
 
 def _traj() -> Trajectory:
@@ -131,6 +135,10 @@ CASES: list[Case] = [
      lambda d: _timing().joints("now"), InvalidInputError, r"t \(s\): .*'now'"),
     ("velocity limit curve at text (was: float() ValueError)",
      lambda d: _timing().velocity_limit_curve("all"), InvalidInputError, r"s: .*'all'"),
+    ("timing check of 'many' points (was: numpy TypeError)",
+     lambda d: _timing().check("many"), InvalidInputError, r"n_points: expected an integer"),
+    ("path at text coordinates (was: float() ValueError)", lambda d: LINE.q("start"),
+     InvalidInputError, r"s: .*'start'"),
     ("NLP cross-check options a string (was: AttributeError)",
      lambda d: time_optimal_nlp(LINE, qd_max=1.0, grid=20, solver_options="fast"),
      InvalidInputError, r"solver_options: expected a mapping"),
@@ -166,6 +174,18 @@ CASES: list[Case] = [
     ("load an unknown compression (was: NotImplementedError)",
      lambda d: Trajectory.load(_zip_field(d, 10, "<H", 99)), InvalidInputError,
      r"load: .*truncated or corrupt"),
+    # ------------------------------------------------ BatchResult
+    ("batch column of a list (was: unhashable)", lambda d: _batch().column(["a"]),
+     InvalidInputError, r"column: expected a column name"),
+    ("success rate at 150 % confidence (was: scipy ValueError)",
+     lambda d: _batch().success_rate(1.5), InvalidInputError,
+     r"confidence: expected a level in \(0, 1\), got 1.5"),
+    ("success rate at text confidence (was: scipy TypeError)",
+     lambda d: _batch().success_rate("high"), InvalidInputError, r"confidence: .*'high'"),
+    ("to_csv of a number (was: pathlib TypeError)", lambda d: _batch().to_csv(3),
+     InvalidInputError, r"path: expected a file path"),
+    ("to_csv onto a folder (was: IsADirectoryError)", lambda d: _batch().to_csv(d),
+     InvalidInputError, r"to_csv: cannot write"),
     # ------------------------------------------------ figures
     ("figure path a number (was: pathlib TypeError)",
      lambda d: plot_trajectory(_traj(), path=3), InvalidInputError,

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ocp.errors import InvalidInputError, UnknownNameError
+from solvers.checks import finite_scalar
 
 __all__ = ["BatchResult"]
 
@@ -35,6 +36,8 @@ class BatchResult:
 
     def column(self, name: str) -> np.ndarray:
         """The values of one column over all rows (NaN where missing)."""
+        if not isinstance(name, str):
+            raise InvalidInputError(f"column: expected a column name (str), got {name!r}")
         if not any(name in r for r in self.rows):
             raise UnknownNameError(f"column: unknown {name!r}; expected one of "
                                    f"{sorted(set().union(*[r.keys() for r in self.rows]))}")
@@ -61,7 +64,10 @@ class BatchResult:
         if n == 0:
             raise InvalidInputError("success_rate: the table has no rows")
         k = int(sum(bool(r.get("success")) for r in self.rows))
-        ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="exact")
+        level = finite_scalar(confidence, "confidence")
+        if not 0.0 < level < 1.0:
+            raise InvalidInputError(f"confidence: expected a level in (0, 1), got {level}")
+        ci = binomtest(k, n).proportion_ci(confidence_level=level, method="exact")
         return k / n, float(ci.low), float(ci.high)
 
     def to_csv(self, path: str | os.PathLike[str]) -> Path:
@@ -71,11 +77,17 @@ class BatchResult:
         cols: list[str] = []
         for r in self.rows:
             cols += [c for c in r if c not in cols]
+        if not isinstance(path, (str, os.PathLike)) or not os.fspath(path):
+            raise InvalidInputError(f"path: expected a file path (str or os.PathLike), got "
+                                    f"{path!r}")
         out = Path(path)
-        with out.open("w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=cols)
-            writer.writeheader()
-            writer.writerows(self.rows)
+        try:
+            with out.open("w", newline="") as fh:
+                writer = csv.DictWriter(fh, fieldnames=cols)
+                writer.writeheader()
+                writer.writerows(self.rows)
+        except (OSError, ValueError) as exc:     # a folder, no such folder, a NUL byte
+            raise InvalidInputError(f"to_csv: cannot write {str(out)!r} ({exc})") from None
         return out
 
     def plot(self, x: str, y: str = "objective", path: Any = None, **options: Any) -> Any:

@@ -28,7 +28,7 @@ __all__ = ["SPLINE_END_CONDITIONS", "FunctionPath", "JointPath", "SplinePath"]
 
 
 def _as_s(s: Any) -> tuple[np.ndarray, bool]:
-    arr = np.asarray(s, dtype=float)
+    arr = float_array(s, "s", "a path coordinate or an (M,) array of them")
     if arr.ndim > 1:
         raise DimensionError(f"s: expected a scalar or a 1-D array, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):

@@ -12,7 +12,7 @@ from ocp.timing.paths import JointPath
 from ocp.timing.robot import ChainDynamics
 from ocp.timing.rows import build_rows, max_feasible_x
 from ocp.timing.samples import PathSamples, chain_functions, friction_torques, map_eval
-from solvers.checks import float_array
+from solvers.checks import float_array, integer
 from solvers.errors import InfeasibleError, InvalidInputError, NonFiniteError
 
 __all__ = ["TimingInfeasibleError", "TimingResult"]
@@ -129,7 +129,7 @@ class TimingResult:
     def check(self, n_points: int = 5000) -> dict[str, float]:
         """Worst |value| / limit per limit at ``n_points`` uniform times (independent of the
         internal check grid)."""
-        t = np.linspace(0.0, self.duration, n_points)
+        t = np.linspace(0.0, self.duration, integer(n_points, "n_points", 2))
         return {name: float(np.max(np.abs(v))) for name, v in self.normalized(t).items()}
 
     def velocity_limit_curve(self, s: Any = None) -> tuple[np.ndarray, np.ndarray]:
