@@ -468,6 +468,8 @@ class Model:
         if dt is not None and (not isinstance(dt, (int, float, np.floating, np.integer))
                                or isinstance(dt, bool) or not np.isfinite(dt) or not dt > 0):
             raise InvalidInputError(f"dt: expected a positive step in s, got {dt!r}")
+        if not isinstance(method, str):
+            raise UnknownNameError(f"method: expected an integrator name (str), got {method!r}")
         base = f"{casadi_identifier(self.name)}_{method}"
         if self.nz:
             fn: ca.Function = dae_step(self, method, substeps, base)

@@ -105,7 +105,7 @@ def merge_options(base: Mapping[str, Any], extra: Mapping[str, Any] | None) -> d
 
 def finite_scalar(value: Any, name: str) -> float:
     """``value`` as a finite float, or a toolbox error naming ``name`` and the value."""
-    if isinstance(value, bool):
+    if isinstance(value, bool) or value is None:
         raise InvalidInputError(f"{name}: expected a number, got {value!r}")
     arr = float_array(value, name, "a number")
     if arr.size != 1:

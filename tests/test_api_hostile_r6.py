@@ -30,7 +30,18 @@ from models.chain import SerialChain
 from models.lie import StateLayout
 from models.model import Model
 from models.transforms import trans_x, trans_z
-from ocp import MPC, OCP, FreeTime, MultiPhaseOCP, OCPSolver, Trajectory, monte_carlo
+from ocp import (
+    EKF,
+    MPC,
+    OCP,
+    FreeTime,
+    Measurement,
+    MultiPhaseOCP,
+    OCPSolver,
+    Trajectory,
+    closed_loop,
+    monte_carlo,
+)
 from ocp.batch import classify_failure
 from ocp.errors import (
     DimensionError,
@@ -248,6 +259,32 @@ CASES: list[Case] = [
      r"condensing: expected True or False, got 'no'"),
     ("MPC condensing text (was: truthy)", lambda d: _new_mpc(condensing="no"),
      InvalidInputError, r"condensing: expected True or False, got 'no'"),
+    # ------------------------------------------------ closed loop and estimation
+    ("closed_loop plant a string (was: AttributeError)",
+     lambda d: closed_loop("plant", _mpc(), [1.0, 0.0], 0.3), InvalidInputError,
+     r"plant: expected a models.Model, got str"),
+    ("closed_loop x0 text (was: float() ValueError)",
+     lambda d: closed_loop(_model(), _mpc(), "start", 0.3), InvalidInputError, r"x0: .*'start'"),
+    ("closed_loop duration inf (was: OverflowError)",
+     lambda d: closed_loop(_model(), _mpc(), [1.0, 0.0], INF), NonFiniteError,
+     r"duration \(s\)"),
+    ("closed_loop duration text (was: TypeError)",
+     lambda d: closed_loop(_model(), _mpc(), [1.0, 0.0], "long"), InvalidInputError,
+     r"duration \(s\): .*'long'"),
+    ("closed_loop policy period text (was: TypeError)",
+     lambda d: closed_loop(_model(), lambda t, x: [0.0], [1.0, 0.0], 0.3, dt="fast"),
+     InvalidInputError, r"dt \(s\): .*'fast'"),
+    ("closed_loop integrator a list (was: unhashable)",
+     lambda d: closed_loop(_model(), _mpc(), [1.0, 0.0], 0.3, integrator=["rk4"]),
+     InvalidInputError, r"integrator: expected an integrator name"),
+    ("discretize method a list (was: unhashable)",
+     lambda d: _model().discretize(0.1, ["rk4"]), UnknownNameError,
+     r"method: expected an integrator name"),
+    ("Measurement R text (was: float() ValueError)",
+     lambda d: Measurement(_model(), R="small"), InvalidInputError, r"R.*'small'"),
+    ("EKF dt None (was: CasADi Function::call)",
+     lambda d: EKF(_model(), Measurement(_model(), R=0.01), 1e-3, None, [0.0, 0.0], 1.0),
+     InvalidInputError, r"dt \(s\): expected a number, got None"),
     # ------------------------------------------------ MPC.export_c (were pathlib / OSError)
     ("export folder is a file", lambda d: _mpc().export_c(_a_file(d)), InvalidInputError,
      r"folder: expected a folder, got the existing file"),

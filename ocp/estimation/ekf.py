@@ -29,7 +29,7 @@ from ocp.errors import DimensionError, InvalidInputError, NonFiniteError
 from ocp.estimation.base import Estimator
 from ocp.estimation.measurement import Measurement, covariance
 from solvers.buffers import FastFunction
-from solvers.checks import numeric_vector
+from solvers.checks import numeric_vector, positive
 from solvers.names import casadi_identifier
 
 
@@ -83,6 +83,7 @@ class EKF(Estimator):
         self.Q = covariance(Q, model.nx, "Q")
         self.R = measurement.R
         self.p = np.array(model.params(p).full()).reshape(-1)
+        dt = positive(dt, "dt (s)")
         self._trans = FastFunction(transition(model, dt, integrator, substeps))
         self._hjac = FastFunction(measurement.jacobian)
         self.gain: np.ndarray | None = None

@@ -18,7 +18,7 @@ import numpy as np
 
 from models.model import Model
 from ocp.errors import DimensionError, InvalidInputError
-from solvers.checks import numeric_matrix, numeric_vector
+from solvers.checks import float_array, numeric_matrix, numeric_vector
 from solvers.names import casadi_identifier
 
 Output = Callable[[ca.SX, ca.SX, ca.SX], Any] | ca.Function | Sequence[str | int] | None
@@ -30,7 +30,7 @@ def covariance(value: Any, n: int, name: str) -> np.ndarray:
     Accepts an (n, n) matrix, an (n,) vector of variances or a scalar variance (units of the
     quantity squared). Raises ``InvalidInputError`` when it is not symmetric positive definite.
     """
-    arr = np.asarray(value, dtype=float) if not hasattr(value, "full") else value.full()
+    arr = float_array(value, name, f"a variance, {n} variances or an ({n}, {n}) matrix")
     if arr.ndim == 0 or (arr.ndim == 1 and arr.size == 1 and n != 1):
         mat = np.eye(n) * float(arr.reshape(-1)[0])
     elif arr.ndim == 1:

@@ -41,6 +41,7 @@ from ocp.estimation.measurement import Measurement
 from ocp.mpc.controller import MPC
 from ocp.trajectory import Trajectory
 from solvers.buffers import FastFunction
+from solvers.checks import float_array, positive
 
 Policy = Callable[[float, np.ndarray], Any]
 """A feedback law u = policy(t, x_measured)."""
@@ -182,9 +183,14 @@ def closed_loop(
         u0: the control held before t = 0, seen by the first sample and the estimator's
             first update (default zeros clipped to the plant's bounds).
     """
+    if not all(hasattr(plant, a) for a in ("nx", "nu", "discretize", "params")):
+        raise InvalidInputError(f"plant: expected a models.Model, got {type(plant).__name__}")
     dt, steps = _period(controller, dt, duration, plant)
     nx, nu = plant.nx, plant.nu
-    xk = np.asarray(x0, dtype=float).reshape(-1)
+    if not isinstance(integrator, str):
+        raise InvalidInputError(f"integrator: expected an integrator name (str), got "
+                                f"{integrator!r}")
+    xk = float_array(x0, "x0", f"{nx} finite numbers").reshape(-1)
     if xk.shape != (nx,) or not np.all(np.isfinite(xk)):
         raise DimensionError(f"x0: expected {nx} finite numbers, got {x0!r}")
     pn = _std(process_noise, nx, "process_noise")
@@ -303,13 +309,16 @@ def _observed(sensed: SensedState | None, k: int, xk: np.ndarray, mn: np.ndarray
 def _period(controller: Any, dt: float | None, duration: float, plant: Any) -> tuple[float, int]:
     """The control period (s) and the number of steps, checked against the controller."""
     is_mpc = isinstance(controller, MPC)
+    duration = positive(duration, "duration (s)")
     if dt is None:
         if not is_mpc:
             raise InvalidInputError("dt: give the control period in s for a policy controller")
         dt = controller.dt
-    elif is_mpc and abs(dt - controller.dt) > 1e-12 * max(1.0, controller.dt):
-        raise InvalidInputError(f"dt: the MPC's period is {controller.dt} s (T / N), got "
-                                f"dt = {dt} s; leave dt out to use the MPC's")
+    else:
+        dt = positive(dt, "dt (s)")
+        if is_mpc and abs(dt - controller.dt) > 1e-12 * max(1.0, controller.dt):
+            raise InvalidInputError(f"dt: the MPC's period is {controller.dt} s (T / N), got "
+                                    f"dt = {dt} s; leave dt out to use the MPC's")
     if not dt > 0 or not duration > 0:
         raise InvalidInputError(f"dt and duration: expected positive times in s, got dt={dt}, "
                                 f"duration={duration}")
