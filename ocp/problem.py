@@ -101,6 +101,8 @@ class OCP:
         self.model = model
         self.N = int(N)
         self.t0 = float(t0)
+        if name is not None and not isinstance(name, str):
+            raise InvalidInputError(f"name: expected a string or None, got {name!r}")
         self.name = name or model.name
         if isinstance(T, FreeTime):
             self.free_time: FreeTime | None = T

@@ -61,6 +61,8 @@ class OCPSolver:
 
     def __init__(self, problem: OCP | MultiPhaseOCP, transcription: Any = None,
                  solver: str = "ipopt", **nlp_options: Any) -> None:
+        if not isinstance(solver, str):
+            raise UnknownNameError(f"solver: expected a solver name (str), got {solver!r}")
         if isinstance(problem, OCP):
             phases, links, self.multiphase = [problem], [], False
         elif isinstance(problem, MultiPhaseOCP):

@@ -40,6 +40,7 @@ from ocp import (
     OCPSolver,
     Trajectory,
     closed_loop,
+    grid,
     monte_carlo,
 )
 from ocp.batch import classify_failure
@@ -100,6 +101,10 @@ def _mpc_ocp() -> OCP:
 
 def _new_mpc(**options: Any) -> MPC:
     return MPC(_mpc_ocp(), reference="x_ref", **options)
+
+
+def _new_mpc_ref(reference: Any) -> MPC:
+    return MPC(_mpc_ocp(), reference=reference)
 
 
 @functools.cache
@@ -205,6 +210,14 @@ CASES: list[Case] = [
      InvalidInputError, r"phase: expected an integer >= 0, got 'x'"),
     ("indices of phase 5 of 1 (was: IndexError)", lambda d: _ipopt().indices(5),
      InvalidInputError, r"phase: expected 0 to 0, got 5"),
+    ("OCP name an array (was: ambiguous truth value)",
+     lambda d: OCP(_model(), N=10, T=1.0, name=np.zeros(3)), InvalidInputError,
+     r"name: expected a string or None"),
+    ("OCPSolver solver a list (was: ambiguous truth value)",
+     lambda d: OCPSolver(_ocp(), RK4, solver=["ipopt"]), UnknownNameError,
+     r"solver: expected a solver name \(str\)"),
+    ("grid axis text (was: float() ValueError)", lambda d: grid(mass="heavy"),
+     InvalidInputError, r"grid axis 'mass': .*'heavy'"),
     # ------------------------------------------------ constructors found by a generic sweep
     ("FreeTime guess text (was: numpy TypeError)", lambda d: FreeTime("long"),
      InvalidInputError, r"FreeTime.guess: .*'long'"),
@@ -254,6 +267,15 @@ CASES: list[Case] = [
      r"qp_options: expected a mapping of options or None, got 'tight'"),
     ("MPC nlp_options a list", lambda d: _new_mpc(scheme="nlp", nlp_options=[1]),
      InvalidInputError, r"nlp_options: expected a mapping"),
+    ("MPC reference a list (was: unhashable)", lambda d: _new_mpc_ref(["x_ref"]),
+     UnknownNameError, r"reference \['x_ref'\] is not a problem parameter"),
+    ("MPC first_step_iterations None (was: int() TypeError)",
+     lambda d: _new_mpc(first_step_iterations=None), InvalidInputError,
+     r"first_step_iterations: expected an integer >= 1, got None"),
+    ("MPC qp_solver an array (was: ambiguous truth value)",
+     lambda d: _new_mpc(qp_solver=np.zeros(2)), UnknownNameError, "qp_solver"),
+    ("MPC scheme a list (was: ambiguous truth value)",
+     lambda d: _new_mpc(scheme=["rti"]), UnknownNameError, "scheme"),
     ("MPC riccati condensing text (was: 'got condensing=True')",
      lambda d: _new_mpc(qp_solver="riccati", condensing="no"), InvalidInputError,
      r"condensing: expected True or False, got 'no'"),

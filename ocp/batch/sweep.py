@@ -21,6 +21,7 @@ from ocp.errors import (
     ToolboxError,
     UnknownNameError,
 )
+from solvers.checks import float_array
 
 __all__ = ["IPOPT_WARM_START", "ProblemFactory", "check_sets", "grid", "run_recorded",
            "solve_chunk", "solve_many"]
@@ -35,7 +36,8 @@ def grid(**axes: Sequence[float]) -> list[dict[str, float]]:
     if not axes:
         raise InvalidInputError("grid: give at least one parameter axis, e.g. grid(m=[1, 2])")
     names = list(axes)
-    values = [list(np.atleast_1d(np.asarray(v, dtype=float))) for v in axes.values()]
+    values = [list(float_array(v, f"grid axis {k!r}", "numbers").reshape(-1))
+              for k, v in axes.items()]
     for name, vals in zip(names, values):
         if not vals:
             raise InvalidInputError(f"grid: axis {name!r} has no values")

@@ -87,7 +87,7 @@ from ocp.problem import OCP
 from ocp.trajectory import Trajectory
 from ocp.transcription import MultipleShooting, make_transcription
 from solvers.buffers import FastFunction
-from solvers.checks import boolean, mapping, numeric_vector, positive
+from solvers.checks import boolean, integer, mapping, numeric_vector, positive
 from solvers.qp import CASADI_CONIC
 
 SCHEMES = ("rti", "sqp", "nlp")
@@ -551,12 +551,14 @@ def _check_choices(problem: Any, scheme: str, qp_solver: str | None, qp_fallback
                    soft_weight: float) -> None:
     if not isinstance(problem, OCP):
         raise InvalidInputError(f"problem: expected an ocp.OCP, got {type(problem).__name__}")
-    if scheme not in SCHEMES:
+    if not isinstance(scheme, str) or scheme not in SCHEMES:
         raise UnknownNameError(f"scheme: unknown {scheme!r}; expected one of {list(SCHEMES)}")
-    if scheme != "nlp" and qp_solver is not None and qp_solver not in MPC_QP_SOLVERS:
+    if scheme != "nlp" and qp_solver is not None and (not isinstance(qp_solver, str)
+                                                      or qp_solver not in MPC_QP_SOLVERS):
         raise UnknownNameError(f"qp_solver: unknown {qp_solver!r}; expected one of "
                                f"{list(MPC_QP_SOLVERS)}")
-    if scheme != "nlp" and qp_fallback is not None and qp_fallback not in CONIC_SOLVERS:
+    if scheme != "nlp" and qp_fallback is not None and (not isinstance(qp_fallback, str)
+                                                        or qp_fallback not in CONIC_SOLVERS):
         raise UnknownNameError(f"qp_fallback: unknown {qp_fallback!r}; expected one of "
                                f"{list(CONIC_SOLVERS)} or None")
     positive(soft_weight, "soft_weight")
@@ -566,11 +568,9 @@ def _check_numbers(*, max_iter: Any, tol: Any, regularization: Any,
                    first_step_iterations: Any, time_limit: Any,
                    flags: Mapping[str, Any]) -> None:
     """The numeric and boolean options of ``MPC``, or a toolbox error naming them."""
-    for name, value in (("max_iter", max_iter), ("first_step_iterations",
-                                                 first_step_iterations)):
-        if value is not None and not (isinstance(value, (int, np.integer))
-                                      and not isinstance(value, bool) and value >= 1):
-            raise InvalidInputError(f"{name}: expected an integer >= 1, got {value!r}")
+    if max_iter is not None:
+        integer(max_iter, "max_iter")
+    integer(first_step_iterations, "first_step_iterations")
     positive(tol, "tol")
     positive(regularization, "regularization", allow_zero=True)
     if time_limit is not None:

@@ -172,7 +172,8 @@ def build_stages(problem: OCP, *, reference: str | None, transcription: Multiple
     model = problem.model
     N, dt = problem.N, problem.T_value / problem.N
     nx, nu, n_p = problem.nx, problem.nu, problem.n_p
-    if reference is not None and reference not in problem.params:
+    if reference is not None and (not isinstance(reference, str)
+                                  or reference not in problem.params):
         raise UnknownNameError(f"MPC: reference {reference!r} is not a problem parameter; "
                                f"expected one of {list(problem.params)} (ocp.parameter(...))")
     Puser = problem.param_symbols()
