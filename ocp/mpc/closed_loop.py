@@ -183,16 +183,9 @@ def closed_loop(
         u0: the control held before t = 0, seen by the first sample and the estimator's
             first update (default zeros clipped to the plant's bounds).
     """
-    if not all(hasattr(plant, a) for a in ("nx", "nu", "discretize", "params")):
-        raise InvalidInputError(f"plant: expected a models.Model, got {type(plant).__name__}")
+    xk = _initial_state(plant, x0, integrator)
     dt, steps = _period(controller, dt, duration, plant)
     nx, nu = plant.nx, plant.nu
-    if not isinstance(integrator, str):
-        raise InvalidInputError(f"integrator: expected an integrator name (str), got "
-                                f"{integrator!r}")
-    xk = float_array(x0, "x0", f"{nx} finite numbers").reshape(-1)
-    if xk.shape != (nx,) or not np.all(np.isfinite(xk)):
-        raise DimensionError(f"x0: expected {nx} finite numbers, got {x0!r}")
     pn = _std(process_noise, nx, "process_noise")
     rng = np.random.default_rng(seed)
     step_fn = FastFunction(plant.discretize(dt, integrator, 1 if integrator == "cvodes"
@@ -304,6 +297,20 @@ def _observed(sensed: SensedState | None, k: int, xk: np.ndarray, mn: np.ndarray
         return (xk if mn is None else xk + rng.normal(0.0, mn)), parameters
     xa = sensed.estimate(k, xk)
     return sensed.controller_state(xa), sensed.parameters(xa, parameters)
+
+
+def _initial_state(plant: Any, x0: Any, integrator: Any) -> np.ndarray:
+    """x0 (nx,) of ``plant`` (a ``models.Model``) as finite floats, with the plant and the
+    integrator name checked, or a toolbox error naming the argument."""
+    if not all(hasattr(plant, a) for a in ("nx", "nu", "discretize", "params")):
+        raise InvalidInputError(f"plant: expected a models.Model, got {type(plant).__name__}")
+    if not isinstance(integrator, str):
+        raise InvalidInputError(f"integrator: expected an integrator name (str), got "
+                                f"{integrator!r}")
+    xk = float_array(x0, "x0", f"{plant.nx} finite numbers").reshape(-1)
+    if xk.shape != (plant.nx,) or not np.all(np.isfinite(xk)):
+        raise DimensionError(f"x0: expected {plant.nx} finite numbers, got {x0!r}")
+    return xk
 
 
 def _period(controller: Any, dt: float | None, duration: float, plant: Any) -> tuple[float, int]:
