@@ -42,9 +42,16 @@ from ocp.timing.result import TimingResult
 from ocp.timing.robot import ChainDynamics
 from ocp.timing.rows import StageRows, build_rows
 from ocp.timing.samples import PathSamples
+from solvers.checks import float_array, integer, positive
 from solvers.errors import DimensionError, InvalidInputError, SolverError
 
-__all__ = ["make_grid", "parametrize", "refined_grid", "resolve_limits", "time_optimal"]
+__all__ = ["MAX_GRID_POINTS", "make_grid", "parametrize", "refined_grid", "resolve_limits",
+           "time_optimal"]
+
+MAX_GRID_POINTS = 1_000_000
+"""The most grid points ``make_grid`` takes: TOPP-RA needs about 3 kB per point (measured:
+178 MB at 20,000 points), so 10⁶ points take about 3 GB; a larger grid would exhaust the
+memory (the process is killed) instead of raising."""
 
 
 def make_grid(path: JointPath, grid: Any) -> np.ndarray:
@@ -52,8 +59,8 @@ def make_grid(path: JointPath, grid: Any) -> np.ndarray:
     (strictly increasing, spanning the path)."""
     s0, s1 = path.s_range
     if isinstance(grid, (int, np.integer)):
-        if grid < 3:
-            raise InvalidInputError(f"grid: expected at least 3 points, got {grid}")
+        if grid < 3 or grid > MAX_GRID_POINTS:
+            raise InvalidInputError(f"grid: expected 3 to {MAX_GRID_POINTS} points, got {grid}")
         # Chebyshev-Lobatto spacing: dense near the ends, where the path speed rises from and
         # falls to rest fastest (with a clamped path, q' = 0 there); on the P3 path this cuts
         # the duration excess over the converged optimum from 4 % to 0.7 % at 100 points
@@ -61,9 +68,11 @@ def make_grid(path: JointPath, grid: Any) -> np.ndarray:
         g = s0 + (s1 - s0) * 0.5 * (1.0 - np.cos(np.pi * k))
         g[0], g[-1] = s0, s1
         return g
-    g = np.asarray(grid, dtype=float).reshape(-1)
-    if g.size < 3 or not np.all(np.diff(g) > 0):
-        raise InvalidInputError("grid: expected >= 3 strictly increasing path coordinates")
+    g = float_array(grid, "grid", "a number of points or an (N+1,) array of path "
+                    "coordinates").reshape(-1)
+    if g.size < 3 or g.size > MAX_GRID_POINTS or not np.all(np.diff(g) > 0):
+        raise InvalidInputError(f"grid: expected 3 to {MAX_GRID_POINTS} strictly increasing "
+                                f"path coordinates, got {g.size} values")
     if abs(g[0] - s0) > 1e-12 or abs(g[-1] - s1) > 1e-12:
         raise InvalidInputError(f"grid: expected to span the path {path.s_range}, got "
                                 f"[{g[0]}, {g[-1]}]")
@@ -126,16 +135,21 @@ def _toppra(path: JointPath, g: np.ndarray, limits: list[PathLimit], theta: np.n
         x_hat = sd ** 2
 
 
-def _check_options(subpoints: int, check_points: int, refine: Any, sd_start: float,
-                   sd_end: float) -> None:
-    if subpoints < 1 or check_points < 2:
-        raise InvalidInputError(f"subpoints >= 1 and check_points >= 2 expected, got "
-                                f"{subpoints}, {check_points}")
+def _check_options(subpoints: Any, check_points: Any, refine: Any, sd_start: Any,
+                   sd_end: Any, tolerances: dict[str, Any]) -> None:
+    """``parametrize``'s counts (integers), end speeds (finite, >= 0) and ``tolerances``
+    (``tol``: finite > 0, ``refine_above``: finite >= 0, ``max_refine``: an integer >= 0),
+    or a toolbox error naming the argument."""
+    integer(subpoints, "subpoints", 1)
+    integer(check_points, "check_points", 2)
     if isinstance(refine, bool) or not isinstance(refine, (int, np.integer)) or refine < 0:
         raise InvalidInputError(f"refine: expected a number of grid points >= 0, got "
                                 f"{refine!r}")
-    if sd_start < 0 or sd_end < 0:
-        raise InvalidInputError(f"sd_start, sd_end: expected >= 0, got {sd_start}, {sd_end}")
+    for name, value in (("sd_start", sd_start), ("sd_end", sd_end)):
+        positive(value, name, allow_zero=True)
+    positive(tolerances["tol"], "tol")
+    positive(tolerances["refine_above"], "refine_above", allow_zero=True)
+    integer(tolerances["max_refine"], "max_refine", 0)
 
 
 def _solve_refined(path: JointPath, g: np.ndarray, limits: list[PathLimit],
@@ -261,7 +275,8 @@ def parametrize(
     t_start = time.perf_counter()
     lims = resolve_limits(path, limits, chain, qd_max=qd_max, qdd_max=qdd_max,
                           tau_max=tau_max, ee_speed_max=ee_speed_max, friction=friction)
-    _check_options(subpoints, check_points, refine, sd_start, sd_end)
+    _check_options(subpoints, check_points, refine, sd_start, sd_end,
+                   {"tol": tol, "refine_above": refine_above, "max_refine": max_refine})
     theta = np.linspace(0.0, 1.0, subpoints + 1)
     g, sd, rows, smp, passes, inserted = _solve_refined(path, make_grid(path, grid), lims,
                                                         theta, (sd_start, sd_end), refine)
