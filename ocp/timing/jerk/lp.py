@@ -41,25 +41,50 @@ _ATTEMPTS = ((True, "simplex", "off"), (False, "simplex", "off"), (False, "simpl
              (False, "ipm", "on"))
 
 
+def _thresholds(lo: np.ndarray, hi: np.ndarray, margin: float,
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) thresholds of ``near_bounds``: lo + margin (1 + |lo|) and
+    hi - margin (1 + |hi|) (NaN at an infinite side: never near)."""
+    with np.errstate(invalid="ignore"):
+        return lo + margin * (1.0 + np.abs(lo)), hi - margin * (1.0 + np.abs(hi))
+
+
+def _near(values: np.ndarray, dn: np.ndarray, up: np.ndarray, eq: np.ndarray) -> np.ndarray:
+    """``near_bounds`` from its thresholds (``_thresholds``) and the equalities (m,) bool."""
+    with np.errstate(invalid="ignore"):
+        return (values >= up) | (values <= dn) | eq
+
+
 def near_bounds(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: float,
                 ) -> np.ndarray:
     """(m,) bool: rows whose value lies within ``margin`` (relative to 1 + |bound|) of a
     bound or beyond it, and the equalities."""
-    with np.errstate(invalid="ignore"):
-        up = values >= hi - margin * (1.0 + np.abs(hi))
-        dn = values <= lo + margin * (1.0 + np.abs(lo))
-    return up | dn | (lo == hi)
+    return _near(values, *_thresholds(lo, hi, margin), lo == hi)
 
 
-def _pass_model(h: highspy.Highs, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray,
+def _rows_of(A: sp.csr_matrix, idx: np.ndarray,
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rows ``idx`` (w,) (ascending) of the CSR matrix A as HiGHS's row-wise arrays:
+    (starts (w,) int32, column indices (int32), values), each row's entries in A's order."""
+    ptr = A.indptr
+    first = ptr[idx]
+    counts = ptr[idx + 1] - first
+    starts = np.zeros(idx.size, dtype=np.int32)
+    np.cumsum(counts[:-1], out=starts[1:])
+    at = np.repeat(first - starts, counts) + np.arange(int(counts.sum()))
+    return starts, A.indices.take(at).astype(np.int32, copy=False), A.data.take(at)
+
+
+def _pass_model(h: highspy.Highs, cost: np.ndarray,
+                rows: tuple[np.ndarray, np.ndarray, np.ndarray], lo: np.ndarray,
                 hi: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
-    """Hand min cost · y, lo <= A y <= hi, lb <= y <= ub to HiGHS (A row-wise; lo, hi with
-    HiGHS's infinity for no side)."""
-    m, n = A.shape
-    h.passModel(n, m, A.nnz, int(highspy.MatrixFormat.kRowwise),
-                int(highspy.ObjSense.kMinimize), 0.0, cost, lb, ub, lo, hi,
-                np.asarray(A.indptr[:-1], dtype=np.int32),
-                np.asarray(A.indices, dtype=np.int32), A.data, np.zeros(n, dtype=np.int32))
+    """Hand min cost · y, lo <= A y <= hi, lb <= y <= ub to HiGHS (A's rows as ``_rows_of``
+    gives them; lo, hi with HiGHS's infinity for no side)."""
+    starts, indices, data = rows
+    n = cost.size
+    h.passModel(n, starts.size, data.size, int(highspy.MatrixFormat.kRowwise),
+                int(highspy.ObjSense.kMinimize), 0.0, cost, lb, ub, lo, hi, starts, indices,
+                data, np.zeros(n, dtype=np.int32))
 
 
 def _window(rows: np.ndarray, position: np.ndarray, kind: np.ndarray, width: int,
@@ -93,6 +118,7 @@ class WarmLP:
         self.solves = 0
         self.pivots = 0
         self.history: list[tuple[int, int, float]] = []
+        self.row_values = np.zeros(0)              # A y at the last solution
 
     def seed(self, cols: np.ndarray, rows: np.ndarray) -> None:
         """Start the next solve from a given basis: HiGHS status codes (``BASIC``, ``LOWER``,
@@ -100,12 +126,13 @@ class WarmLP:
         working set: the caller's guarantee)."""
         self._cols, self._rows = cols.astype(int), rows.astype(int)
 
-    def _basis(self, work: np.ndarray) -> highspy.HighsBasis | None:
+    def _basis(self, idx: np.ndarray) -> highspy.HighsBasis | None:
+        """The kept basis over the working-set rows ``idx`` (None: none kept)."""
         if self._cols is None or self._rows is None:
             return None
         basis = highspy.HighsBasis()
         basis.col_status = _STATUS[self._cols].tolist()
-        basis.row_status = _STATUS[self._rows[work]].tolist()
+        basis.row_status = _STATUS[self._rows.take(idx)].tolist()
         basis.valid = True
         # a true basis (as many basic as rows, regular: HiGHS's own, rows added basic, basic
         # rows dropped; or the caller's seed): not "alien", so HiGHS factors it once in run()
@@ -113,11 +140,11 @@ class WarmLP:
         basis.alien = False
         return basis
 
-    def _record(self, work: np.ndarray, y: np.ndarray, row_values: np.ndarray,
+    def _record(self, idx: np.ndarray, m: int, y: np.ndarray, row_values: np.ndarray,
                 lb: np.ndarray, ub: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-        """Keep the basis HiGHS found (rows outside ``work`` keep theirs: basic): its basic
-        variables, the others nonbasic at the bound nearer to their value (``row_values``:
-        the working set's rows at y)."""
+        """Keep the basis HiGHS found for the working-set rows ``idx`` (the other of the m
+        rows keep theirs: basic): its basic variables, the others nonbasic at the bound
+        nearer to their value (``row_values``, ``lo``, ``hi``: the working set's)."""
         ok, basic = self._highs.getBasicVariables()
         if ok != highspy.HighsStatus.kOk:
             self._cols = self._rows = None
@@ -130,24 +157,24 @@ class WarmLP:
         basic = np.asarray(basic, dtype=np.int64)
         status[np.where(basic >= 0, basic, n - 1 - basic)] = _BASIC
         if self._rows is None:
-            self._rows = np.full(work.size, _BASIC, dtype=int)
+            self._rows = np.full(m, _BASIC, dtype=int)
         self._cols = status[:n]
-        self._rows[work] = status[n:]
+        self._rows[idx] = status[n:]
 
     def _solve(self, cost: np.ndarray, A: sp.csr_matrix, lo: np.ndarray, hi: np.ndarray,
-               lb: np.ndarray, ub: np.ndarray, work: np.ndarray) -> np.ndarray:
-        """One LP over the rows in ``work`` (lo, hi: infinite sides as HiGHS's infinity);
-        the caller records its basis (``_record``). Raises SolverError."""
+               lb: np.ndarray, ub: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """One LP over the rows ``idx`` (lo, hi: theirs, infinite sides as HiGHS's
+        infinity); the caller records its basis (``_record``). Raises SolverError."""
         h = self._highs
-        sub = A[work]
+        rows = _rows_of(A, idx)
         status = None
         for warm, solver, presolve in _ATTEMPTS:
-            basis = self._basis(work) if warm else None
+            basis = self._basis(idx) if warm else None
             if warm and basis is None:
                 continue
             h.setOptionValue("solver", solver)
             h.setOptionValue("presolve", presolve)
-            _pass_model(h, cost, sub, lo[work], hi[work], lb, ub)
+            _pass_model(h, cost, rows, lo, hi, lb, ub)
             if basis is not None:
                 h.setBasis(basis)
             start = time.perf_counter()
@@ -157,7 +184,7 @@ class WarmLP:
             pivots = int(h.getInfo().simplex_iteration_count)
             self.solves += 1
             self.pivots += pivots
-            self.history.append((int(np.count_nonzero(work)), pivots, seconds))
+            self.history.append((int(idx.size), pivots, seconds))
             if status == highspy.HighsModelStatus.kOptimal:
                 break
         if status != highspy.HighsModelStatus.kOptimal:
@@ -185,10 +212,12 @@ class WarmLP:
         than ``margin`` from them) leave the set for the next call (the basis stays valid,
         the LPs small). With ``allowed`` (m,) bool only those rows (and the equalities)
         enter the working set: the LP of that subset of the rows. Returns
-        (the (n,) solution, LPs solved); raises SolverError when HiGHS finds no optimum."""
-        work = work | (lo == hi)
+        (the (n,) solution, LPs solved), and keeps A y (m,) in ``row_values``; raises
+        SolverError when HiGHS finds no optimum."""
+        eq = lo == hi
+        work = work | eq
         if allowed is not None:
-            allowed = allowed | (lo == hi)
+            allowed = allowed | eq
             work &= allowed
         if self._rows is not None and self._rows.size > work.size:    # another LP: cold
             self._cols = self._rows = self._work = None
@@ -198,22 +227,26 @@ class WarmLP:
             self._rows = np.concatenate([self._rows, np.full(work.size - self._rows.size,
                                                              _BASIC, dtype=int)])
         width = window
-        lo_h, hi_h = np.maximum(lo, -_INF), np.minimum(hi, _INF)
         lo_t, hi_t = lo - viol_tol * (1.0 + np.abs(lo)), hi + viol_tol * (1.0 + np.abs(hi))
+        near_dn, near_up = _thresholds(lo, hi, margin)
         for rounds in range(1, max_rounds + 2):
-            y = self._solve(cost, A, lo_h, hi_h, lb, ub, work)
+            idx = np.flatnonzero(work)
+            lo_w, hi_w = lo.take(idx), hi.take(idx)
+            y = self._solve(cost, A, np.maximum(lo_w, -_INF), np.minimum(hi_w, _INF), lb, ub,
+                            idx)
             val = A @ y
-            self._record(work, y, val[work], lb, ub, lo[work], hi[work])
+            self._record(idx, work.size, y, val.take(idx), lb, ub, lo_w, hi_w)
             viol = ((val > hi_t) | (val < lo_t)) & ~work
             if allowed is not None:
                 viol &= allowed
             if not np.any(viol):
                 break
             work = np.ones_like(work) if rounds == max_rounds else (
-                work | near_bounds(val, lo, hi, margin) | _window(viol, position, kind, width))
+                work | _near(val, near_dn, near_up, eq) | _window(viol, position, kind, width))
             if allowed is not None:
                 work &= allowed
             width *= 2
         slack = self._rows == _BASIC if self._rows is not None else np.zeros_like(work)
-        self._work = work & ~(slack & ~near_bounds(val, lo, hi, margin))
+        self._work = work & ~(slack & ~_near(val, near_dn, near_up, eq))
+        self.row_values = val
         return y, rounds
