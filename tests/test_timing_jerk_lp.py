@@ -16,9 +16,13 @@ from ocp.timing.jerk import exact
 from ocp.timing.jerk.frozen import (
     _crash_basis,
     _dynamics,
-    _jerk_entries,
+    _dynamics_order,
+    _dynamics_rows,
+    _dynamics_values,
+    _jerk_columns,
+    _jerk_values,
     _stack_rows,
-    _tangent_rows,
+    _tangent,
     frozen_speed_lp,
 )
 from ocp.timing.jerk.knots import make_knots, node_row_map, row_map
@@ -177,8 +181,11 @@ def test_jerk_rows_equal_the_third_derivative_formula():
              for _ in range(2)]
     jerk = [SimpleNamespace(norm=False), SimpleNamespace(norm=True)]
     y_prev = rng.normal(size=2 * N + 2)
-    cols, vals, n_jerk, n_cut, node = _jerk_entries(d, terms, jerk, sd_bar, mean, y_prev)
-    assert (n_jerk, n_cut) == (2 * 2 * N * r, 2 * N)
+    cols, node, n_jerk, n_cut = _jerk_columns(N, terms, jerk, True)
+    vals = _jerk_values(d, terms, jerk, sd_bar, mean, y_prev)
+    assert (n_jerk, n_cut) == (2 * 2 * N * r, 2 * N) and vals.shape == (n_jerk + n_cut, 3)
+    assert _jerk_columns(N, terms, jerk, False)[3] == 0
+    assert _jerk_values(d, terms, jerk, sd_bar, mean, None).shape == (n_jerk, 3)
     A = _stack_rows(sp.csr_matrix((0, 2 * N + 2)), cols, vals)
     x, a = y[:N + 1], y[N + 1:]
     x_prev, a_prev = y_prev[:N + 1], y_prev[N + 1:]
@@ -215,8 +222,10 @@ def test_tangent_rows_are_conservative_and_exact_to_first_order():
     cols = np.column_stack([m + np.arange(m), m + np.arange(m), np.arange(m)])
     cols[:, 0] = (cols[:, 1] + 1 - m) % m + m
     vals = np.column_stack([np.zeros(m), np.ones(m), np.zeros(m)])
-    c, v, lo, hi = _tangent_rows(cols, vals, m, np.arange(m), x_bar)
-    M = _stack_rows(sp.csr_matrix((0, 2 * m)), c, v)
+    up, dn, lo, hi = _tangent(vals[:, 2], m, np.arange(m), x_bar)
+    rows = np.concatenate([np.column_stack([vals[:, :2], up]),
+                           np.column_stack([vals[:, :2], dn])])
+    M = _stack_rows(sp.csr_matrix((0, 2 * m)), np.concatenate([cols, cols]), rows)
 
     def caps(x):
         """(upper, lower) bound on a_r = ṡ̄_e L implied by the rows at the given x."""
@@ -279,6 +288,16 @@ def test_knot_map_follows_the_grid_dynamics_and_maps_every_row(stride):
     mapped = rows.values(km, vals[:, 0], vals[:, 1], vals[:, 2])
     np.testing.assert_allclose(np.sum(mapped * y[rows.cols], axis=1),
                                np.sum(vals * fine[cols], axis=1), atol=1e-12)
+    # two x coefficients per row (a tangent's two sides), the second for the first 25 rows,
+    # written into a given array: each block has its rows' grid values
+    other = rng.normal(size=25)
+    out = np.full((85, 3), np.nan)
+    both = rows.values(km, vals[:, 0], vals[:, 1], vals[:, 2], other, out=out)
+    assert both is out
+    np.testing.assert_array_equal(both[:60], mapped)
+    np.testing.assert_allclose(np.sum(both[60:] * y[rows.cols[:25]], axis=1),
+                               np.sum(np.column_stack([vals[:25, :2], other]) * fine[cols[:25]],
+                                      axis=1), atol=1e-12)
     node = rng.integers(0, N + 1, 60)
     on_a, on_x = rng.normal(size=60), rng.normal(size=60)
     nodes = node_row_map(knots, node)
@@ -316,3 +335,19 @@ def test_knot_lp_stays_near_the_all_points_lp():
     assert every_point.lp_log[0][0] == grid.size
     ratio = duration(on_knots) / duration(every_point)
     assert 1 - 1e-6 <= ratio <= 1 + 1e-3
+
+
+def test_dynamics_rows_refilled_in_csr_order_equal_the_formula():
+    """The knots' dynamics rows x_{k+1} - x_k - p_k a_k - q_k a_{k+1} (dense, entry by entry)
+    equal the CSR matrix built once and refilled with new weights through its construction
+    order (``_dynamics_order``), as every SLP iteration refills its LP."""
+    rng = np.random.default_rng(11)
+    K = 9
+    pattern = _dynamics_rows(np.zeros(K), np.zeros(K))
+    p, q = rng.normal(size=K), rng.normal(size=K)
+    pattern.data[:] = _dynamics_values(p, q).take(_dynamics_order(K))
+    dense = np.zeros((K, 2 * K + 2))
+    for k in range(K):
+        dense[k, k + 1], dense[k, k] = 1.0, -1.0
+        dense[k, K + 1 + k], dense[k, K + 2 + k] = -p[k], -q[k]
+    np.testing.assert_array_equal(pattern.toarray(), dense)

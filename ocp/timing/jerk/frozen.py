@@ -124,13 +124,29 @@ def _second_order(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit]
     return i, A[i, k], B[i, k], -C[i, k], k
 
 
+def _dynamics_values(on_ak: np.ndarray, on_ak1: np.ndarray) -> np.ndarray:
+    """The entries of ``_dynamics_rows`` in their construction order (4K,)."""
+    K = on_ak.size
+    return np.concatenate([np.ones(K), -np.ones(K), -on_ak, -on_ak1])
+
+
+def _dynamics_csr(values: np.ndarray) -> sp.csr_matrix:
+    """The matrix of ``_dynamics_rows`` from its entries in construction order (4K,)."""
+    K = values.size // 4
+    k = np.arange(K)
+    cols = np.concatenate([k + 1, k, K + 1 + k, K + 2 + k])
+    return sp.csr_matrix((values, (np.tile(k, 4), cols)), shape=(K, 2 * K + 2))
+
+
 def _dynamics_rows(on_ak: np.ndarray, on_ak1: np.ndarray) -> sp.csr_matrix:
     """x_{k+1} - x_k - on_ak a_k - on_ak1 a_{k+1} = 0 over (x, a) of K + 1 knots ((K,) each)."""
-    K = on_ak.size
-    k = np.arange(K)
-    vals = np.concatenate([np.ones(K), -np.ones(K), -on_ak, -on_ak1])
-    cols = np.concatenate([k + 1, k, K + 1 + k, K + 2 + k])
-    return sp.csr_matrix((vals, (np.tile(k, 4), cols)), shape=(K, 2 * K + 2))
+    return _dynamics_csr(_dynamics_values(on_ak, on_ak1))
+
+
+def _dynamics_order(K: int) -> np.ndarray:
+    """(4K,) the construction-order index of each stored entry of ``_dynamics_rows`` (CSR
+    order): its values are ``_dynamics_values(...)[order]``."""
+    return _dynamics_csr(np.arange(1.0, 4 * K + 1)).data.astype(int) - 1
 
 
 def _dynamics(d: np.ndarray, f: np.ndarray) -> sp.csr_matrix:
@@ -146,45 +162,66 @@ def _mean_speed(sd_bar: np.ndarray) -> np.ndarray:
     return f * (sd_bar[:-1] + sd_bar[1:])
 
 
-def _jerk_entries(d: np.ndarray, terms: list[tuple[JerkTerms, JerkTerms]],
-                  jerk: Sequence[ThirdOrderLimit], sd_bar: np.ndarray, mean: np.ndarray,
-                  y_prev: np.ndarray | None,
-                  ) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
-    """The frozen rows D1 j_i + ṡ̄_e (3 D2 a_e + D3 x_e) of every limit at both ends e of
-    every interval, j_i = (Δ_i / h_i) (a_{i+1} - a_i) / Δ_i the interval's s⃛ (rows in
-    [-1, 1]), then the cut rows of the norm limits (in [-inf, 1]), over y = (x, a). Every row
-    has three entries, on a_{i+1}, a_i and x_e: returns their columns and values (M, 3), the
-    number of jerk and of cut rows (M = n_jerk + n_cut) and the end node e of every row."""
-    N = d.size
+def _jerk_columns(N: int, terms: list[tuple[JerkTerms, JerkTerms]],
+                  jerk: Sequence[ThirdOrderLimit], cuts: bool,
+                  ) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """The pattern of ``_jerk_values``' rows over y = (x, a) of the grid: their columns
+    (M, 3) (a_{i+1}, a_i, x_e), their end node e (M,) and the number of jerk and of cut
+    rows (M = n_jerk + n_cut; cuts: whether the norm limits have their cut rows)."""
     k = np.arange(N)
-    slope_of = mean / d
-    cols, vals, nodes = [], [], []
-    cut_cols, cut_vals, cut_nodes = [], [], []
+    cols, nodes, cut_cols, cut_nodes = [], [], [], []
     for lim, ends in zip(jerk, terms):
-        for side, (d1, d2, d3) in enumerate(ends):
+        for side, (d1, _, _) in enumerate(ends):
             e = k + side
-            se = sd_bar[e][:, None]
-            r = d1.shape[1]
-            slope = d1 * slope_of[:, None]
-            rate = 3 * se * d2                                  # on a_e: a_{i+1} or a_i
-            val = np.stack([slope + rate if side else slope,
-                            -slope if side else rate - slope, se * d3], axis=-1)  # (N, r, 3)
-            col = np.broadcast_to(np.stack([N + 2 + k, N + 1 + k, e], axis=-1)[:, None, :],
-                                  (N, r, 3))
-            cols.append(col.reshape(-1, 3))
-            vals.append(val.reshape(-1, 3))
-            nodes.append(np.repeat(e, r))
-            if lim.norm and y_prev is not None:
-                v = np.einsum("krc,krc->kr", val, y_prev[col])
-                size = np.linalg.norm(v, axis=1, keepdims=True)
-                direction = np.where(size > 1e-9, v / np.maximum(size, 1e-300), 0.0)
-                cut_cols.append(col[:, 0, :])
-                cut_vals.append(np.einsum("kr,krc->kc", direction, val))
+            col = np.stack([N + 2 + k, N + 1 + k, e], axis=-1)
+            cols.append(np.repeat(col, d1.shape[1], axis=0))
+            nodes.append(np.repeat(e, d1.shape[1]))
+            if lim.norm and cuts:
+                cut_cols.append(col)
                 cut_nodes.append(e)
     n_jerk = sum(c.shape[0] for c in cols)
-    n_cut = sum(c.shape[0] for c in cut_cols)
-    return (np.concatenate(cols + cut_cols), np.concatenate(vals + cut_vals), n_jerk, n_cut,
-            np.concatenate(nodes + cut_nodes))
+    return (np.concatenate(cols + cut_cols), np.concatenate(nodes + cut_nodes), n_jerk,
+            N * len(cut_cols))
+
+
+def _jerk_values(d: np.ndarray, terms: list[tuple[JerkTerms, JerkTerms]],
+                 jerk: Sequence[ThirdOrderLimit], sd_bar: np.ndarray, mean: np.ndarray,
+                 y_prev: np.ndarray | None) -> np.ndarray:
+    """The frozen rows D1 j_i + ṡ̄_e (3 D2 a_e + D3 x_e) of every limit at both ends e of
+    every interval, j_i = (Δ_i / h_i) (a_{i+1} - a_i) / Δ_i the interval's s⃛ (rows in
+    [-1, 1]), then the cut rows of the norm limits (in [-inf, 1]; with y_prev, the grid
+    values of the previous iterate), over y = (x, a): their values (M, 3) on the columns
+    of ``_jerk_columns`` (a_{i+1}, a_i, x_e)."""
+    N = d.size
+    k = np.arange(N)
+    slope_of = (mean / d)[:, None]
+    n_rows = sum(N * d1.shape[1] for ends in terms for d1, _, _ in ends)
+    norms = sum(2 for lim in jerk if lim.norm) if y_prev is not None else 0
+    out = np.empty((n_rows + N * norms, 3))
+    row, cut = 0, n_rows
+    for lim, ends in zip(jerk, terms):
+        for side, (d1, d2, d3) in enumerate(ends):
+            r = d1.shape[1]
+            se = sd_bar[side:side + N][:, None]                 # ṡ̄ at e = i + side
+            val = out[row:row + N * r].reshape(N, r, 3)
+            slope = d1 * slope_of
+            rate = 3 * se * d2                                  # on a_e: a_{i+1} or a_i
+            if side:
+                np.add(slope, rate, out=val[..., 0])
+                np.negative(slope, out=val[..., 1])
+            else:
+                val[..., 0] = slope
+                np.subtract(rate, slope, out=val[..., 1])
+            np.multiply(se, d3, out=val[..., 2])
+            row += N * r
+            if lim.norm and y_prev is not None:
+                col = np.stack([N + 2 + k, N + 1 + k, k + side], axis=-1)[:, None, :]
+                v = np.einsum("krc,krc->kr", val, y_prev[np.broadcast_to(col, (N, r, 3))])
+                size = np.linalg.norm(v, axis=1, keepdims=True)
+                direction = np.where(size > 1e-9, v / np.maximum(size, 1e-300), 0.0)
+                out[cut:cut + N] = np.einsum("kr,krc->kc", direction, val)
+                cut += N
+    return out
 
 
 def _stack_rows(fixed: sp.csr_matrix, cols: np.ndarray, vals: np.ndarray) -> sp.csr_matrix:
@@ -211,30 +248,27 @@ def _crash_basis(N: int, rows: int) -> tuple[np.ndarray, np.ndarray]:
     return cols, status
 
 
-def _tangent_rows(cols: np.ndarray, vals: np.ndarray, n_jerk: int, node: np.ndarray,
-                  x_bar: np.ndarray,
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The third-order rows of ``_jerk_entries`` (columns and values (M, 3), the third entry
-    on x_e) with the tangent of their right side.
+def _tangent(on_x: np.ndarray, n_jerk: int, node: np.ndarray, x_bar: np.ndarray,
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The third-order rows of ``_jerk_values`` (their x_e coefficients ``on_x`` (M,), at
+    nodes ``node`` (M,); the first n_jerk rows jerk, the rest cuts) with the tangent of their
+    right side.
 
     A row ṡ̄_e L in [-1, 1] (L the bracket of the module doc) stands for |L| <= 1 / √x_e,
     whose right side is convex in x_e: its tangent at x̄_e, (3/2 - x_e / (2 x̄_e)) / √x̄_e,
     lies below it, so ṡ̄_e L + x_e / (2 x̄_e) <= 3/2 and ṡ̄_e L - x_e / (2 x̄_e) >= -3/2
     are conservative and exact to first order at x̄ (a Newton step on the rows that bind;
     the mean speeds of the intervals stay frozen). Rows at a node at rest (x̄_e = 0) keep
-    [-1, 1]. Returns the columns and values of the upper rows (the n_jerk jerk rows, then
-    the cuts) and of the lower rows (jerk), and their lower and upper sides
-    (M + n_jerk,)."""
+    [-1, 1]. Returns the x_e coefficients of the upper rows (M,: jerk, then cuts) and of the
+    lower rows (n_jerk,: jerk; the a coefficients are the rows'), and their lower and upper
+    sides (M + n_jerk,)."""
     scale = 1e-9 * max(float(np.max(x_bar)), 1e-300)
-    xb = x_bar[node]
-    c = np.where(xb > scale, 0.5 / np.maximum(xb, scale), 0.0)
-    bound = np.where(c > 0, 1.5, 1.0)
-    upper, lower = vals.copy(), vals[:n_jerk].copy()
-    upper[:, 2] += c
-    lower[:, 2] -= c[:n_jerk]
+    at_node = np.where(x_bar > scale, 0.5 / np.maximum(x_bar, scale), 0.0)
+    c = at_node.take(node)
+    bound = np.where(at_node > 0, 1.5, 1.0).take(node)
     lo = np.concatenate([np.full(node.size, -np.inf), -bound[:n_jerk]])
     hi = np.concatenate([bound, np.full(n_jerk, np.inf)])
-    return (np.concatenate([cols, cols[:n_jerk]]), np.concatenate([upper, lower]), lo, hi)
+    return on_x + c, on_x[:n_jerk] - c[:n_jerk], lo, hi
 
 
 @dataclass
@@ -283,12 +317,30 @@ def _jerk_labels(N: int, terms: list[tuple[JerkTerms, JerkTerms]], cuts: int, ba
     return np.concatenate(pos), np.concatenate(kinds)
 
 
+@dataclass
+class _Pattern:
+    """One LP shape of ``_KnotRows`` (with or without the cut rows): the matrix A whose
+    values are refilled at each iteration, the CSR order of the dynamics entries, the
+    third-order rows (``_jerk_columns``: their nodes, number of jerk rows, map onto the knots)
+    and per row its position and kind (``WarmLP.solve``'s windows), whether it lies at a knot
+    and whether it is next to a rest (within ``END_ROWS`` intervals of an end)."""
+
+    A: sp.csr_matrix
+    dyn_order: np.ndarray
+    node: np.ndarray
+    n_jerk: int
+    jerk_map: RowMap
+    position: np.ndarray
+    kind: np.ndarray
+    at_knot: np.ndarray
+    ends: np.ndarray
+
+
 class _KnotRows:
     """The rows of every LP of one grid over the knots' (x, a): the dynamics of the knots,
     the node rows (``_NodeRows``) and the third-order rows (with their tangents) of every
-    grid interval, built on a fixed pattern (values refilled in place at each iteration),
-    with the rows' positions and kinds (``WarmLP.solve``'s windows) and which rows lie at
-    knots."""
+    grid interval, built on a fixed pattern per shape (``_Pattern``; values refilled in
+    place at each iteration)."""
 
     def __init__(self, path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
                  jerk: Sequence[ThirdOrderLimit], x_estimate: np.ndarray | None,
@@ -297,9 +349,10 @@ class _KnotRows:
         self.N, self.K = grid.size - 1, knots.index.size - 1
         self.nodes = _node_rows(path, grid, limits, x_estimate, x_top, knots)
         self.terms = end_terms(path, grid, jerk)
-        self.A: sp.csr_matrix | None = None
-        self._maps: tuple[RowMap, RowMap] | None = None
-        self.position = self.kind = self.at_knot = np.zeros(0, dtype=int)
+        self._node_map = node_row_map(knots, self.nodes.node)
+        self._n_jerk = sum(self.N * d1.shape[1] for ends in self.terms for d1, _, _ in ends)
+        self._patterns: dict[int, _Pattern] = {}
+        self.pattern: _Pattern | None = None
         zero = np.zeros(self.K)
         self._lo = np.concatenate([zero, self.nodes.lo])
         self._hi = np.concatenate([zero, self.nodes.hi])
@@ -307,40 +360,46 @@ class _KnotRows:
     def build(self, sd_bar: np.ndarray, x: np.ndarray, y_prev: np.ndarray | None,
               ) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray, KnotMap]:
         """(A, lo, hi, the knot map) at the frozen speeds ṡ̄ (N+1,) and x̄ = x (the tangents),
-        the cuts from the grid values y_prev (None: no cuts)."""
+        the cuts from the grid values y_prev (None: no cuts); ``pattern`` is A's."""
         nr, K = self.nodes, self.K
         mean = _mean_speed(sd_bar)
         km = self.knots.map(self.d / np.maximum(mean, 1e-300))
-        cols, vals, n_jerk, n_cut, node = _jerk_entries(self.d, self.terms, self.jerk, sd_bar,
-                                                        mean, y_prev)
-        cols, vals, lo, hi = _tangent_rows(cols, vals, n_jerk, node, x)
-        if self._maps is None or self._maps[1].cols.shape[0] != cols.shape[0]:
-            self._maps = (node_row_map(self.knots, nr.node), row_map(self.knots, cols))
-            self._labels(n_jerk, n_cut, node)
-            self.A = _stack_rows(_dynamics_rows(km.dyn[:, 0], km.dyn[:, 1]),
-                                 np.concatenate([m.cols for m in self._maps]),
-                                 np.zeros((self.position.size - K, 3)))
-        A = self.A
-        if A is None:
-            raise AssertionError("the LP pattern is built above")
-        # the dynamics rows' values in the order of their CSR construction (4 per row)
-        A.data[:4 * K] = _dynamics_rows(km.dyn[:, 0], km.dyn[:, 1]).data
+        vals = _jerk_values(self.d, self.terms, self.jerk, sd_bar, mean, y_prev)
+        pat = self._pattern_of(vals.shape[0])
+        on_x, on_x_lower, lo, hi = _tangent(vals[:, 2], pat.n_jerk, pat.node, x)
+        data = pat.A.data
+        data[:4 * K] = _dynamics_values(km.dyn[:, 0], km.dyn[:, 1]).take(pat.dyn_order)
         n3 = 4 * K + 3 * nr.node.size
-        A.data[4 * K:n3] = self._maps[0].values(km, np.zeros(nr.node.size), nr.on_a,
-                                                nr.on_x).ravel()
-        A.data[n3:] = self._maps[1].values(km, vals[:, 0], vals[:, 1], vals[:, 2]).ravel()
-        return A, np.concatenate([self._lo, lo]), np.concatenate([self._hi, hi]), km
+        self._node_map.values(km, 0.0, nr.on_a, nr.on_x, out=data[4 * K:n3].reshape(-1, 3))
+        pat.jerk_map.values(km, vals[:, 0], vals[:, 1], on_x, on_x_lower,
+                            out=data[n3:].reshape(-1, 3))
+        return pat.A, np.concatenate([self._lo, lo]), np.concatenate([self._hi, hi]), km
 
-    def _labels(self, n_jerk: int, n_cut: int, node: np.ndarray) -> None:
-        nr, K, N = self.nodes, self.K, self.N
-        j_pos, j_kind = _jerk_labels(N, self.terms, n_cut // N, int(nr.kind.max()) + 1)
-        self.position = np.concatenate([self.knots.index[:-1], nr.node, j_pos,
-                                        j_pos[:n_jerk]])
-        self.kind = np.concatenate([np.zeros(K, dtype=int), nr.kind, j_kind, j_kind[:n_jerk]])
-        is_knot = np.zeros(N + 1, bool)
-        is_knot[self.knots.index] = True
-        self.at_knot = np.concatenate([np.ones(K, bool), is_knot[nr.node], is_knot[node],
-                                       is_knot[node[:n_jerk]]])
+    def _pattern_of(self, rows: int) -> _Pattern:
+        """The pattern of the LPs with ``rows`` third-order rows (upper sides), made once."""
+        pat = self._patterns.get(rows)
+        if pat is None:
+            nr, K, N = self.nodes, self.K, self.N
+            cols, node, n_jerk, n_cut = _jerk_columns(N, self.terms, self.jerk,
+                                                      rows > self._n_jerk)
+            jerk_map = row_map(self.knots, cols)
+            A = _stack_rows(_dynamics_rows(np.zeros(K), np.zeros(K)),
+                            np.concatenate([self._node_map.cols, jerk_map.cols,
+                                            jerk_map.cols[:n_jerk]]),
+                            np.zeros((nr.node.size + node.size + n_jerk, 3)))
+            j_pos, j_kind = _jerk_labels(N, self.terms, n_cut // N, int(nr.kind.max()) + 1)
+            position = np.concatenate([self.knots.index[:-1], nr.node, j_pos, j_pos[:n_jerk]])
+            is_knot = np.zeros(N + 1, bool)
+            is_knot[self.knots.index] = True
+            pat = _Pattern(
+                A, _dynamics_order(K), node, n_jerk, jerk_map, position,
+                np.concatenate([np.zeros(K, dtype=int), nr.kind, j_kind, j_kind[:n_jerk]]),
+                np.concatenate([np.ones(K, bool), is_knot[nr.node], is_knot[node],
+                                is_knot[node[:n_jerk]]]),
+                (position < END_ROWS) | (position >= N - END_ROWS))
+            self._patterns[rows] = pat
+        self.pattern = pat
+        return pat
 
 
 def _converged(step: float, last_step: float, tol: float) -> bool:
@@ -397,15 +456,17 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
     while iterations < max_iter:
         iterations += 1
         A, lo, hi, km = rows.build(sd_bar, x, grid_y if iterations > 1 else None)
+        pat = rows.pattern
+        if pat is None:
+            raise AssertionError("build sets the LP pattern")
         xs = np.maximum(x, 1e-6 * np.max(x))
         cost = km.restrict_x(-0.25 * span * xs ** -1.5)
         if iterations == 1:
             solver.seed(*_crash_basis(K, A.shape[0]))
         # the rows next to the rests always: their end-interval factors move most per step
-        ends = (rows.position < END_ROWS) | (rows.position >= N - END_ROWS)
         y, _ = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05)
-                            | ends, rows.position, rows.kind,
-                            allowed=rows.at_knot if coarse_phase else None)
+                            | pat.ends, pat.position, pat.kind,
+                            allowed=pat.at_knot if coarse_phase else None)
         y_ref, grid_y = y, km.prolong(y)
         x = np.maximum(grid_y[:N + 1], 0.0)
         step = np.max(np.abs(np.sqrt(x) - sd_bar)) / max(np.max(np.sqrt(x)), 1e-300)
@@ -418,8 +479,8 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         last_step = step
     third = slice(K + rows.nodes.node.size, A.shape[0])
     active = np.zeros(N, bool)
-    on_bound = near_bounds(A[third] @ y, lo[third], hi[third], 1e-6)
-    active[rows.position[third][on_bound]] = True
+    on_bound = near_bounds(solver.row_values[third], lo[third], hi[third], 1e-6)
+    active[pat.position[third][on_bound]] = True
     log = [(at.size, *entry) for entry in solver.history]
     return FrozenResult(x, grid_y[N + 1:], iterations, solver.solves, active, solver.pivots,
                         log)

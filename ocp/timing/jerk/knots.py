@@ -94,17 +94,28 @@ class RowMap:
     at_end: np.ndarray
     at_node: np.ndarray
 
-    def values(self, km: KnotMap, v1: np.ndarray, v0: np.ndarray, vx: np.ndarray,
-               ) -> np.ndarray:
-        """(M, 3) the coefficients on the row's knot columns of v1 a_{i+1} + v0 a_i + vx x_e
-        (grid coefficients (M,) each)."""
-        w1 = km.w.ravel()[self.at_end]
-        w0 = km.w.ravel()[self.at_start]
-        al, be = km.alpha.ravel()[self.at_node], km.beta.ravel()[self.at_node]
-        out = np.empty((w0.size, 3))
-        out[:, 0] = v1 * (1.0 - w1) + v0 * (1.0 - w0) + vx * al
-        out[:, 1] = v1 * w1 + v0 * w0 + vx * be
-        out[:, 2] = vx
+    def values(self, km: KnotMap, v1: np.ndarray | float, v0: np.ndarray, *vx: np.ndarray,
+               out: np.ndarray | None = None) -> np.ndarray:
+        """The coefficients on the rows' knot columns of v1 a_{i+1} + v0 a_i + vx x_e (grid
+        coefficients (M,) each, v1 may be a scalar), (M, 3), into ``out`` if given. With
+        several vx, one such block of rows per vx in turn (each vx (M_j,), M_j <= M: the
+        first M_j rows with that x coefficient; rows that differ only in it, such as the
+        two sides of a tangent row, share their a parts)."""
+        w1 = km.w.ravel().take(self.at_end)
+        w0 = km.w.ravel().take(self.at_start)
+        al, be = km.alpha.ravel().take(self.at_node), km.beta.ravel().take(self.at_node)
+        on_k = v1 * (1.0 - w1) + v0 * (1.0 - w0)
+        on_k1 = v1 * w1 + v0 * w0
+        if out is None:
+            out = np.empty((sum(v.size for v in vx), 3))
+        row = 0
+        for v in vx:
+            m = v.size
+            block = out[row:row + m]
+            np.add(on_k[:m], v * al[:m], out=block[:, 0])
+            np.add(on_k1[:m], v * be[:m], out=block[:, 1])
+            block[:, 2] = v
+            row += m
         return out
 
 
