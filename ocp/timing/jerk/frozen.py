@@ -464,9 +464,8 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         if iterations == 1:
             solver.seed(*_crash_basis(K, A.shape[0]))
         # the rows next to the rests always: their end-interval factors move most per step
-        y, _ = solver.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ y_ref, lo, hi, 0.05)
-                            | pat.ends, pat.position, pat.kind,
-                            allowed=pat.at_knot if coarse_phase else None)
+        y, _ = solver.solve(cost, A, lo, hi, lb, ub, pat.ends, pat.position, pat.kind,
+                            allowed=pat.at_knot if coarse_phase else None, start=y_ref)
         y_ref, grid_y = y, km.prolong(y)
         x = np.maximum(grid_y[:N + 1], 0.0)
         step = np.max(np.abs(np.sqrt(x) - sd_bar)) / max(np.max(np.sqrt(x)), 1e-300)

@@ -87,18 +87,27 @@ def _pass_model(h: highspy.Highs, cost: np.ndarray,
                 data, np.zeros(n, dtype=np.int32))
 
 
-def _window(rows: np.ndarray, position: np.ndarray, kind: np.ndarray, width: int,
-            ) -> np.ndarray:
-    """(m,) bool: the rows of the same kind as one of ``rows`` (m,) bool within ``width``
-    positions of it."""
-    span = int(position.max()) + 1
-    cols = span + 2 * width + 1
-    kinds = int(kind.max()) + 1
-    hit = np.bincount(kind[rows] * cols + position[rows] + width + 1,
-                      minlength=kinds * cols).reshape(kinds, cols)
-    total = np.cumsum(hit, axis=1)
-    near = total[:, 2 * width + 1:] - total[:, :span]     # hits in [p - width, p + width]
-    return near[kind, position] > 0
+class _Windows:
+    """The rows' labels of ``WarmLP.solve``'s windows: ``position`` (m,) int and ``kind``
+    (m,) int, with what ``near`` needs of them made once."""
+
+    def __init__(self, position: np.ndarray, kind: np.ndarray) -> None:
+        self.position, self.kind = position, kind
+        self.span = int(position.max()) + 1
+        self.kinds = int(kind.max()) + 1
+        self.flat = kind * self.span + position
+
+    def near(self, rows: np.ndarray, width: int) -> np.ndarray:
+        """(m,) bool: the rows of the same kind as one of ``rows`` (m,) bool within
+        ``width`` positions of it."""
+        span = self.span
+        cols = span + 2 * width + 1
+        sel = np.flatnonzero(rows)
+        hit = np.bincount(self.kind.take(sel) * cols + self.position.take(sel) + width + 1,
+                          minlength=self.kinds * cols).reshape(self.kinds, cols)
+        total = np.cumsum(hit, axis=1)
+        near = total[:, 2 * width + 1:] - total[:, :span]     # hits in [p - width, p + width]
+        return near.ravel().take(self.flat) > 0
 
 
 class WarmLP:
@@ -119,6 +128,7 @@ class WarmLP:
         self.pivots = 0
         self.history: list[tuple[int, int, float]] = []
         self.row_values = np.zeros(0)              # A y at the last solution
+        self._windows: _Windows | None = None
 
     def seed(self, cols: np.ndarray, rows: np.ndarray) -> None:
         """Start the next solve from a given basis: HiGHS status codes (``BASIC``, ``LOWER``,
@@ -197,7 +207,7 @@ class WarmLP:
               lb: np.ndarray, ub: np.ndarray, work: np.ndarray, position: np.ndarray,
               kind: np.ndarray, margin: float = 0.05, viol_tol: float = 1e-9,
               max_rounds: int = 30, allowed: np.ndarray | None = None, window: int = 4,
-              ) -> tuple[np.ndarray, int]:
+              start: np.ndarray | None = None) -> tuple[np.ndarray, int]:
         """argmin cost · y subject to lo <= A y <= hi (m rows; inf sides: none) and
         lb <= y <= ub, from the working set ``work`` (m,) bool joined to the last call's
         (module doc).
@@ -211,11 +221,15 @@ class WarmLP:
         solves again; after the last round the rows off their bounds (basic, and farther
         than ``margin`` from them) leave the set for the next call (the basis stays valid,
         the LPs small). With ``allowed`` (m,) bool only those rows (and the equalities)
-        enter the working set: the LP of that subset of the rows. Returns
+        enter the working set: the LP of that subset of the rows. With ``start`` (n,), the
+        rows within ``margin`` of their bounds at that point join ``work``. Returns
         (the (n,) solution, LPs solved), and keeps A y (m,) in ``row_values``; raises
         SolverError when HiGHS finds no optimum."""
         eq = lo == hi
+        near_dn, near_up = _thresholds(lo, hi, margin)
         work = work | eq
+        if start is not None:
+            work |= _near(A @ start, near_dn, near_up, eq)
         if allowed is not None:
             allowed = allowed | eq
             work &= allowed
@@ -228,7 +242,9 @@ class WarmLP:
                                                              _BASIC, dtype=int)])
         width = window
         lo_t, hi_t = lo - viol_tol * (1.0 + np.abs(lo)), hi + viol_tol * (1.0 + np.abs(hi))
-        near_dn, near_up = _thresholds(lo, hi, margin)
+        windows = self._windows
+        if windows is None or windows.position is not position or windows.kind is not kind:
+            windows = self._windows = _Windows(position, kind)
         for rounds in range(1, max_rounds + 2):
             idx = np.flatnonzero(work)
             lo_w, hi_w = lo.take(idx), hi.take(idx)
@@ -242,7 +258,7 @@ class WarmLP:
             if not np.any(viol):
                 break
             work = np.ones_like(work) if rounds == max_rounds else (
-                work | _near(val, near_dn, near_up, eq) | _window(viol, position, kind, width))
+                work | _near(val, near_dn, near_up, eq) | windows.near(viol, width))
             if allowed is not None:
                 work &= allowed
             width *= 2
