@@ -343,11 +343,12 @@ def test_dynamics_rows_refilled_in_csr_order_equal_the_formula():
     order (``_dynamics_order``), as every SLP iteration refills its LP."""
     rng = np.random.default_rng(11)
     K = 9
-    pattern = _dynamics_rows(np.zeros(K), np.zeros(K))
+    pattern, order = _dynamics_order(K)
     p, q = rng.normal(size=K), rng.normal(size=K)
-    pattern.data[:] = _dynamics_values(p, q).take(_dynamics_order(K))
+    pattern.data[:] = _dynamics_values(p, q).take(order)
     dense = np.zeros((K, 2 * K + 2))
     for k in range(K):
         dense[k, k + 1], dense[k, k] = 1.0, -1.0
         dense[k, K + 1 + k], dense[k, K + 2 + k] = -p[k], -q[k]
     np.testing.assert_array_equal(pattern.toarray(), dense)
+    np.testing.assert_array_equal(pattern.data, _dynamics_rows(p, q).data)  # as built

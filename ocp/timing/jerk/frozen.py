@@ -94,9 +94,12 @@ def end_terms(path: JointPath, grid: np.ndarray, jerk: Sequence[ThirdOrderLimit]
     (N, r)), q''' from inside the interval."""
     d = np.diff(grid)
     out = []
-    smp = [PathSamples(path, grid[:-1]), PathSamples(path, grid[1:])]
-    d3 = [third_derivative(path, grid[:-1] + 1e-9 * d),
-          third_derivative(path, grid[1:] - 1e-9 * d)]
+    at = PathSamples(path, grid)
+    smp = [PathSamples.from_derivatives(path, grid[:-1], at.dq[:-1], at.ddq[:-1]),
+           PathSamples.from_derivatives(path, grid[1:], at.dq[1:], at.ddq[1:])]
+    N = d.size
+    d3 = third_derivative(path, np.concatenate([grid[:-1] + 1e-9 * d, grid[1:] - 1e-9 * d]))
+    d3 = [d3[:N], d3[N:]]
     for lim in jerk:
         out.append((lim.terms(smp[0], d3[0]), lim.terms(smp[1], d3[1])))
     return out
@@ -143,10 +146,11 @@ def _dynamics_rows(on_ak: np.ndarray, on_ak1: np.ndarray) -> sp.csr_matrix:
     return _dynamics_csr(_dynamics_values(on_ak, on_ak1))
 
 
-def _dynamics_order(K: int) -> np.ndarray:
-    """(4K,) the construction-order index of each stored entry of ``_dynamics_rows`` (CSR
-    order): its values are ``_dynamics_values(...)[order]``."""
-    return _dynamics_csr(np.arange(1.0, 4 * K + 1)).data.astype(int) - 1
+def _dynamics_order(K: int) -> tuple[sp.csr_matrix, np.ndarray]:
+    """The pattern of ``_dynamics_rows`` (K rows) and (4K,) the construction-order index of
+    each of its stored entries (CSR order): its values are ``_dynamics_values(...)[order]``."""
+    pattern = _dynamics_csr(np.arange(1.0, 4 * K + 1))
+    return pattern, pattern.data.astype(int) - 1
 
 
 def _dynamics(d: np.ndarray, f: np.ndarray) -> sp.csr_matrix:
@@ -289,7 +293,9 @@ def _node_rows(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
                x_estimate: np.ndarray | None, x_top: np.ndarray, knots: Knots) -> _NodeRows:
     """The ``_NodeRows`` of the grid and its knots (kinds from 1: 0 is the dynamics')."""
     i, on_a, on_x, hi, kind = _second_order(path, grid, limits, x_estimate)
-    inner = np.setdiff1d(np.arange(grid.size), knots.index)
+    is_knot = np.zeros(grid.size, bool)
+    is_knot[knots.index] = True
+    inner = np.flatnonzero(~is_knot)
     cap = np.maximum(x_top[inner], 0.0) * (1 + 1e-9)
     base = 1 + (int(kind.max()) + 1 if kind.size else 0)
     return _NodeRows(np.concatenate([i, inner]), np.concatenate([on_a, np.zeros(inner.size)]),
@@ -383,7 +389,8 @@ class _KnotRows:
             cols, node, n_jerk, n_cut = _jerk_columns(N, self.terms, self.jerk,
                                                       rows > self._n_jerk)
             jerk_map = row_map(self.knots, cols)
-            A = _stack_rows(_dynamics_rows(np.zeros(K), np.zeros(K)),
+            dynamics, dyn_order = _dynamics_order(K)
+            A = _stack_rows(dynamics,
                             np.concatenate([self._node_map.cols, jerk_map.cols,
                                             jerk_map.cols[:n_jerk]]),
                             np.zeros((nr.node.size + node.size + n_jerk, 3)))
@@ -392,7 +399,7 @@ class _KnotRows:
             is_knot = np.zeros(N + 1, bool)
             is_knot[self.knots.index] = True
             pat = _Pattern(
-                A, _dynamics_order(K), node, n_jerk, jerk_map, position,
+                A, dyn_order, node, n_jerk, jerk_map, position,
                 np.concatenate([np.zeros(K, dtype=int), nr.kind, j_kind, j_kind[:n_jerk]]),
                 np.concatenate([np.ones(K, bool), is_knot[nr.node], is_knot[node],
                                 is_knot[node[:n_jerk]]]),
