@@ -110,6 +110,36 @@ class _Windows:
         return near.ravel().take(self.flat) > 0
 
 
+class _Sides:
+    """The row sides lo, hi (m,) of one solve and what ``WarmLP.solve`` derives from them:
+    the equalities, the thresholds of ``near_bounds`` (``margin``) and of a violation
+    (``viol_tol``, relative to 1 + |side|); ``renew`` recomputes them only where the sides
+    changed (the sequential LPs change few: the tangent rows at nodes leaving rest)."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, margin: float, viol_tol: float,
+                 ) -> None:
+        self.margin, self.viol_tol = margin, viol_tol
+        self.lo, self.hi = lo.copy(), hi.copy()
+        self.eq = lo == hi
+        self.near_dn, self.near_up = _thresholds(lo, hi, margin)
+        self.viol_dn = lo - viol_tol * (1.0 + np.abs(lo))
+        self.viol_up = hi + viol_tol * (1.0 + np.abs(hi))
+
+    def renew(self, lo: np.ndarray, hi: np.ndarray, margin: float, viol_tol: float) -> bool:
+        """Take the sides lo, hi; False (nothing changed) when they or the tolerances are of
+        another shape or value than these were made for."""
+        if lo.shape != self.lo.shape or (margin, viol_tol) != (self.margin, self.viol_tol):
+            return False
+        at = np.flatnonzero((lo != self.lo) | (hi != self.hi))
+        if at.size:
+            lo_c, hi_c = lo.take(at), hi.take(at)
+            self.lo[at], self.hi[at], self.eq[at] = lo_c, hi_c, lo_c == hi_c
+            self.near_dn[at], self.near_up[at] = _thresholds(lo_c, hi_c, margin)
+            self.viol_dn[at] = lo_c - viol_tol * (1.0 + np.abs(lo_c))
+            self.viol_up[at] = hi_c + viol_tol * (1.0 + np.abs(hi_c))
+        return True
+
+
 class WarmLP:
     """Working-set LPs of one shape, each warm-started from the basis of the last (module
     doc). ``solves`` counts the LPs solved and ``pivots`` HiGHS's simplex iterations;
@@ -129,6 +159,7 @@ class WarmLP:
         self.history: list[tuple[int, int, float]] = []
         self.row_values = np.zeros(0)              # A y at the last solution
         self._windows: _Windows | None = None
+        self._sides: _Sides | None = None
 
     def seed(self, cols: np.ndarray, rows: np.ndarray) -> None:
         """Start the next solve from a given basis: HiGHS status codes (``BASIC``, ``LOWER``,
@@ -225,8 +256,11 @@ class WarmLP:
         rows within ``margin`` of their bounds at that point join ``work``. Returns
         (the (n,) solution, LPs solved), and keeps A y (m,) in ``row_values``; raises
         SolverError when HiGHS finds no optimum."""
-        eq = lo == hi
-        near_dn, near_up = _thresholds(lo, hi, margin)
+        sides = self._sides
+        if sides is None or not sides.renew(lo, hi, margin, viol_tol):
+            sides = self._sides = _Sides(lo, hi, margin, viol_tol)
+        eq, near_dn, near_up = sides.eq, sides.near_dn, sides.near_up
+        lo_t, hi_t = sides.viol_dn, sides.viol_up
         work = work | eq
         if start is not None:
             work |= _near(A @ start, near_dn, near_up, eq)
@@ -241,7 +275,6 @@ class WarmLP:
             self._rows = np.concatenate([self._rows, np.full(work.size - self._rows.size,
                                                              _BASIC, dtype=int)])
         width = window
-        lo_t, hi_t = lo - viol_tol * (1.0 + np.abs(lo)), hi + viol_tol * (1.0 + np.abs(hi))
         windows = self._windows
         if windows is None or windows.position is not position or windows.kind is not kind:
             windows = self._windows = _Windows(position, kind)
