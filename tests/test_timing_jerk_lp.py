@@ -298,6 +298,17 @@ def test_knot_map_follows_the_grid_dynamics_and_maps_every_row(stride):
     np.testing.assert_allclose(np.sum(both[60:] * y[rows.cols[:25]], axis=1),
                                np.sum(np.column_stack([vals[:25, :2], other]) * fine[cols[:25]],
                                       axis=1), atol=1e-12)
+    # a map of shape (60, 1) serves rows (60, 2) of the same columns, one output per x
+    # coefficient: each component as the flat map gives it
+    wide = rng.normal(size=(60, 2, 3))
+    outs = [np.empty((60, 2, 3)), np.empty((60, 2, 3))]
+    row_map(knots, cols[:, None, :]).values(km, wide[..., 0], wide[..., 1], wide[..., 2],
+                                            -wide[..., 2], out=outs)
+    for c in range(2):
+        for sign, got in zip((1, -1), outs):
+            np.testing.assert_array_equal(got[:, c], rows.values(km, wide[:, c, 0],
+                                                                 wide[:, c, 1],
+                                                                 sign * wide[:, c, 2]))
     node = rng.integers(0, N + 1, 60)
     on_a, on_x = rng.normal(size=60), rng.normal(size=60)
     nodes = node_row_map(knots, node)

@@ -13,7 +13,7 @@ is linear in (x, a) once the speeds ṡ_e and the mean speeds Δ_i / h_i are fro
 planning under jerk constraints", arXiv:2105.15095, 2021, exploits for vehicles; here each
 step is one sparse LP over a robot path). Written as |L| <= 1 / √x_e (L the bracket divided
 by ṡ_e), the right side is convex in x_e, so its tangent at the last iterate lies below it:
-each LP imposes the tangent (``_tangent_rows``), a conservative linearisation that is exact to
+each LP imposes the tangent (``_tangent``), a conservative linearisation that is exact to
 first order there, so that the iteration is a Newton step on the rows that bind (measured on
 the P3 path at 1,000 points: steps 3.4e-3, 8.4e-4, 4.7e-4, 2.0e-5 in ṡ, against 6 iterations
 to 8e-6 of the previous fixed-point update with the speeds frozen). The second-order limits
@@ -307,7 +307,7 @@ def _node_rows(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimit],
 
 def _jerk_labels(N: int, terms: list[tuple[JerkTerms, JerkTerms]], cuts: int, base: int,
                  ) -> tuple[np.ndarray, np.ndarray]:
-    """Per third-order row (``_jerk_entries``' order: jerk rows, then cuts) its grid interval
+    """Per third-order row (``_jerk_columns``' order: jerk rows, then cuts) its grid interval
     and its kind (one per limit component and side, from ``base``), for the working set's
     windows (``WarmLP.solve``)."""
     pos, kinds = [], []
@@ -327,7 +327,9 @@ def _jerk_labels(N: int, terms: list[tuple[JerkTerms, JerkTerms]], cuts: int, ba
 class _Pattern:
     """One LP shape of ``_KnotRows`` (with or without the cut rows): the matrix A whose
     values are refilled at each iteration, the CSR order of the dynamics entries, the
-    third-order rows (``_jerk_columns``: their nodes, number of jerk rows, map onto the knots)
+    third-order rows (``_jerk_columns``: their nodes, number of jerk rows, and per block of
+    them (one limit and side, or its cuts: N intervals x r components) its first row, r and
+    its map onto the knots, of shape (N, 1))
     and per row its position and kind (``WarmLP.solve``'s windows), whether it lies at a knot
     and whether it is next to a rest (within ``END_ROWS`` intervals of an end)."""
 
@@ -335,7 +337,7 @@ class _Pattern:
     dyn_order: np.ndarray
     node: np.ndarray
     n_jerk: int
-    jerk_map: RowMap
+    blocks: list[tuple[int, int, RowMap]]
     position: np.ndarray
     kind: np.ndarray
     at_knot: np.ndarray
@@ -377,8 +379,15 @@ class _KnotRows:
         data[:4 * K] = _dynamics_values(km.dyn[:, 0], km.dyn[:, 1]).take(pat.dyn_order)
         n3 = 4 * K + 3 * nr.node.size
         self._node_map.values(km, 0.0, nr.on_a, nr.on_x, out=data[4 * K:n3].reshape(-1, 3))
-        pat.jerk_map.values(km, vals[:, 0], vals[:, 1], on_x, on_x_lower,
-                            out=data[n3:].reshape(-1, 3))
+        third, M, N = data[n3:].reshape(-1, 3), vals.shape[0], self.N
+        for row, r, block_map in pat.blocks:
+            end = row + N * r
+            v = vals[row:end].reshape(N, r, 3)
+            x_coef, out = [on_x[row:end].reshape(N, r)], [third[row:end].reshape(N, r, 3)]
+            if row < pat.n_jerk:                            # a jerk block: its lower rows
+                x_coef.append(on_x_lower[row:end].reshape(N, r))
+                out.append(third[M + row:M + end].reshape(N, r, 3))
+            block_map.values(km, v[..., 0], v[..., 1], *x_coef, out=out)
         return pat.A, np.concatenate([self._lo, lo]), np.concatenate([self._hi, hi]), km
 
     def _pattern_of(self, rows: int) -> _Pattern:
@@ -389,6 +398,11 @@ class _KnotRows:
             cols, node, n_jerk, n_cut = _jerk_columns(N, self.terms, self.jerk,
                                                       rows > self._n_jerk)
             jerk_map = row_map(self.knots, cols)
+            blocks, row = [], 0
+            for r in [d1.shape[1] for ends in self.terms for d1, _, _ in ends] + [1] * (
+                    n_cut // N):
+                blocks.append((row, r, row_map(self.knots, cols[row:row + N * r:r, None, :])))
+                row += N * r
             dynamics, dyn_order = _dynamics_order(K)
             A = _stack_rows(dynamics,
                             np.concatenate([self._node_map.cols, jerk_map.cols,
@@ -399,7 +413,7 @@ class _KnotRows:
             is_knot = np.zeros(N + 1, bool)
             is_knot[self.knots.index] = True
             pat = _Pattern(
-                A, dyn_order, node, n_jerk, jerk_map, position,
+                A, dyn_order, node, n_jerk, blocks, position,
                 np.concatenate([np.zeros(K, dtype=int), nr.kind, j_kind, j_kind[:n_jerk]]),
                 np.concatenate([np.ones(K, bool), is_knot[nr.node], is_knot[node],
                                 is_knot[node[:n_jerk]]]),

@@ -22,6 +22,7 @@ s instead of in time, measured on the straight lines of the tests at 1,000 point
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,36 +96,40 @@ class RowMap:
     at_node: np.ndarray
 
     def values(self, km: KnotMap, v1: np.ndarray | float, v0: np.ndarray, *vx: np.ndarray,
-               out: np.ndarray | None = None) -> np.ndarray:
+               out: np.ndarray | Sequence[np.ndarray] | None = None) -> np.ndarray:
         """The coefficients on the rows' knot columns of v1 a_{i+1} + v0 a_i + vx x_e (grid
-        coefficients (M,) each, v1 may be a scalar), (M, 3), into ``out`` if given. With
-        several vx, one such block of rows per vx in turn (each vx (M_j,), M_j <= M: the
-        first M_j rows with that x coefficient; rows that differ only in it, such as the
-        two sides of a tangent row, share their a parts)."""
+        coefficients, each of the index arrays' shape S or broadcast to it (a map of shape
+        (M, 1) serves rows (M, r)); v1 may be a scalar), S + (3,). With several vx, one such
+        block of rows per vx in turn (each vx of shape (M_j, ...), M_j <= M: the first M_j
+        rows with that x coefficient; rows that differ only in it, such as the two sides of a
+        tangent row, share their a parts), stacked along the first axis, or written into
+        ``out``: one array for the stack, or one per vx (then the last one is returned)."""
         w1 = km.w.ravel().take(self.at_end)
         w0 = km.w.ravel().take(self.at_start)
         al, be = km.alpha.ravel().take(self.at_node), km.beta.ravel().take(self.at_node)
         on_k = v1 * (1.0 - w1) + v0 * (1.0 - w0)
         on_k1 = v1 * w1 + v0 * w0
         if out is None:
-            out = np.empty((sum(v.size for v in vx), 3))
+            out = np.empty((sum(v.shape[0] for v in vx), *on_k.shape[1:], 3))
+        blocks: Sequence[np.ndarray] = out if isinstance(out, (list, tuple)) else []
         row = 0
-        for v in vx:
-            m = v.size
-            block = out[row:row + m]
-            np.add(on_k[:m], v * al[:m], out=block[:, 0])
-            np.add(on_k1[:m], v * be[:m], out=block[:, 1])
-            block[:, 2] = v
+        for j, v in enumerate(vx):
+            m = v.shape[0]
+            block = blocks[j] if blocks else out[row:row + m]
+            np.add(on_k[:m], v * al[:m], out=block[..., 0])
+            np.add(on_k1[:m], v * be[:m], out=block[..., 1])
+            block[..., 2] = v
             row += m
-        return out
+        return blocks[-1] if blocks else out
 
 
 def row_map(knots: Knots, cols: np.ndarray) -> RowMap:
     """The ``RowMap`` of rows with three entries on (a_{i+1}, a_i, x_e) of one grid interval
-    i (grid columns ``cols`` (M, 3): the layout of ``frozen._jerk_entries``, e = i or i + 1)."""
+    i (grid columns ``cols`` (..., 3): the layout of ``frozen._jerk_columns``, e = i or i + 1;
+    the map's index arrays have the shape (...))."""
     N = knots.interval.size
-    i = cols[:, 1] - (N + 1)
-    side = cols[:, 2] - i
+    i = cols[..., 1] - (N + 1)
+    side = cols[..., 2] - i
     return _row_map(knots, i, side, i + N)
 
 
@@ -143,7 +148,7 @@ def _row_map(knots: Knots, i: np.ndarray, side: np.ndarray, end: np.ndarray,
     is_knot = np.zeros(N + 1, bool)
     is_knot[knots.index] = True
     xcol = np.where((side == 1) & is_knot[np.minimum(i + 1, N)], k + 1, k)
-    cols = np.stack([K1 + k, K1 + 1 + k, xcol], axis=1)
+    cols = np.stack([K1 + k, K1 + 1 + k, xcol], axis=-1)
     return RowMap(cols, i if start is None else start, end, side * N + i)
 
 
