@@ -26,7 +26,7 @@ from ocp.timing.jerk.frozen import (
     frozen_speed_lp,
 )
 from ocp.timing.jerk.knots import make_knots, node_row_map, row_map
-from ocp.timing.jerk.lp import WarmLP, near_bounds
+from ocp.timing.jerk.lp import WarmLP, _Sides, near_bounds
 from ocp.timing.parametrize import make_grid, resolve_limits
 
 
@@ -363,3 +363,34 @@ def test_dynamics_rows_refilled_in_csr_order_equal_the_formula():
         dense[k, K + 1 + k], dense[k, K + 2 + k] = -p[k], -q[k]
     np.testing.assert_array_equal(pattern.toarray(), dense)
     np.testing.assert_array_equal(pattern.data, _dynamics_rows(p, q).data)  # as built
+
+
+def test_start_point_and_kept_sides_give_the_same_lps():
+    """Two solvers on the same sequence of LPs (sides changed in a few rows between them):
+    one given the start point's near-bound rows as its working set, the other the start
+    point itself (``start``: the rows chosen by its kept thresholds, renewed where the sides
+    change); the same solutions and the same HiGHS pivots, both the full LP's optimum."""
+    rng = np.random.default_rng(13)
+    A, lo, hi, lb, ub, y0 = _random_lp(rng)
+    cost = rng.normal(size=A.shape[1])
+    pos, kind = np.arange(A.shape[0]) % 50, np.arange(A.shape[0]) // 50
+    by_rows, by_point = WarmLP(), WarmLP()
+    point = y0
+    for step in range(3):
+        lo, hi = lo.copy(), hi.copy()
+        rows = rng.choice(np.arange(20, A.shape[0]), 15, replace=False)
+        hi[rows] += 0.2 * step                              # a few sides move
+        none = np.zeros(A.shape[0], bool)
+        y1, _ = by_rows.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ point, lo, hi, 0.05),
+                              pos, kind)
+        y2, _ = by_point.solve(cost, A, lo, hi, lb, ub, none, pos, kind, start=point)
+        np.testing.assert_array_equal(y1, y2)
+        assert by_rows.history[-1][:2] == by_point.history[-1][:2]
+        assert cost @ y2 == pytest.approx(_reference(cost, A, lo, hi, lb, ub), rel=1e-6,
+                                          abs=1e-6)
+        np.testing.assert_array_equal(by_point.row_values, A @ y2)
+        point = y2
+    kept = by_point._sides
+    fresh = _Sides(lo, hi, 0.05, 1e-9)
+    for name in ("eq", "near_dn", "near_up", "viol_dn", "viol_up"):
+        np.testing.assert_array_equal(getattr(kept, name), getattr(fresh, name))
