@@ -99,9 +99,8 @@ def end_terms(path: JointPath, grid: np.ndarray, jerk: Sequence[ThirdOrderLimit]
            PathSamples.from_derivatives(path, grid[1:], at.dq[1:], at.ddq[1:])]
     N = d.size
     d3 = third_derivative(path, np.concatenate([grid[:-1] + 1e-9 * d, grid[1:] - 1e-9 * d]))
-    d3 = [d3[:N], d3[N:]]
     for lim in jerk:
-        out.append((lim.terms(smp[0], d3[0]), lim.terms(smp[1], d3[1])))
+        out.append((lim.terms(smp[0], d3[:N]), lim.terms(smp[1], d3[N:])))
     return out
 
 
@@ -360,7 +359,7 @@ class _KnotRows:
         self._node_map = node_row_map(knots, self.nodes.node)
         self._n_jerk = sum(self.N * d1.shape[1] for ends in self.terms for d1, _, _ in ends)
         self._patterns: dict[int, _Pattern] = {}
-        self.pattern: _Pattern | None = None
+        self.pattern = self._pattern_of(self._n_jerk)
         zero = np.zeros(self.K)
         self._lo = np.concatenate([zero, self.nodes.lo])
         self._hi = np.concatenate([zero, self.nodes.hi])
@@ -478,8 +477,6 @@ def frozen_speed_lp(path: JointPath, grid: np.ndarray, limits: Sequence[PathLimi
         iterations += 1
         A, lo, hi, km = rows.build(sd_bar, x, grid_y if iterations > 1 else None)
         pat = rows.pattern
-        if pat is None:
-            raise AssertionError("build sets the LP pattern")
         xs = np.maximum(x, 1e-6 * np.max(x))
         cost = km.restrict_x(-0.25 * span * xs ** -1.5)
         if iterations == 1:

@@ -111,16 +111,17 @@ class RowMap:
         on_k1 = v1 * w1 + v0 * w0
         if out is None:
             out = np.empty((sum(v.shape[0] for v in vx), *on_k.shape[1:], 3))
-        blocks: Sequence[np.ndarray] = out if isinstance(out, (list, tuple)) else []
-        row = 0
-        for j, v in enumerate(vx):
+        if isinstance(out, np.ndarray):
+            ends = np.cumsum([0] + [v.shape[0] for v in vx])
+            blocks = [out[ends[j]:ends[j + 1]] for j in range(len(vx))]
+        else:
+            blocks = list(out)
+        for v, block in zip(vx, blocks):
             m = v.shape[0]
-            block = blocks[j] if blocks else out[row:row + m]
             np.add(on_k[:m], v * al[:m], out=block[..., 0])
             np.add(on_k1[:m], v * be[:m], out=block[..., 1])
             block[..., 2] = v
-            row += m
-        return blocks[-1] if blocks else out
+        return out if isinstance(out, np.ndarray) else blocks[-1]
 
 
 def row_map(knots: Knots, cols: np.ndarray) -> RowMap:
