@@ -16,13 +16,17 @@ from ocp.timing.jerk import exact
 from ocp.timing.jerk.frozen import (
     _crash_basis,
     _dynamics,
-    _jerk_entries,
+    _dynamics_order,
+    _dynamics_rows,
+    _dynamics_values,
+    _jerk_columns,
+    _jerk_values,
     _stack_rows,
-    _tangent_rows,
+    _tangent,
     frozen_speed_lp,
 )
 from ocp.timing.jerk.knots import make_knots, node_row_map, row_map
-from ocp.timing.jerk.lp import WarmLP, near_bounds
+from ocp.timing.jerk.lp import WarmLP, _Sides, near_bounds
 from ocp.timing.parametrize import make_grid, resolve_limits
 
 
@@ -177,8 +181,11 @@ def test_jerk_rows_equal_the_third_derivative_formula():
              for _ in range(2)]
     jerk = [SimpleNamespace(norm=False), SimpleNamespace(norm=True)]
     y_prev = rng.normal(size=2 * N + 2)
-    cols, vals, n_jerk, n_cut, node = _jerk_entries(d, terms, jerk, sd_bar, mean, y_prev)
-    assert (n_jerk, n_cut) == (2 * 2 * N * r, 2 * N)
+    cols, node, n_jerk, n_cut = _jerk_columns(N, terms, jerk, True)
+    vals = _jerk_values(d, terms, jerk, sd_bar, mean, y_prev)
+    assert (n_jerk, n_cut) == (2 * 2 * N * r, 2 * N) and vals.shape == (n_jerk + n_cut, 3)
+    assert _jerk_columns(N, terms, jerk, False)[3] == 0
+    assert _jerk_values(d, terms, jerk, sd_bar, mean, None).shape == (n_jerk, 3)
     A = _stack_rows(sp.csr_matrix((0, 2 * N + 2)), cols, vals)
     x, a = y[:N + 1], y[N + 1:]
     x_prev, a_prev = y_prev[:N + 1], y_prev[N + 1:]
@@ -215,8 +222,10 @@ def test_tangent_rows_are_conservative_and_exact_to_first_order():
     cols = np.column_stack([m + np.arange(m), m + np.arange(m), np.arange(m)])
     cols[:, 0] = (cols[:, 1] + 1 - m) % m + m
     vals = np.column_stack([np.zeros(m), np.ones(m), np.zeros(m)])
-    c, v, lo, hi = _tangent_rows(cols, vals, m, np.arange(m), x_bar)
-    M = _stack_rows(sp.csr_matrix((0, 2 * m)), c, v)
+    up, dn, lo, hi = _tangent(vals[:, 2], m, np.arange(m), x_bar)
+    rows = np.concatenate([np.column_stack([vals[:, :2], up]),
+                           np.column_stack([vals[:, :2], dn])])
+    M = _stack_rows(sp.csr_matrix((0, 2 * m)), np.concatenate([cols, cols]), rows)
 
     def caps(x):
         """(upper, lower) bound on a_r = ṡ̄_e L implied by the rows at the given x."""
@@ -279,6 +288,27 @@ def test_knot_map_follows_the_grid_dynamics_and_maps_every_row(stride):
     mapped = rows.values(km, vals[:, 0], vals[:, 1], vals[:, 2])
     np.testing.assert_allclose(np.sum(mapped * y[rows.cols], axis=1),
                                np.sum(vals * fine[cols], axis=1), atol=1e-12)
+    # two x coefficients per row (a tangent's two sides), the second for the first 25 rows,
+    # written into a given array: each block has its rows' grid values
+    other = rng.normal(size=25)
+    out = np.full((85, 3), np.nan)
+    both = rows.values(km, vals[:, 0], vals[:, 1], vals[:, 2], other, out=out)
+    assert both is out
+    np.testing.assert_array_equal(both[:60], mapped)
+    np.testing.assert_allclose(np.sum(both[60:] * y[rows.cols[:25]], axis=1),
+                               np.sum(np.column_stack([vals[:25, :2], other]) * fine[cols[:25]],
+                                      axis=1), atol=1e-12)
+    # a map of shape (60, 1) serves rows (60, 2) of the same columns, one output per x
+    # coefficient: each component as the flat map gives it
+    wide = rng.normal(size=(60, 2, 3))
+    outs = [np.empty((60, 2, 3)), np.empty((60, 2, 3))]
+    row_map(knots, cols[:, None, :]).values(km, wide[..., 0], wide[..., 1], wide[..., 2],
+                                            -wide[..., 2], out=outs)
+    for c in range(2):
+        for sign, got in zip((1, -1), outs):
+            np.testing.assert_array_equal(got[:, c], rows.values(km, wide[:, c, 0],
+                                                                 wide[:, c, 1],
+                                                                 sign * wide[:, c, 2]))
     node = rng.integers(0, N + 1, 60)
     on_a, on_x = rng.normal(size=60), rng.normal(size=60)
     nodes = node_row_map(knots, node)
@@ -316,3 +346,51 @@ def test_knot_lp_stays_near_the_all_points_lp():
     assert every_point.lp_log[0][0] == grid.size
     ratio = duration(on_knots) / duration(every_point)
     assert 1 - 1e-6 <= ratio <= 1 + 1e-3
+
+
+def test_dynamics_rows_refilled_in_csr_order_equal_the_formula():
+    """The knots' dynamics rows x_{k+1} - x_k - p_k a_k - q_k a_{k+1} (dense, entry by entry)
+    equal the CSR matrix built once and refilled with new weights through its construction
+    order (``_dynamics_order``), as every SLP iteration refills its LP."""
+    rng = np.random.default_rng(11)
+    K = 9
+    pattern, order = _dynamics_order(K)
+    p, q = rng.normal(size=K), rng.normal(size=K)
+    pattern.data[:] = _dynamics_values(p, q).take(order)
+    dense = np.zeros((K, 2 * K + 2))
+    for k in range(K):
+        dense[k, k + 1], dense[k, k] = 1.0, -1.0
+        dense[k, K + 1 + k], dense[k, K + 2 + k] = -p[k], -q[k]
+    np.testing.assert_array_equal(pattern.toarray(), dense)
+    np.testing.assert_array_equal(pattern.data, _dynamics_rows(p, q).data)  # as built
+
+
+def test_start_point_and_kept_sides_give_the_same_lps():
+    """Two solvers on the same sequence of LPs (sides changed in a few rows between them):
+    one given the start point's near-bound rows as its working set, the other the start
+    point itself (``start``: the rows chosen by its kept thresholds, renewed where the sides
+    change); the same solutions and the same HiGHS pivots, both the full LP's optimum."""
+    rng = np.random.default_rng(13)
+    A, lo, hi, lb, ub, y0 = _random_lp(rng)
+    cost = rng.normal(size=A.shape[1])
+    pos, kind = np.arange(A.shape[0]) % 50, np.arange(A.shape[0]) // 50
+    by_rows, by_point = WarmLP(), WarmLP()
+    point = y0
+    for step in range(3):
+        lo, hi = lo.copy(), hi.copy()
+        rows = rng.choice(np.arange(20, A.shape[0]), 15, replace=False)
+        hi[rows] += 0.2 * step                              # a few sides move
+        none = np.zeros(A.shape[0], bool)
+        y1, _ = by_rows.solve(cost, A, lo, hi, lb, ub, near_bounds(A @ point, lo, hi, 0.05),
+                              pos, kind)
+        y2, _ = by_point.solve(cost, A, lo, hi, lb, ub, none, pos, kind, start=point)
+        np.testing.assert_array_equal(y1, y2)
+        assert by_rows.history[-1][:2] == by_point.history[-1][:2]
+        assert cost @ y2 == pytest.approx(_reference(cost, A, lo, hi, lb, ub), rel=1e-6,
+                                          abs=1e-6)
+        np.testing.assert_array_equal(by_point.row_values, A @ y2)
+        point = y2
+    kept = by_point._sides
+    fresh = _Sides(lo, hi, 0.05, 1e-9)
+    for name in ("eq", "near_dn", "near_up", "viol_dn", "viol_up"):
+        np.testing.assert_array_equal(getattr(kept, name), getattr(fresh, name))
