@@ -50,8 +50,9 @@ class LinePath(JointPath):
         return d if order == 1 else type(s).zeros(self.n, 1)
 
     def dddq(self, s: Any) -> np.ndarray:
-        """q''' = 0, (M, n) for M values of s."""
-        return np.zeros((np.asarray(s).reshape(-1).size, self.n))
+        """q''' = 0, (M, n) for M values of s (checked as ``dq`` checks them)."""
+        samples = np.asarray(self.dq(s)).reshape(-1, self.n).shape[0]
+        return np.zeros((samples, self.n))
 
 
 def _spline_third(path: SplinePath, s: np.ndarray) -> np.ndarray:

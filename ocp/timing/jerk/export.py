@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from solvers.errors import InvalidInputError
+from solvers.checks import integer
 
 if TYPE_CHECKING:
     from ocp.timing.jerk.result import JerkTimingResult
@@ -44,8 +44,7 @@ def joint_trajectory(t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarr
 
 def jerk_trajectory(res: JerkTimingResult, spi: int, label: str) -> Any:
     """The trajectory of ``res`` at ``spi`` samples per grid interval."""
-    if spi < 1:
-        raise InvalidInputError(f"samples_per_interval: expected >= 1, got {spi}")
+    spi = integer(spi, "samples_per_interval", 1)
     frac = np.arange(spi) / spi
     dt = np.diff(res.t)
     t = np.append((res.t[:-1, None] + frac[None, :] * dt[:, None]).reshape(-1), res.t[-1])

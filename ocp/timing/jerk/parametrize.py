@@ -34,6 +34,7 @@ from ocp.timing.limits.jerk import JerkLimit, ThirdOrderLimit
 from ocp.timing.parametrize import make_grid, parametrize, resolve_limits
 from ocp.timing.paths import JointPath
 from ocp.timing.robot import ChainDynamics
+from solvers.checks import integer, positive
 from solvers.errors import InvalidInputError, SolverError
 
 __all__ = ["parametrize_jerk"]
@@ -71,6 +72,19 @@ def _jerk_limits(jerk: Any, qddd_max: Any, n: int, listed: list[Any],
         raise InvalidInputError("parametrize_jerk: two third-order limits of the same kind; "
                                 "merge them into one")
     return tuple(out)
+
+
+def _refuse_interior_stop(second: Any) -> None:
+    """The second-order optimum caps ṡ; where it comes to rest inside the path no jerk-limited
+    profile exists on this grid (s̈ unbounded at rest, as at a path end with q' = 0)."""
+    stops = np.flatnonzero(second.sd[1:-1] <= 1e-9 * max(float(np.max(second.sd)), 1e-300)) + 1
+    if stops.size:
+        raise InvalidInputError(
+            f"parametrize_jerk: the second-order time-optimal profile comes to rest inside the "
+            f"path (ṡ = 0 at s = {second.grid[stops[:5]].round(6).tolist()}), where the path "
+            "coordinate is singular for a jerk limit; give a finer grid (the velocity limit's "
+            "peaks between coarse grid points stop it), acceleration limits, or split the path "
+            "there if it must stop (q'(s) = 0)")
 
 
 def _solve(method: str, path: JointPath, g: np.ndarray, lims: list[PathLimit],
@@ -143,9 +157,11 @@ def parametrize_jerk(
     jlims = _jerk_limits(jerk, qddd_max, path.n, listed)
     if method not in ("slp", "nlp"):
         raise InvalidInputError(f"method: expected 'slp' or 'nlp', got {method!r}")
-    if check_points < 2 or not tol > 0:
-        raise InvalidInputError(f"check_points >= 2 and tol > 0 expected, got {check_points}, "
-                                f"{tol}")
+    check_points = integer(check_points, "check_points", 2)
+    tol = positive(tol, "tol")
+    if method == "nlp":
+        ocp_tol = positive(ocp_tol, "ocp_tol")
+        max_iter = integer(max_iter, "max_iter", 1)
     g = make_grid(path, grid)
     if np.any(np.max(np.abs(path.dq(g[[0, -1]])), axis=1) <= 1e-12):
         raise InvalidInputError(
@@ -153,6 +169,7 @@ def parametrize_jerk(
             "the path coordinate is singular for a jerk limit (s̈ unbounded at rest); use a "
             "path with q' != 0 at the ends (SplinePath(..., bc='not-a-knot') or 'natural')")
     second = parametrize(path, lims, grid=g)
+    _refuse_interior_stop(second)
     t_second = time.perf_counter()
     use_fr = any(lim.uses_speed_estimate for lim in lims)
     prof, info = _solve(method, path, g, lims, jlims, second, use_fr, ocp_tol, max_iter)

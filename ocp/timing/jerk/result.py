@@ -16,7 +16,8 @@ from ocp.timing.limits.jerk import ThirdOrderLimit
 from ocp.timing.paths import JointPath
 from ocp.timing.robot import ChainDynamics
 from ocp.timing.samples import chain_functions, friction_torques, map_eval
-from solvers.errors import InvalidInputError
+from solvers.checks import float_array, integer
+from solvers.errors import InvalidInputError, NonFiniteError
 
 __all__ = ["JerkTimingResult"]
 
@@ -80,7 +81,11 @@ class JerkTimingResult:
     def sample(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(s, ṡ, s̈, s⃛), each (M,), at times t (M,) in s, clipped to [0, duration] (s⃛ of the
         interval that starts at a grid time)."""
-        tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration)
+        tt = float_array(t, "t (s)", "a time or an (M,) array of times").reshape(-1)
+        if not np.all(np.isfinite(tt)):
+            raise NonFiniteError("t (s): expected finite times, bad at indices "
+                                 f"{np.flatnonzero(~np.isfinite(tt))[:10].tolist()}")
+        tt = np.clip(tt, 0.0, self.duration)
         i = np.clip(np.searchsorted(self.t, tt, side="right") - 1, 0, self.grid.size - 2)
         return profile_at(self.profile(), i, tt - self.t[i])
 
@@ -106,7 +111,7 @@ class JerkTimingResult:
     def check(self, points: int = 64) -> dict[str, float]:
         """Worst |value| / limit per limit at ``points`` + 1 uniform times of every interval,
         its speed peak and its parabolic peak estimate (denser than the correction's grid)."""
-        chk = check_samples(self.path, self.profile(), points, self.limits,
+        chk = check_samples(self.path, self.profile(), integer(points, "points", 2), self.limits,
                             self.jerk_limits)
         return jerk_ratios(chk, self.limits, self.jerk_limits)
 

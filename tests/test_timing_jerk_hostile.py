@@ -1,0 +1,92 @@
+"""Hostile inputs to ``ocp.timing.parametrize_jerk`` and its ``JerkTimingResult`` (round r6:
+each case gave a foreign ``TypeError`` / ``ValueError`` from numpy, a misnamed argument, or
+overflow warnings and a misleading message before).
+
+Each case is (call, expected toolbox error class, a regular expression the message must match,
+naming the argument); no warning may be raised either.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+
+from ocp.errors import InvalidInputError, NonFiniteError, ToolboxError
+from ocp.timing import LinePath, SplinePath, parametrize, parametrize_jerk
+
+NAN, INF = float("nan"), float("inf")
+LINE = LinePath(np.zeros(2), [1.0, 0.5])
+REPEATED = SplinePath.from_waypoints([[0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [2.0, 0.0]])
+"""A spline through a repeated waypoint (s uniform in the waypoints: q' != 0 everywhere)."""
+
+
+@functools.cache
+def _result() -> Any:
+    return parametrize_jerk(LINE, qd_max=1.0, qdd_max=2.0, qddd_max=10.0, grid=30)
+
+
+def _jerk(**options: Any) -> Any:
+    return parametrize_jerk(LINE, qd_max=1.0, qdd_max=2.0, qddd_max=10.0, grid=30, **options)
+
+
+CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
+    ("check_points 2.5", lambda: _jerk(check_points=2.5), InvalidInputError,
+     r"check_points: expected an integer >= 2"),
+    ("check_points text", lambda: _jerk(check_points="a"), InvalidInputError, r"check_points"),
+    ("check_points nan", lambda: _jerk(check_points=NAN), InvalidInputError, r"check_points"),
+    ("tol text", lambda: _jerk(tol="a"), InvalidInputError, r"tol: expected"),
+    ("tol inf", lambda: _jerk(tol=INF), NonFiniteError, r"tol: expected a finite number"),
+    ("ocp_tol negative", lambda: _jerk(method="nlp", ocp_tol=-1.0), InvalidInputError,
+     r"ocp_tol: expected a finite number > 0"),
+    ("ocp_tol nan", lambda: _jerk(method="nlp", ocp_tol=NAN), NonFiniteError, r"ocp_tol"),
+    ("max_iter 0", lambda: _jerk(method="nlp", max_iter=0), InvalidInputError,
+     r"max_iter: expected an integer >= 1"),
+    ("result.check text", lambda: _result().check("abc"), InvalidInputError,
+     r"points: expected an integer >= 2"),
+    ("result.check None", lambda: _result().check(None), InvalidInputError, r"points"),
+    ("result.sample text", lambda: _result().sample("abc"), InvalidInputError, r"t \(s\)"),
+    ("result.joints nan", lambda: _result().joints([0.1, NAN]), NonFiniteError,
+     r"t \(s\): expected finite times, bad at indices \[1\]"),
+    ("result.trajectory text", lambda: _result().trajectory("abc"), InvalidInputError,
+     r"samples_per_interval: expected an integer >= 1"),
+    ("result.trajectory nan", lambda: _result().trajectory(NAN), InvalidInputError,
+     r"samples_per_interval"),
+    ("LinePath.dddq text", lambda: LINE.dddq("abc"), InvalidInputError, r"s: expected"),
+    ("second-order rest inside the path (was: overflow, then 's: expected finite')",
+     lambda: parametrize_jerk(REPEATED, qd_max=1.0, qddd_max=1.0, grid=20), InvalidInputError,
+     r"comes to rest inside the path"),
+]
+
+
+@pytest.mark.parametrize("name, call, error, pattern", CASES, ids=[c[0] for c in CASES])
+def test_hostile_input_gets_the_toolboxs_error(name: str, call: Callable[[], Any],
+                                               error: type[Exception], pattern: str) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")           # no RuntimeWarning either
+        with pytest.raises(error, match=pattern) as info:
+            call()
+    assert isinstance(info.value, ToolboxError)
+
+
+def test_the_refused_grid_is_where_the_second_order_profile_stops() -> None:
+    """The refusal above is the second-order optimum's own interior rest (not a jerk-code
+    artefact), and the same path on a finer grid is parametrised within every limit."""
+    second = parametrize(REPEATED, qd_max=1.0, grid=20)
+    assert np.any(second.sd[1:-1] == 0.0)
+    fine = parametrize_jerk(REPEATED, qd_max=1.0, qddd_max=1.0, grid=300)
+    assert max(fine.ratios.values()) <= 1.0 + 1e-6     # the exact check's tolerance
+    assert np.all(fine.sd[1:-1] > 0.0)
+
+
+def test_valid_sampling_is_unchanged() -> None:
+    """Times outside [0, T] are still clipped, and dddq of a line is zero with q's shape."""
+    res = _result()
+    s, sd, _, _ = res.sample([-1.0, res.duration + 1.0])
+    np.testing.assert_allclose(s, [0.0, 1.0], atol=1e-12)     # the line's s range
+    np.testing.assert_allclose(sd, [0.0, 0.0], atol=1e-12)    # rest to rest
+    assert LINE.dddq([0.2, 0.4]).shape == (2, 2) and not LINE.dddq(0.3).any()
