@@ -25,6 +25,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 import pytest
+from hostile import assert_toolbox_error
 
 from models.chain import SerialChain
 from models.lie import StateLayout
@@ -48,7 +49,6 @@ from ocp.errors import (
     DimensionError,
     InvalidInputError,
     NonFiniteError,
-    ToolboxError,
     UnknownNameError,
 )
 from ocp.ik import solve_ik
@@ -359,11 +359,7 @@ CASES: list[Case] = [
 def test_hostile_input_gets_the_toolboxs_error(tmp_path: Path, name: str,
                                                call: Callable[[Path], Any],
                                                error: type[Exception], pattern: str) -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")           # no RuntimeWarning either
-        with pytest.raises(error, match=pattern) as info:
-            call(tmp_path)
-    assert isinstance(info.value, ToolboxError)
+    assert_toolbox_error(lambda: call(tmp_path), error, pattern)
 
 
 def test_refused_export_writes_nothing(tmp_path: Path) -> None:

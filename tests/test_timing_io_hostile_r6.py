@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import functools
 import struct
-import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -23,11 +22,12 @@ from typing import Any
 import matplotlib
 import numpy as np
 import pytest
+from hostile import assert_toolbox_error
 
 from models import robots
 from ocp import BatchResult, Trajectory
 from ocp.cli import main as cli_main
-from ocp.errors import DimensionError, InvalidInputError, NonFiniteError, ToolboxError
+from ocp.errors import DimensionError, InvalidInputError, NonFiniteError
 from ocp.plot import plot_envelope, plot_solve_times, plot_trajectory
 from ocp.plot.timing import plot_limits, plot_phase_plane, plot_tracking
 from ocp.timing import (
@@ -216,11 +216,7 @@ CASES: list[Case] = [
 def test_hostile_input_gets_the_toolboxs_error(tmp_path: Path, name: str,
                                                call: Callable[[Path], Any],
                                                error: type[Exception], pattern: str) -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")           # no RuntimeWarning either
-        with pytest.raises(error, match=pattern) as info:
-            call(tmp_path)
-    assert isinstance(info.value, ToolboxError)
+    assert_toolbox_error(lambda: call(tmp_path), error, pattern)
 
 
 def test_demo_out_on_a_file_is_an_error_exit(tmp_path: Path, capsys: Any) -> None:

@@ -9,14 +9,14 @@ naming the argument); no warning may be raised either.
 from __future__ import annotations
 
 import functools
-import warnings
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import pytest
+from hostile import assert_toolbox_error
 
-from ocp.errors import InvalidInputError, NonFiniteError, ToolboxError
+from ocp.errors import InvalidInputError, NonFiniteError
 from ocp.timing import LinePath, SplinePath, parametrize, parametrize_jerk
 
 NAN, INF = float("nan"), float("inf")
@@ -66,11 +66,7 @@ CASES: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
 @pytest.mark.parametrize("name, call, error, pattern", CASES, ids=[c[0] for c in CASES])
 def test_hostile_input_gets_the_toolboxs_error(name: str, call: Callable[[], Any],
                                                error: type[Exception], pattern: str) -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")           # no RuntimeWarning either
-        with pytest.raises(error, match=pattern) as info:
-            call()
-    assert isinstance(info.value, ToolboxError)
+    assert_toolbox_error(call, error, pattern)
 
 
 def test_the_refused_grid_is_where_the_second_order_profile_stops() -> None:
