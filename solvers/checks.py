@@ -7,7 +7,9 @@ these, so a bad input always gets the same kind of error: a subclass of ``ValueE
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -90,6 +92,15 @@ def time_major(value: Any, width: int, name: str, rows: int | None = None) -> np
     if not np.all(np.isfinite(arr)):
         raise NonFiniteError(f"{name}: expected finite values")
     return arr
+
+
+def path_value(value: Any, name: str, expected: str) -> Path:
+    """``value`` (a str or os.PathLike: not empty, no NUL byte) as a Path, or
+    ``InvalidInputError`` "<name>: expected <expected>, got <value>"."""
+    if not isinstance(value, (str, os.PathLike)) or not os.fspath(value) \
+            or "\0" in str(os.fspath(value)):
+        raise InvalidInputError(f"{name}: expected {expected}, got {value!r}")
+    return Path(value)
 
 
 def merge_options(base: Mapping[str, Any], extra: Mapping[str, Any] | None) -> dict[str, Any]:

@@ -24,7 +24,6 @@ what the OCP declares as parameters (``ocp.parameter``) stays adjustable through
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -41,7 +40,7 @@ from ocp.mpc.export_functions import (
     shift_function,
 )
 from ocp.mpc.export_templates import C_SOURCE, CMAKE, HEADER, MAKEFILE
-from solvers.checks import integer
+from solvers.checks import integer, path_value
 from solvers.names import casadi_identifier
 from solvers.riccati_c import conic_function
 
@@ -124,11 +123,7 @@ def _c_name(name: Any) -> str:
 def _folder(folder: Any) -> Path:
     """``folder`` (a str or os.PathLike path, created if missing) as a Path, or a toolbox
     error naming it: not a path, empty, a NUL byte, an existing file, or not creatable."""
-    if not isinstance(folder, (str, os.PathLike)) or not os.fspath(folder) \
-            or "\0" in str(os.fspath(folder)):
-        raise InvalidInputError(f"folder: expected a non-empty folder path (str or "
-                                f"os.PathLike), got {folder!r}")
-    out = Path(folder)
+    out = path_value(folder, "folder", "a non-empty folder path (str or os.PathLike)")
     if out.exists() and not out.is_dir():
         raise InvalidInputError(f"folder: expected a folder, got the existing file {str(out)!r}")
     try:

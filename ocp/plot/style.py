@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ocp.errors import InvalidInputError
+from solvers.checks import path_value
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -57,11 +58,7 @@ def save(fig: Any, path: str | os.PathLike[str] | None, dpi: int = 110) -> None:
 
 def figure_path(path: Any) -> Path:
     """``path`` (str or os.PathLike, not empty, no NUL byte) as a Path, or a toolbox error."""
-    if not isinstance(path, (str, os.PathLike)) or not os.fspath(path) \
-            or "\0" in str(os.fspath(path)):
-        raise InvalidInputError(f"path: expected a file path (str or os.PathLike) or None, got "
-                                f"{path!r}")
-    return Path(path)
+    return path_value(path, "path", "a file path (str or os.PathLike) or None")
 
 
 def write_figure(fig: Any, target: Path, dpi: int) -> None:
