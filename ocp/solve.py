@@ -45,6 +45,7 @@ from solvers.checks import boolean, float_array, integer
 from solvers.nlp import NLPResult, NLPSolver
 
 if TYPE_CHECKING:
+    from ocp.fddp import AutoSolver, FDDPSolver
     from ocp.sqp_riccati import RiccatiSQP
 
 
@@ -56,15 +57,21 @@ class OCPSolver:
         transcription: a ``Transcription`` object or name (default ``MultipleShooting()``,
             with ``integrator="radau3"`` for a DAE model: rk4 cannot carry algebraic states);
             for multi-phase problems also a list with one per phase.
-        solver: ``"ipopt"`` (default), ``"fatrop"``, ``"sqpmethod"``/``"sqp"`` or
-            ``"riccati-sqp"`` (``ocp.sqp_riccati``: exact-Hessian SQP on the C Riccati QP).
+        solver: ``"auto"`` (default): ``"fddp"`` for a problem on a discrete model
+            (``Model.discrete``) without inequality constraints and with only FDDP's options
+            (``ocp.fddp``; where FDDP does not converge IPOPT solves from the same start and
+            ``traj.stats["solver"]`` says "ipopt"), ``"ipopt"`` for every other problem;
+            or one of ``"ipopt"``, ``"fatrop"``, ``"sqpmethod"``/``"sqp"``,
+            ``"riccati-sqp"`` (``ocp.sqp_riccati``: exact-Hessian SQP on the C Riccati QP),
+            ``"fddp"`` (``ocp.fddp``: Crocoddyl's feasibility-driven DDP, no inequality
+            constraints).
         **nlp_options: passed to ``solvers.nlp.NLPSolver`` (``jit``, ``expand``, ``tol``,
             ``max_iter``, ``verbose``, ``progress``, ``qp_solver``, ``options``, ``hessian``:
             ``"exact"`` or ``"gauss-newton"``, IPOPT on one phase only).
     """
 
     def __init__(self, problem: OCP | MultiPhaseOCP, transcription: Any = None,
-                 solver: str = "ipopt", **nlp_options: Any) -> None:
+                 solver: str = "auto", **nlp_options: Any) -> None:
         if not isinstance(solver, str):
             raise UnknownNameError(f"solver: expected a solver name (str), got {solver!r}")
         if isinstance(problem, OCP):
@@ -98,12 +105,26 @@ class OCPSolver:
         if solver in ("fatrop",) and any(getattr(t, "integrator", "") == "cvodes" for t in trs):
             raise InvalidInputError("solver 'fatrop' needs an SX-expandable transcription; "
                                     "MultipleShooting(integrator='cvodes') works with 'ipopt'")
+        auto = solver == "auto"
+        if auto:
+            from ocp.fddp import choose_solver
+            solver = choose_solver(problem, trs[0], self.multiphase, nlp_options)
         self.solver_name = solver
         stages = self.blocks[0].stage_terms if len(self.blocks) == 1 else None
-        self.nlp: NLPSolver | RiccatiSQP = _riccati_sqp(self, nlp_options) \
-            if solver == "riccati-sqp" else NLPSolver(
-                self._nlp, solver, lbg=self.lbg, ubg=self.ubg,
-                name=f"ocp_{getattr(problem, 'name', 'ocp')}", stages=stages, **nlp_options)
+
+        def nlp_solver(name: str) -> NLPSolver:
+            return NLPSolver(self._nlp, name, lbg=self.lbg, ubg=self.ubg,
+                             name=f"ocp_{getattr(problem, 'name', 'ocp')}", stages=stages,
+                             **nlp_options)
+        self.nlp: NLPSolver | RiccatiSQP | FDDPSolver | AutoSolver
+        if solver == "riccati-sqp":
+            self.nlp = _riccati_sqp(self, nlp_options)
+        elif solver == "fddp":
+            from ocp.fddp import AutoSolver, FDDPSolver
+            fddp = FDDPSolver(self, **nlp_options)
+            self.nlp = AutoSolver(fddp, lambda: nlp_solver("ipopt")) if auto else fddp
+        else:
+            self.nlp = nlp_solver(solver)
         self.last: NLPResult | None = None
         self._prechecked: set[tuple[Any, ...]] = set()
 
@@ -365,7 +386,8 @@ class OCPSolver:
 
     def decode(self, res: NLPResult, P: np.ndarray) -> Any:
         """The trajectory (or multi-phase solution) of an NLP result."""
-        stats = {"solver": self.solver_name, "status": res.status, "success": res.success,
+        stats = {"solver": getattr(self.nlp, "last_solver", self.solver_name),
+                 "status": res.status, "success": res.success,
                  "iterations": res.iterations, "solve_time": res.solve_time,
                  "raw": res.stats}
         trajs = []
@@ -431,7 +453,7 @@ def _check_boundary_values(ocp: OCP) -> None:
                      "state")
 
 
-def solve(problem: OCP | MultiPhaseOCP, transcription: Any = None, solver: str = "ipopt", *,
+def solve(problem: OCP | MultiPhaseOCP, transcription: Any = None, solver: str = "auto", *,
           guess: Any = None, params: Mapping[str, Any] | None = None,
           best_iterate: bool = False, validate: bool | Mapping[str, Any] = True,
           refine: bool | Mapping[str, Any] = True, **nlp_options: Any) -> Any:

@@ -28,20 +28,22 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from models.simulate import SimulationError
 from ocp.errors import DimensionError, InvalidInputError
-from ocp.estimation.base import Estimator
-from ocp.estimation.disturbance import DisturbanceModel
-from ocp.estimation.loop import SensedState, initial_control
-from ocp.estimation.measurement import Measurement
 from ocp.mpc.controller import MPC
 from ocp.trajectory import Trajectory
 from solvers.buffers import FastFunction
 from solvers.checks import float_array, positive
+
+if TYPE_CHECKING:      # ocp.estimation loads scipy.sparse: imported where an estimator is given
+    from ocp.estimation.base import Estimator
+    from ocp.estimation.disturbance import DisturbanceModel
+    from ocp.estimation.loop import SensedState
+    from ocp.estimation.measurement import Measurement
 
 Policy = Callable[[float, np.ndarray], Any]
 """A feedback law u = policy(t, x_measured)."""
@@ -282,6 +284,7 @@ def _sensing(plant: Any, steps: int, dt: float, plant_p: Any, rng: np.random.Gen
     if (measurement.model.nx, measurement.model.nu) != (plant.nx, plant.nu):
         raise DimensionError(f"measurement: built for (nx, nu) = ({measurement.model.nx}, "
                              f"{measurement.model.nu}), the plant has ({plant.nx}, {plant.nu})")
+    from ocp.estimation.loop import SensedState, initial_control
     p_meas = np.array(measurement.model.params(plant_p).full()).reshape(-1)
     u_before = initial_control(u0, plant.nu, plant.u_lb, plant.u_ub)
     return SensedState(estimator, measurement, plant.nx, steps, dt, p_meas, u_before,

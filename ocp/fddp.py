@@ -1,0 +1,228 @@
+"""FDDP for an OCP: ``solve(problem, solver="fddp")`` / ``OCPSolver(problem, solver="fddp")``,
+and the solver ``solver="auto"`` picks for a problem stated on a discrete model without
+inequality constraints (``choose_solver``).
+
+The OCP's stages (``ocp.mpc.stages``: the transcription's one-step map F, the stage cost l
+with its integrated running cost, the terminal cost m) are solved by ``solvers.fddp``, the
+feasibility-driven DDP of Crocoddyl, with the costs' Gauss-Newton Hessian model
+(``solvers.nlp_stages.gauss_newton_hessian``: Σ 2wₖ∇rₖ∇rₖᵀ of the least-squares part, the
+exact Hessian of the rest) and no second derivatives of F.
+
+Accepted: one phase, a fixed T, ``MultipleShooting`` with an explicit one-step map (a discrete
+model, an explicit RK, ``semi_implicit_euler``, or implicit stages unrolled by
+``newton_iterations``), the initial state fixed by numbers, no free model parameters, and no
+inequality constraint at all: no finite state or control bound, no path or boundary
+constraint besides the initial state, no soft constraint, no input-rate terms. Others raise
+``InvalidInputError`` naming what is supported (``solver="auto"`` gives them to IPOPT).
+
+Options (``OCPSolver``'s keyword arguments): ``tol`` (1e-8: defects and the scaled reduced
+gradient, ``solvers.fddp``), ``max_iter`` (200), ``verbose``, ``jit`` (None: compile the
+mapped stage Functions when a C compiler is found and the stage derivatives hold at most
+``solvers.strategy.STAGE_JIT_MAX_SIZE`` SX instructions; ``True`` / ``False`` force it;
+``OCP_JIT`` as for IPOPT), ``use_c`` (the C backward pass; True).
+
+The NLP multipliers are not computed: the ``NLPResult`` of ``OCPSolver.solve_nlp`` carries
+empty ``lam_x`` / ``lam_g``, and a warm start reuses the primal point only.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ocp.errors import InvalidInputError, SolverError, UnknownNameError
+from ocp.mpc.inputs import stage_matrix
+from ocp.mpc.stages import Stages, build_stages
+from ocp.sqp_riccati import check_supported as check_shooting
+from solvers.checks import boolean, integer, positive
+from solvers.fddp import FDDP, FDDPFunctions, FDDPResult
+from solvers.jit import compile_function, jit_available
+from solvers.nlp import NLPResult
+from solvers.nlp_stages import gauss_newton_hessian
+from solvers.strategy import JIT_ENV, STAGE_JIT_FLAGS, STAGE_JIT_MAX_SIZE
+
+FDDP_NAME = "fddp"
+"""The ``OCPSolver`` solver name of FDDP."""
+OPTIONS = ("tol", "max_iter", "jit", "verbose", "use_c")
+"""The options of ``solver="fddp"``."""
+WHAT = ("solver='fddp' solves single-phase OCPs with a fixed T on a multiple-shooting step, "
+        "a numeric initial state and no inequality constraints (no finite bounds, path or "
+        "boundary constraints)")
+
+
+def unsupported(problem: Any, transcription: Any, multiphase: bool) -> str | None:
+    """Why FDDP cannot take the problem (a sentence naming it), or None when it can."""
+    try:
+        check_shooting(problem, transcription, multiphase)
+    except InvalidInputError as exc:
+        return str(exc).replace("solver='riccati-sqp'", "solver='fddp'")
+    if np.any(problem.p_free):
+        return f"{WHAT}: got free model parameters"
+    bounded = [name for name, lb, ub in (("state", problem.x_lb, problem.x_ub),
+                                         ("control", problem.u_lb, problem.u_ub))
+               if np.isfinite(lb).any() or np.isfinite(ub).any()]
+    if bounded:
+        return f"{WHAT}: got finite {' and '.join(bounded)} bounds"
+    if list(problem.path):
+        return f"{WHAT}: got the path constraints {[c.name for c in problem.path]}"
+    if not np.isnan(problem.x_final).all():
+        return f"{WHAT}: got a final state (OCP.final_state)"
+    others = [c.name for c in problem.boundary if c.name != "initial_state"]
+    if others:     # the numeric initial state (checked above) is the defect f_0
+        return f"{WHAT}: got the boundary constraints {others}"
+    return None
+
+
+def choose_solver(problem: Any, transcription: Any, multiphase: bool,
+                  options: Any = ()) -> str:
+    """``solver="auto"``: ``"fddp"`` for a problem stated on a discrete model (the shooting
+    problem is the problem: no transcription to choose) that FDDP accepts, when every option
+    given is one of FDDP's (``OPTIONS``; IPOPT's options ask for IPOPT), else ``"ipopt"``."""
+    discrete = not multiphase and getattr(getattr(problem, "model", None), "is_discrete",
+                                          False)
+    if discrete and set(options) <= set(OPTIONS) \
+            and unsupported(problem, transcription, multiphase) is None:
+        return FDDP_NAME
+    return "ipopt"
+
+
+def stage_functions(st: Stages) -> FDDPFunctions:
+    """The ``FDDPFunctions`` of the stages (dense outputs, Gauss-Newton cost Hessians)."""
+    nx, nu, nP = st.nxa, st.nu, st.nP
+    x, u, P = ca.SX.sym("x", nx), ca.SX.sym("u", nu), ca.SX.sym("P", nP)
+    z = ca.vertcat(x, u)
+    f, l, m = st.F(x, u, P), st.L(x, u, P), st.M(x, P)
+    dense = ca.densify
+    stage = ca.Function("fddp_stage", [x, u, P], [
+        dense(f), dense(ca.vec(ca.jacobian(f, x))), dense(ca.vec(ca.jacobian(f, u))),
+        dense(l), dense(ca.gradient(l, z)), dense(ca.vec(gauss_newton_hessian(l, z)))])
+    terminal = ca.Function("fddp_terminal", [x, P], [
+        dense(m), dense(ca.gradient(m, x)), dense(ca.vec(gauss_newton_hessian(m, x)))])
+    step = ca.Function("fddp_step", [x, u, P], [dense(f), dense(l)])
+    return FDDPFunctions(stage, terminal, step)
+
+
+def _want_jit(jit: Any, functions: FDDPFunctions) -> bool:
+    """The JIT choice of the module docstring."""
+    if jit is not None:
+        return boolean(jit, "jit")
+    env = os.environ.get(JIT_ENV, "").strip()
+    if env in ("0", "1"):
+        return env == "1" and jit_available()
+    size = functions.stage.n_instructions() + functions.step.n_instructions()
+    return jit_available() and size <= STAGE_JIT_MAX_SIZE
+
+
+class FDDPSolver:
+    """FDDP for the one phase of ``ocp_solver`` (an ``OCPSolver`` whose transcription is
+    built); ``solve`` has ``NLPSolver.solve``'s interface and returns an ``NLPResult`` in the
+    OCP's NLP variables (module docstring for the options)."""
+
+    solver = FDDP_NAME
+
+    def __init__(self, ocp_solver: Any, **options: Any) -> None:
+        unknown = sorted(set(options) - set(OPTIONS))
+        if unknown:
+            raise UnknownNameError(f"solver='fddp': unknown options {unknown}; expected some "
+                                   f"of {list(OPTIONS)}")
+        problem, tr = ocp_solver.problem, ocp_solver.transcriptions[0]
+        why = unsupported(problem, tr, ocp_solver.multiphase)
+        if why is not None:
+            raise InvalidInputError(f"{why}; use solver='ipopt' (or 'auto')")
+        st = build_stages(problem, reference=None, transcription=tr, input_rate=None,
+                          soft_states=(), soft_constraints=())
+        rows = st.first.n + st.mid.n + st.last.n
+        if rows:
+            raise InvalidInputError(f"{WHAT}: got {rows} constraint rows in the stages; use "
+                                    "solver='ipopt' (or 'auto')")
+        self.st, self.problem = st, problem
+        idx = ocp_solver.indices()
+        self.xi, self.ui = idx["x"], idx["u"]
+        self.x_scale, self.u_scale = idx["x_scale"], idx["u_scale"]
+        self.n_w = int(ocp_solver.n_w)
+        if self.n_w != self.xi.size + self.ui.size or self.ui.shape[0] != st.N:
+            raise InvalidInputError(f"solver='fddp': expected an NLP of node states and "
+                                    f"interval controls ({self.xi.size + self.ui.size} "
+                                    f"variables), got {self.n_w}")
+        functions = stage_functions(st)
+        self.jit = _want_jit(options.get("jit"), functions)
+        compile_fn = (lambda fn: compile_function(fn, STAGE_JIT_FLAGS)) if self.jit else None
+        self.fddp = FDDP(functions, st.N, tol=positive(options.get("tol", 1e-8), "tol"),
+                         max_iter=integer(options.get("max_iter", 200), "max_iter", minimum=0),
+                         verbose=boolean(options.get("verbose", False), "verbose"),
+                         compile=compile_fn, use_c=boolean(options.get("use_c", True),
+                                                           "use_c"))
+        nlp = ocp_solver._nlp
+        self._g = ca.Function("fddp_g", [nlp["x"], nlp["p"]], [nlp["g"]])
+
+    def solve(self, w0: np.ndarray, *, p: np.ndarray, best_iterate: bool = False,
+              **_ignored: Any) -> NLPResult:
+        """Solve from the NLP point ``w0`` (n_w,) with the NLP parameters ``p``; the NLP's
+        bounds and multiplier guesses are not read (the problem has no bounds). Raises
+        ``SolverError`` unless converged or ``best_iterate``."""
+        st = self.st
+        x_init = self.problem.x_initial.astype(float)
+        P = stage_matrix(st, p[:st.n_p], p[st.n_p:], np.zeros((st.N + 1, 0)), x_init,
+                         self.problem.t0).T
+        x = w0[self.xi] * self.x_scale
+        u = w0[self.ui] * self.u_scale
+        res = self.fddp.solve(x, u, x_init, P)
+        w = np.zeros(self.n_w)
+        w[self.xi] = res.x / self.x_scale
+        w[self.ui] = res.u / self.u_scale
+        return self._result(res, w, p, best_iterate)
+
+    def _result(self, res: FDDPResult, w: np.ndarray, p: np.ndarray,
+                best_iterate: bool) -> NLPResult:
+        stats = {"return_status": res.status, "success": res.success,
+                 "iter_count": res.iterations, "t_wall_total": res.stats["t_wall"],
+                 "stationarity": res.stationarity, "gap": res.gap, "jit": self.jit,
+                 **res.stats}
+        cost = res.cost if np.isfinite(res.cost) else float("nan")
+        result = NLPResult(x=w, f=cost, g=np.asarray(self._g(w, p)).reshape(-1),
+                           lam_x=np.zeros(0), lam_g=np.zeros(0), status=res.status,
+                           success=res.success, converged=res.success,
+                           iterations=res.iterations, solve_time=res.stats["t_wall"],
+                           stats=stats)
+        if res.success or best_iterate:
+            return result
+        hint = ("raise max_iter or give a better guess" if res.status == "max_iter" else
+                "the backward pass needed more regularisation than allowed, or a value was "
+                "not finite: give a better guess or use solver='ipopt'")
+        raise SolverError(f"fddp did not converge ({res.status}: scaled gradient "
+                          f"{res.stationarity:.2e}, largest defect {res.gap:.2e}, tol "
+                          f"{self.fddp.tol:g}, after {res.iterations} iterations)",
+                          status=res.status, stats=stats, hint=hint)
+
+
+class AutoSolver:
+    """``solver="auto"`` where it chose FDDP: FDDP first; where it does not converge, IPOPT
+    (built on first need by ``fallback``, a callable returning an ``NLPSolver``) solves from
+    the same start, and its result is returned with ``stats["fddp"]``, FDDP's status and
+    iterations. ``last_solver`` names the solver whose result was returned."""
+
+    solver = "auto"
+
+    def __init__(self, fddp: FDDPSolver, fallback: Any) -> None:
+        self.fddp, self._fallback, self._ipopt = fddp, fallback, None
+        self.last_solver = FDDP_NAME
+
+    def solve(self, w0: np.ndarray, *, p: np.ndarray, best_iterate: bool = False,
+              **kwargs: Any) -> NLPResult:
+        """``NLPSolver.solve``'s interface (module docstring of ``ocp.fddp``)."""
+        first = self.fddp.solve(w0, p=p, best_iterate=True)
+        if first.success:
+            self.last_solver = FDDP_NAME
+            return first
+        if self._ipopt is None:
+            self._ipopt = self._fallback()
+        kwargs.pop("lam_x0", None)
+        kwargs.pop("lam_g0", None)
+        res = self._ipopt.solve(w0, p=p, best_iterate=best_iterate, **kwargs)
+        self.last_solver = "ipopt"
+        res.stats["fddp"] = {"status": first.status, "iterations": first.iterations,
+                             "solve_time": first.solve_time}
+        return res
