@@ -19,7 +19,9 @@ Options (``OCPSolver``'s keyword arguments): ``tol`` (1e-8: defects and the scal
 gradient, ``solvers.fddp``), ``max_iter`` (200), ``verbose``, ``jit`` (None: compile the
 mapped stage Functions when a C compiler is found and the stage derivatives hold at most
 ``solvers.strategy.STAGE_JIT_MAX_SIZE`` SX instructions; ``True`` / ``False`` force it;
-``OCP_JIT`` as for IPOPT), ``use_c`` (the C backward pass; True).
+``OCP_JIT`` as for IPOPT), ``jit_flags`` (default ``solvers.strategy.STAGE_JIT_FLAGS``,
+-O0: on Crocoddyl's Kinova reach gcc takes 1.2 s on a cold cache and a solve 95 ms; -O1
+3.1 s and 56 ms), ``use_c`` (the C backward pass; True).
 
 The NLP multipliers are not computed: the ``NLPResult`` of ``OCPSolver.solve_nlp`` carries
 empty ``lam_x`` / ``lam_g``, and a warm start reuses the primal point only.
@@ -46,7 +48,7 @@ from solvers.strategy import JIT_ENV, STAGE_JIT_FLAGS, STAGE_JIT_MAX_SIZE
 
 FDDP_NAME = "fddp"
 """The ``OCPSolver`` solver name of FDDP."""
-OPTIONS = ("tol", "max_iter", "jit", "verbose", "use_c")
+OPTIONS = ("tol", "max_iter", "jit", "jit_flags", "verbose", "use_c")
 """The options of ``solver="fddp"``."""
 WHAT = ("solver='fddp' solves single-phase OCPs with a fixed T on a multiple-shooting step, "
         "a numeric initial state and no inequality constraints (no finite bounds, path or "
@@ -149,7 +151,14 @@ class FDDPSolver:
                                     f"variables), got {self.n_w}")
         functions = stage_functions(st)
         self.jit = _want_jit(options.get("jit"), functions)
-        compile_fn = (lambda fn: compile_function(fn, STAGE_JIT_FLAGS)) if self.jit else None
+        given = options.get("jit_flags")
+        flags = (given,) if isinstance(given, str) else tuple(given) \
+            if isinstance(given, (list, tuple)) else STAGE_JIT_FLAGS
+        if given is not None and not (isinstance(given, (str, list, tuple))
+                                      and all(isinstance(flag, str) for flag in flags)):
+            raise InvalidInputError(f"jit_flags: expected compiler flags (str), got "
+                                    f"{options.get('jit_flags')!r}")
+        compile_fn = (lambda fn: compile_function(fn, flags)) if self.jit else None
         self.fddp = FDDP(functions, st.N, tol=positive(options.get("tol", 1e-8), "tol"),
                          max_iter=integer(options.get("max_iter", 200), "max_iter", minimum=0),
                          verbose=boolean(options.get("verbose", False), "verbose"),

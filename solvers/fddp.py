@@ -59,8 +59,9 @@ REG_MIN, REG_MAX, REG_FACTOR = 1e-9, 1e9, 10.0
 """The regularisation ρ's range and its change factor."""
 STEP_GOOD, STEP_BAD = 0.5, 0.01
 """ρ falls after a step longer than STEP_GOOD, rises after one at most STEP_BAD."""
-GRADIENT_SCALE = 100.0
-"""The stopping test scales the reduced gradient by min(1, GRADIENT_SCALE / the largest met)."""
+STALL = 5
+"""Iterations without a smaller reduced gradient after which a negligible model decrease
+stops the solve (step 3)."""
 
 
 @dataclass
@@ -191,8 +192,8 @@ class FDDP:
         self.grad_u = np.zeros((N, nu))
 
     # ------------------------------------------------------------------ evaluations
-    def _evaluate(self, x0: np.ndarray) -> float:
-        """Derivatives, defects and the cost at (X, U); nan when a value is not finite."""
+    def _evaluate(self, x0: np.ndarray) -> tuple[float, bool]:
+        """Derivatives, defects and the cost at (X, U); (the cost, every derivative finite)."""
         N = self.N
         self._xs[:], self._us[:] = self.X[:N].reshape(-1), self.U.reshape(-1)
         self._ps[:] = self.P[:N].reshape(-1)
@@ -202,9 +203,9 @@ class FDDP:
         self.gap[0] = x0 - self.X[0]
         self.gap[1:] = self.F - self.X[1:]
         cost = float(self.l.sum() + self.m[0])
-        finite = all(np.isfinite(a).all() for a in (self.F, self.A, self.B, self.g, self.H,
-                                                     self.gN, self.HN))
-        return cost if finite and np.isfinite(cost) else float("nan")
+        finite = np.isfinite(cost) and all(np.isfinite(a).all() for a in (
+            self.F, self.A, self.B, self.g, self.H, self.gN, self.HN))
+        return cost, bool(finite)
 
     def _try(self, alpha: float) -> float:
         """The rollout of step fraction ``alpha`` into ``_roll`` / ``_end``; its cost."""
@@ -232,9 +233,10 @@ class FDDP:
         self._x0[:] = x0
         times = dict.fromkeys(("derivatives", "backward", "model", "rollout"), 0.0)
         counts = {"rollouts": 0, "regularizations": 0}
-        reg, cost = REG_MIN, self._evaluate(x0)
+        reg, (cost, finite) = REG_MIN, self._evaluate(x0)
+        best_grad, best_at = float("inf"), 0
         status, it, stat = "failed", 0, float("inf")
-        while np.isfinite(cost):
+        while finite:
             t = time.perf_counter()
             reg_used = self._backward(reg, counts)
             times["backward"] += time.perf_counter() - t
@@ -251,7 +253,10 @@ class FDDP:
             if self.verbose:
                 print(f"fddp {it:3d}: cost {cost:.10g} grad {stat:.2e} gap {gap:.2e} "
                       f"reg {reg:.1e} model decrease {decrease:.2e}")
-            if gap <= self.tol and (stat <= self.tol or decrease <= self.tol * abs(cost)):
+            if gap <= self.tol and stat < best_grad:
+                best_grad, best_at = stat, it
+            flat = decrease <= self.tol * abs(cost) and it - best_at >= STALL
+            if gap <= self.tol and (stat <= self.tol or flat):
                 status = "converged"
                 break
             if it == self.max_iter:
@@ -271,7 +276,7 @@ class FDDP:
                 t = time.perf_counter()
                 self.X[:N], self.U[:] = self._roll[:, :nx], self._roll[:, nx:nx + nu]
                 self.X[N] = self._end + (alpha - 1.0) * self.gap[N]
-                cost = self._evaluate(x0)
+                cost, finite = self._evaluate(x0)
                 times["derivatives"] += time.perf_counter() - t
         gap = float(np.abs(self.gap).max())
         stats = {"t_wall": time.perf_counter() - t_start, "regularization": reg,
