@@ -4,13 +4,16 @@ Run from the repository root with the project's environment (Crocoddyl's venv ma
 ``bash benchmarks/peers/setup_crocoddyl.sh``):
 
     python benchmarks/peers/compare_crocoddyl.py [--repeats 5] [--cold-cache]
-        [--hessian exact|gauss-newton|both]
+        [--config default --config ipopt ...]
 
 For each port: Crocoddyl's FDDP on its example (its own script under benchmarks/peers, in its
 venv; compiled C++ action models, Crocoddyl's fastest configuration — the double pendulum's
-cost and actuation are the example's Python classes) and ours with the toolbox's defaults
-(IPOPT through ``OCPSolver``, the example's problem on its discrete action model, in a fresh
-Python process per row). Each tool is timed from each start (``crocoddyl_common.STARTS``):
+cost and actuation are the example's Python classes) and ours through ``OCPSolver`` on the
+example's discrete action model, in a fresh Python process per row, in each configuration of
+``CONFIGS`` asked for (``--config``, repeatable; default: ``default`` and ``ipopt``): the
+toolbox's defaults (``solver="auto"``: FDDP on these problems since round r8), IPOPT (the
+default before r8), IPOPT with the Gauss-Newton Hessian (r7), FDDP with its stage Functions
+compiled at -O1 instead of -O0. Each tool is timed from each start (``crocoddyl_common.STARTS``):
 Crocoddyl's default (zero states after x0, zero controls) and the toolbox's default (x0 at
 every node, zero controls), so that every start is solved by both tools, with the optimum
 each reaches; one more row per port is the pair as the examples ship (the double pendulum's
@@ -23,10 +26,8 @@ they are in the JIT disk cache: ``--cold-cache`` gives every row a fresh one), t
 solve and of build + solve, and "one run" (what one run of the example costs its user: build +
 the first solve; Crocoddyl's first solve is its median: each is on a fresh solver) with our
 validation (the default ``solve``'s) in brackets, and "one run + imports" (each tool's import
-in a fresh process added: ``compare.import_s``). ``--hessian``: ours with the exact Hessian
-(the default), the Gauss-Newton one (``OCPSolver(..., hessian="gauss-newton")``, round r7) or
-both, one after the other in each row (a fresh process and, with ``--cold-cache``, a fresh
-cache each).
+in a fresh process added: ``compare.import_s``). The configurations run one after the other in
+each row (a fresh process and, with ``--cold-cache``, a fresh cache each).
 """
 
 from __future__ import annotations
@@ -54,6 +55,10 @@ ROWS = (("crocoddyl_double_pendulum", "crocoddyl", "crocoddyl", "as shipped, sam
         ("crocoddyl_arm_reaching", "crocoddyl", "crocoddyl", "same start"),
         ("crocoddyl_arm_reaching", "toolbox", "toolbox", "same start"))
 """(port, Crocoddyl's start, our start, what the row is)."""
+CONFIGS = {"default": {}, "ipopt": {"solver": "ipopt"},
+           "ipopt-gauss-newton": {"solver": "ipopt", "hessian": "gauss-newton"},
+           "fddp-O1": {"solver": "fddp", "jit_flags": ["-O1"]}}
+"""Our configurations: ``OCPSolver`` keyword arguments."""
 
 
 def peer(stem: str, start: str = "crocoddyl") -> dict:
@@ -80,14 +85,14 @@ def problem(stem: str, start: str):
     return ocp
 
 
-def ours_here(stem: str, start: str, repeats: int, hessian: str = "exact") -> dict:
+def ours_here(stem: str, start: str, repeats: int, config: str = "default") -> dict:
     """Our port in this process: build, first and median solve, validation, cost,
     iterations."""
     ocp = problem(stem, start)
     from ocp import OCPSolver
 
     begin = time.perf_counter()
-    solver = OCPSolver(ocp, hessian=hessian)
+    solver = OCPSolver(ocp, **CONFIGS[config])
     build_s = time.perf_counter() - begin
     times, traj = [], None
     for _ in range(repeats):
@@ -98,16 +103,17 @@ def ours_here(stem: str, start: str, repeats: int, hessian: str = "exact") -> di
     traj.validate()
     return {"solve_time_median_s": float(np.median(times)), "first_solve_s": times[0],
             "build_s": build_s, "validate_s": time.perf_counter() - begin, "cost": traj.cost,
-            "iterations": traj.stats["iterations"], "converged": bool(traj.converged)}
+            "iterations": traj.stats["iterations"], "converged": bool(traj.converged),
+            "solver": traj.stats["solver"]}
 
 
-def ours(stem: str, start: str, repeats: int, cold_cache: bool, hessian: str = "exact") -> dict:
+def ours(stem: str, start: str, repeats: int, cold_cache: bool, config: str = "default") -> dict:
     """``ours_here`` in a fresh Python process (with a fresh JIT cache if ``cold_cache``)."""
     env = dict(os.environ)
     if cold_cache:
         env["OCP_CACHE_DIR"] = tempfile.mkdtemp(prefix="ocp_cold_cache_")
     out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--ours", stem, start,
-                          hessian, "--repeats", str(repeats)], capture_output=True, text=True,
+                          config, "--repeats", str(repeats)], capture_output=True, text=True,
                          check=True, cwd=ROOT, env=env)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -117,34 +123,35 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--cold-cache", action="store_true",
                         help="compile into a fresh JIT cache (the build then includes gcc)")
-    parser.add_argument("--hessian", choices=("exact", "gauss-newton", "both"), default="exact",
-                        help="our Hessian (both: exact, then Gauss-Newton, in each row)")
-    parser.add_argument("--ours", nargs=3, metavar=("PORT", "START", "HESSIAN"),
+    parser.add_argument("--config", action="append", choices=tuple(CONFIGS),
+                        help="our configuration (repeatable; default: default, ipopt)")
+    parser.add_argument("--ours", nargs=3, metavar=("PORT", "START", "CONFIG"),
                         help=argparse.SUPPRESS)
     args = parser.parse_args()
-    hessians = ("exact", "gauss-newton") if args.hessian == "both" else (args.hessian,)
+    configs = args.config or ["default", "ipopt"]
     if args.ours:
-        stem, start, hessian = args.ours
-        print(json.dumps(ours_here(stem, start, args.repeats, hessian)))
+        stem, start, config = args.ours
+        print(json.dumps(ours_here(stem, start, args.repeats, config)))
         return
-    print("| port | start: Crocoddyl / ours | row | hessian | Crocoddyl cost (it.) | "
+    print("| port | start: Crocoddyl / ours | row | ours: config (solver) | "
+          "Crocoddyl cost (it.) | "
           "ours cost (it.) | "
           "Crocoddyl solve [s] | ours solve [s] | Crocoddyl build [s] | ours build [s] | "
           "solve ratio | build + solve ratio | one run ratio (with validate) | imports [s]: "
           "Crocoddyl, ours | one run + imports ratio |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     peers: dict = {}
-    for (stem, peer_start, our_start, what), hessian in (
-            (row, h) for row in ROWS for h in hessians):
+    for (stem, peer_start, our_start, what), config in (
+            (row, c) for row in ROWS for c in configs):
         theirs = peers.setdefault((stem, peer_start), peer(stem, peer_start))
-        mine = ours(stem, our_start, args.repeats, args.cold_cache, hessian)
+        mine = ours(stem, our_start, args.repeats, args.cold_cache, config)
         solve_ratio = mine["solve_time_median_s"] / theirs["solve_time_median_s"]
         peer_total = theirs["build_s"] + theirs["solve_time_median_s"]
         total_ratio = (mine["build_s"] + mine["solve_time_median_s"]) / peer_total
         one_run = mine["build_s"] + mine["first_solve_s"]
         peer_import = import_s(PEER_PYTHON, PEER_IMPORTS["crocoddyl"])
         our_import = import_s(sys.executable, "import ocp", ROOT)
-        print(f"| {stem} | {peer_start} / {our_start} | {what} | {hessian} | "
+        print(f"| {stem} | {peer_start} / {our_start} | {what} | {config} ({mine['solver']}) | "
               f"{theirs['cost']:.10g} "
               f"({theirs['iterations']}{'' if theirs['converged'] else ', not converged'}) | "
               f"{mine['cost']:.10g} ({mine['iterations']}) | "
