@@ -15,11 +15,12 @@ inequality constraint at all: no finite state or control bound, no path or bound
 constraint besides the initial state, no soft constraint, no input-rate terms. Others raise
 ``InvalidInputError`` naming what is supported (``solver="auto"`` gives them to IPOPT).
 
-Options (``OCPSolver``'s keyword arguments): ``tol`` (1e-8: defects and the scaled reduced
-gradient, ``solvers.fddp``), ``max_iter`` (200), ``verbose``, ``jit`` (None: compile the
-mapped stage Functions when a C compiler is found and the stage derivatives hold at most
-``solvers.strategy.STAGE_JIT_MAX_SIZE`` SX instructions; ``True`` / ``False`` force it;
-``OCP_JIT`` as for IPOPT), ``jit_flags`` (default ``solvers.strategy.STAGE_JIT_FLAGS``,
+Options (``OCPSolver``'s keyword arguments): ``tol`` (1e-8: the stopping test of
+``solvers.fddp``, on the defects, the reduced gradient and the model's decrease),
+``max_iter`` (200), ``verbose``, ``jit`` (None: compile the mapped stage Functions when
+a C compiler is found, one iteration evaluates at least ``JIT_MIN_WORK`` SX instructions in
+them and the stage holds at most ``solvers.strategy.STAGE_JIT_MAX_SIZE``; ``True`` /
+``False`` force it; ``OCP_JIT`` as for IPOPT), ``jit_flags`` (default ``solvers.strategy.STAGE_JIT_FLAGS``,
 -O0: on Crocoddyl's Kinova reach gcc takes 1.2 s on a cold cache and a solve 95 ms; -O1
 3.1 s and 56 ms), ``use_c`` (the C backward pass; True).
 
@@ -107,7 +108,14 @@ def stage_functions(st: Stages) -> FDDPFunctions:
     return FDDPFunctions(stage, terminal, step)
 
 
-def _want_jit(jit: Any, functions: FDDPFunctions) -> bool:
+JIT_MIN_WORK = 500_000
+"""SX instructions of one iteration's stage evaluations (stage + rollout step, times N) from
+which ``jit=None`` compiles them. Measured 2026-12-17 on Crocoddyl's examples: the double
+pendulum (496 x 100) solves in 21 ms in the VM and 12 ms compiled, for about 0.25 s of gcc
+on a cold cache; the Kinova reach (19,881 x 100) in 0.33 s and 0.10 s, for about 0.9 s."""
+
+
+def _want_jit(jit: Any, functions: FDDPFunctions, N: int) -> bool:
     """The JIT choice of the module docstring."""
     if jit is not None:
         return boolean(jit, "jit")
@@ -115,7 +123,7 @@ def _want_jit(jit: Any, functions: FDDPFunctions) -> bool:
     if env in ("0", "1"):
         return env == "1" and jit_available()
     size = functions.stage.n_instructions() + functions.step.n_instructions()
-    return jit_available() and size <= STAGE_JIT_MAX_SIZE
+    return jit_available() and size * N >= JIT_MIN_WORK and size <= STAGE_JIT_MAX_SIZE
 
 
 class FDDPSolver:
@@ -150,7 +158,7 @@ class FDDPSolver:
                                     f"interval controls ({self.xi.size + self.ui.size} "
                                     f"variables), got {self.n_w}")
         functions = stage_functions(st)
-        self.jit = _want_jit(options.get("jit"), functions)
+        self.jit = _want_jit(options.get("jit"), functions, st.N)
         given = options.get("jit_flags")
         flags = (given,) if isinstance(given, str) else tuple(given) \
             if isinstance(given, (list, tuple)) else STAGE_JIT_FLAGS
@@ -216,7 +224,8 @@ class AutoSolver:
     solver = "auto"
 
     def __init__(self, fddp: FDDPSolver, fallback: Any) -> None:
-        self.fddp, self._fallback, self._ipopt = fddp, fallback, None
+        self.fddp, self._fallback = fddp, fallback
+        self._ipopt: Any = None
         self.last_solver = FDDP_NAME
 
     def solve(self, w0: np.ndarray, *, p: np.ndarray, best_iterate: bool = False,

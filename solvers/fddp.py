@@ -15,17 +15,17 @@ One iteration:
 2. the backward pass (``solvers.fddp_kernel``) with the regularisation ρ on Q_uu and V_xx;
    where a Q_uu is not positive definite ρ grows by ``REG_FACTOR`` (``failed`` above
    ``REG_MAX``);
-3. the stopping test: every defect and the largest reduced gradient |∂J/∂u_k| (the cost's
-   gradient through the rollout), scaled by s = min(1, 100 / the largest one met so far), at
-   most ``tol``. The scale is IPOPT's gradient-based scaling of the objective, taken over the
-   iterates rather than at the first one: a guess of zero controls and zero states often has
-   a zero reduced gradient, and on an unstable system (a pendulum's swing-up: 1e4 at the
-   first step) the reduced gradient's rounding floor grows with it (measured: 3e-8 to 7e-8
-   for 100 iterations, at the optimum to 10 digits);
+3. the stopping test: every defect at most ``tol`` and either the largest reduced gradient
+   |∂J/∂u_k| (the cost's gradient through the rollout) at most ``tol``, or, once it has not
+   fallen for ``STALL`` iterations, the model's predicted decrease of a full step
+   -(d1 + ½ d2) at most ``tol`` |J| (scipy's ``least_squares`` ``ftol`` test). On an unstable
+   system the reduced gradient has a rounding floor (a pendulum's swing-up: 3e-8 to 7e-8 for
+   100 iterations at the optimum to 10 digits, after 1e4 at the first step); the second test
+   then leaves the cost exact to about ``tol`` relative and the controls to about √``tol``;
 4. the line search over α = 1, ½, ..., 2⁻⁹ (``ALPHAS``): the nonlinear rollout
    x̃_0 = x_0 + α f_0, ũ_k = u_k - α k_k - K_k (x̃_k - x_k),
    x̃_{k+1} = F(x̃_k, ũ_k) - (1 - α) f_{k+1} (the defects shrink to (1 - α) f), accepted when
-   the cost decrease is at least ``ACCEPT`` times the model's α d1 + ½α² d2 (the model pass),
+   the cost decrease is at least ``ACCEPT`` times the model's, -(α d1 + ½α² d2) (the model pass),
    or, where the model predicts an increase (closing defects can cost), when the increase is
    at most ``ACCEPT_INCREASE`` times the model's (the published FDDP's test); a rollout with
    a non-finite value is refused;
@@ -89,7 +89,7 @@ class FDDPResult:
     Attributes:
         x: states (N+1, nx). u: controls (N, nu). cost: the objective at (x, u).
         status: "converged", "max_iter" or "failed". iterations: backward passes done.
-        stationarity: the scaled largest reduced gradient (step 3). gap: the largest defect.
+        stationarity: the largest reduced gradient (step 3). gap: the largest defect.
         stats: counts and times (s) of the parts.
     """
 
