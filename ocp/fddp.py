@@ -20,9 +20,9 @@ Options (``OCPSolver``'s keyword arguments): ``tol`` (1e-8: the stopping test of
 ``max_iter`` (200), ``verbose``, ``jit`` (None: compile the mapped stage Functions when
 a C compiler is found, one iteration evaluates at least ``JIT_MIN_WORK`` SX instructions in
 them and the stage holds at most ``solvers.strategy.STAGE_JIT_MAX_SIZE``; ``True`` /
-``False`` force it; ``OCP_JIT`` as for IPOPT), ``jit_flags`` (default ``solvers.strategy.STAGE_JIT_FLAGS``,
--O0: on Crocoddyl's Kinova reach gcc takes 1.2 s on a cold cache and a solve 95 ms; -O1
-3.1 s and 56 ms), ``use_c`` (the C backward pass; True).
+``False`` force it; ``OCP_JIT`` as for IPOPT), ``jit_flags`` (default
+``solvers.strategy.STAGE_JIT_FLAGS``, -O0: on Crocoddyl's Kinova reach gcc takes 1.2 s on a
+cold cache and a solve 95 ms; -O1 3.1 s and 56 ms), ``use_c`` (the C backward pass; True).
 
 The NLP multipliers are not computed: the ``NLPResult`` of ``OCPSolver.solve_nlp`` carries
 empty ``lam_x`` / ``lam_g``, and a warm start reuses the primal point only.
