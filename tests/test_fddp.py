@@ -211,13 +211,18 @@ def test_auto_gives_other_problems_to_ipopt() -> None:
     with_final = pendulum_problem()
     with_final.final_state([np.pi, 0.0])
     assert solve(with_final).stats["solver"] == "ipopt"
+    assert solve(continuous_pendulum()).stats["solver"] == "ipopt"
+
+
+def continuous_pendulum() -> OCP:
+    """The pendulum on ẋ = f(x, u): not a discrete model."""
     x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
-    continuous = OCP(Model.from_expressions("pendulum", x, u, ca.vertcat(
+    ocp = OCP(Model.from_expressions("pendulum", x, u, ca.vertcat(
         x[1], -9.81 * ca.sin(x[0]) + u)), N=30, T=3.0)
-    continuous.stage_cost(0.01 * continuous.u ** 2)
-    continuous.terminal_cost(ca.sumsqr(continuous.x - np.array([np.pi, 0.0])))
-    continuous.initial_state([0.0, 0.0])
-    assert solve(continuous).stats["solver"] == "ipopt"
+    ocp.stage_cost(0.01 * ocp.u ** 2)
+    ocp.terminal_cost(ca.sumsqr(ocp.x - np.array([np.pi, 0.0])))
+    ocp.initial_state([0.0, 0.0])
+    return ocp
 
 
 def test_auto_hands_a_non_converged_fddp_to_ipopt_and_says_so() -> None:
@@ -278,3 +283,34 @@ def test_jit_flags_are_checked() -> None:
     for bad in (3, [1, 2], {"-O1": 1}):
         with pytest.raises(InvalidInputError, match="jit_flags"):
             OCPSolver(pendulum_problem(), solver="fddp", jit_flags=bad)
+
+
+def test_fddp_refuses_other_problem_shapes_by_name() -> None:
+    from ocp import MultiPhaseOCP
+    from ocp.transcription import Collocation
+    with pytest.raises(InvalidInputError, match="MultiPhaseOCP"):
+        OCPSolver(MultiPhaseOCP([pendulum_problem(), pendulum_problem()]), solver="fddp")
+    with pytest.raises(InvalidInputError, match="transcription Collocation"):
+        OCPSolver(continuous_pendulum(), Collocation(3), solver="fddp")
+    # a continuous model on explicit multiple shooting is FDDP's too (when asked for)
+    shooting = solve(continuous_pendulum(), solver="fddp")
+    assert shooting.stats["solver"] == "fddp" and shooting.converged
+    assert shooting.cost == pytest.approx(solve(continuous_pendulum()).cost, rel=1e-6)
+    free = pendulum_problem()
+    free.initial_state([np.nan, 0.0])
+    with pytest.raises(InvalidInputError, match="free entries"):
+        OCPSolver(free, solver="fddp")
+    # the same problems under "auto" go to IPOPT without an error
+    assert OCPSolver(free).solver_name == "ipopt"
+
+
+def test_fddp_class_checks_its_arguments() -> None:
+    ocp = pendulum_problem(5)
+    solver = OCPSolver(ocp, solver="fddp")
+    functions = stage_functions(solver.nlp.st)
+    with pytest.raises(InvalidInputError, match="FDDPFunctions"):
+        FDDP(functions.stage, 5)
+    fddp = FDDP(functions, 5)
+    P = np.zeros((6, solver.nlp.st.nP))
+    with pytest.raises(InvalidInputError, match="u expected shape \\(5, 1\\)"):
+        fddp.solve(np.zeros((6, 2)), np.zeros((4, 1)), np.zeros(2), P)

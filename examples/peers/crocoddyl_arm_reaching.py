@@ -14,8 +14,10 @@ continuous joints wrap) and 0.1 · ½|u|²; the terminal cost is 1e3 · ½|log6(
 Crocoddyl imposes no joint limits ("arm_up" is outside the URDF range of joint 3), so neither
 does the port (the discrete model carries no bounds).
 
-Crocoddyl's FDDP (3.1.0) from its default start stops at J = 8.1250780; from the toolbox's
-default start IPOPT reaches J = 3.6984227, a lower local optimum of the same problem:
+``solve`` runs the toolbox's FDDP here (``solver="auto"``: a discrete model without
+inequality constraints; ``ocp.fddp``), as Crocoddyl does. Crocoddyl's FDDP (3.1.0) from its
+default start stops at J = 8.1250780; from the toolbox's default start (x0 at every node)
+the toolbox reaches J = 3.6984227 (IPOPT too), a lower local optimum of the same problem:
 Crocoddyl's own ``problem.calc`` gives that value on this trajectory, its rollout of these
 controls reproduces the states, and FDDP started there stops after one iteration at J =
 3.69842274892894 (``benchmarks/peers/crocoddyl_arm_reaching.py --warm``).

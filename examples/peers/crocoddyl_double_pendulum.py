@@ -12,10 +12,12 @@ validation re-applies that map. (The same OCP on the continuous model with
 re-simulation deviates by 5.7 rad: Euler at 10 ms does not resolve this swing-up.) Crocoddyl
 sums dt times its running costs: the control regularisation 1e-4/dt · ½u² and the goal cost
 1e-5/dt · ½ Σ wᵢ rᵢ² with r = (sin q, 1 - cos q, q̇), w = (1, 1, 1, 1, 0.1, 0.1); the terminal
-cost is 100 · ½ Σ wᵢ rᵢ². Crocoddyl's FDDP (3.1.0) starts from zero states after x0 and zero
-controls and stops at J = 0.0205875084 (``benchmarks/peers/crocoddyl_double_pendulum.py``); the
-toolbox is given the same start. From its own default start (the constant x0) IPOPT finds a
-better local optimum of the same problem (``better_start``).
+cost is 100 · ½ Σ wᵢ rᵢ². ``solve`` runs the toolbox's FDDP here (``solver="auto"``: a
+discrete model without inequality constraints; ``ocp.fddp``). Crocoddyl's FDDP (3.1.0) starts
+from zero states after x0 and zero controls and stops at J = 0.0205875084
+(``benchmarks/peers/crocoddyl_double_pendulum.py``); the toolbox is given the same start. From
+its own default start (the constant x0) the toolbox finds a better local optimum of the same
+problem (``better_start``).
 
 Run: python examples/peers/crocoddyl_double_pendulum.py [OUTDIR]
      -> OUTDIR/crocoddyl_double_pendulum.png
