@@ -17,10 +17,14 @@ constraint besides the initial state, no soft constraint, no input-rate terms. O
 
 Options (``OCPSolver``'s keyword arguments): ``tol`` (1e-8: the stopping test of
 ``solvers.fddp``, on the defects, the reduced gradient and the model's decrease),
-``max_iter`` (200), ``verbose``, ``jit`` (None: compile the mapped stage Functions when
-a C compiler is found, one iteration evaluates at least ``JIT_MIN_WORK`` SX instructions in
-them and the stage holds at most ``solvers.strategy.STAGE_JIT_MAX_SIZE``; ``True`` /
-``False`` force it; ``OCP_JIT`` as for IPOPT), ``jit_flags`` (default
+``max_iter`` (200), ``verbose``, ``jit`` (None: the mapped stage Functions run compiled
+when a C compiler is found, one iteration evaluates at least ``JIT_MIN_WORK`` SX
+instructions in them and the stage holds at most ``solvers.strategy.STAGE_JIT_MAX_SIZE``:
+loaded from the disk cache, or, the first time, run in the VM while a detached process
+compiles them into the cache for the next build (``solvers.background_compile``: a first solve
+never waits for gcc; the Kinova reach solves in 0.33 s in the VM, 0.10 s compiled, for 0.9 s
+of gcc); ``True`` compiles them before the first solve, ``False`` never; ``OCP_JIT`` as for
+IPOPT; ``stats["raw"]["jit"]`` says which), ``jit_flags`` (default
 ``solvers.strategy.STAGE_JIT_FLAGS``, -O0: on Crocoddyl's Kinova reach gcc takes 1.2 s on a
 cold cache and a solve 95 ms; -O1 3.1 s and 56 ms), ``use_c`` (the C backward pass; True).
 
@@ -43,6 +47,7 @@ from ocp.sqp_riccati import check_supported as check_shooting
 from solvers.checks import boolean, integer, positive
 from solvers.fddp import FDDP, FDDPFunctions, FDDPResult
 from solvers.jit import compile_function, jit_available
+from solvers.background_compile import compiled_or_later
 from solvers.nlp import NLPResult
 from solvers.nlp_stages import gauss_newton_hessian
 from solvers.strategy import JIT_ENV, STAGE_JIT_FLAGS, STAGE_JIT_MAX_SIZE
@@ -158,7 +163,8 @@ class FDDPSolver:
                                     f"interval controls ({self.xi.size + self.ui.size} "
                                     f"variables), got {self.n_w}")
         functions = stage_functions(st)
-        self.jit = _want_jit(options.get("jit"), functions, st.N)
+        jit = options.get("jit")
+        want = _want_jit(jit, functions, st.N)
         given = options.get("jit_flags")
         flags = (given,) if isinstance(given, str) else tuple(given) \
             if isinstance(given, (list, tuple)) else STAGE_JIT_FLAGS
@@ -166,7 +172,13 @@ class FDDPSolver:
                                       and all(isinstance(flag, str) for flag in flags)):
             raise InvalidInputError(f"jit_flags: expected compiler flags (str), got "
                                     f"{options.get('jit_flags')!r}")
-        compile_fn = (lambda fn: compile_function(fn, flags)) if self.jit else None
+        self.jit = "compiled" if want else "VM"
+        compile_fn: Any = None
+        if want and jit is None:          # automatic: never wait for gcc (module docstring)
+            compile_fn = self._compiled_or_vm(flags)
+        elif want:
+            def compile_fn(fns: list[ca.Function]) -> list[ca.Function]:
+                return [compile_function(fn, flags) for fn in fns]
         self.fddp = FDDP(functions, st.N, tol=positive(options.get("tol", 1e-8), "tol"),
                          max_iter=integer(options.get("max_iter", 200), "max_iter", minimum=0),
                          verbose=boolean(options.get("verbose", False), "verbose"),
@@ -174,6 +186,17 @@ class FDDPSolver:
                                                            "use_c"))
         nlp = ocp_solver._nlp
         self._g = ca.Function("fddp_g", [nlp["x"], nlp["p"]], [nlp["g"]])
+
+    def _compiled_or_vm(self, flags: tuple[str, ...]) -> Any:
+        """The automatic JIT: the Functions' compiled copies when they are in the disk cache,
+        else the Functions themselves (the VM) while one detached process compiles them
+        (``solvers.background_compile``); ``self.jit`` says which."""
+        def compiled(fns: list[ca.Function]) -> list[ca.Function]:
+            out = compiled_or_later(fns, flags)
+            if any(f is None for f in out):
+                self.jit = "VM (compiling into the disk cache in the background)"
+            return [fn if c is None else c for fn, c in zip(fns, out)]
+        return compiled
 
     def solve(self, w0: np.ndarray, *, p: np.ndarray, best_iterate: bool = False,
               **_ignored: Any) -> NLPResult:

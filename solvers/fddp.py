@@ -135,8 +135,9 @@ class FDDP:
         functions: the problem's Functions (``FDDPFunctions``).
         N: stages. tol: the stopping test's tolerance (step 3).
         max_iter: iterations at most. verbose: a line per iteration.
-        compile: a callable Function -> Function applied to the mapped derivative and
-            rollout Functions (a JIT, ``solvers.jit.compile_function``), or None.
+        compile: a callable [Function] -> [Function] given the mapped derivative and the
+            rollout Functions (a JIT, e.g. ``solvers.jit.compile_function`` on each; it may
+            return them as they are), or None. The terminal Functions are called as given.
         use_c: the C passes where a compiler is found (else numpy).
     """
 
@@ -164,7 +165,11 @@ class FDDP:
         rollout = _rollout_function(functions.step, N, nx, nu, nP)
         terminal = functions.terminal
         if compile is not None:
-            mapped, rollout, terminal = compile(mapped), compile(rollout), compile(terminal)
+            mapped, rollout = compile([mapped, rollout])
+        value = terminal
+        if terminal.is_a("SXFunction"):       # the rollouts' terminal cost: its value only
+            args = terminal.sx_in()
+            value = ca.Function("fddp_terminal_value", args, [terminal(*args)[0]])
         # buffers: stage-major arrays whose rows are the mapped Functions' columns
         self.X, self.U = np.zeros((N + 1, nx)), np.zeros((N, nu))
         self.P = np.zeros((N + 1, nP))
@@ -184,8 +189,9 @@ class FDDP:
         self._end = self._next[N - 1]
         self._rollout = BoundBuffers(rollout, [self._x0, self.D.reshape(-1)],
                                      [self._next.reshape(-1), self._roll.reshape(-1)])
-        self._trial_m = BoundBuffers(terminal, [np.zeros(nx), self._pN],
-                                     [np.zeros(1), np.zeros(nx), np.zeros(nx * nx)])
+        self._trial_m = BoundBuffers(value, [np.zeros(nx), self._pN],
+                                     [np.zeros(1)] + [np.zeros(int(value.nnz_out(i)))
+                                                      for i in range(1, value.n_out())])
         self.gap = np.zeros((N + 1, nx))
         self.kff, self.K = np.zeros((N, nu)), np.zeros((N, nu * nx))
         self.Vx, self.Vxx = np.zeros((N + 1, nx)), np.zeros((N + 1, nx * nx))

@@ -232,7 +232,7 @@ void fddp_model(int N, int nx, int nu, const double *A, const double *B, const d
 }
 """
 
-_FLAGS = ("-O2",)
+_FLAGS = ("-O1",)
 
 
 class FDDPKernelUnavailableWarning(UserWarning):

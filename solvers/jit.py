@@ -213,23 +213,35 @@ def _write_atomic(path: Path, data: bytes) -> None:
         raise
 
 
+def library_path(source: str, flags: Sequence[str], compiler: str | None = None
+                 ) -> tuple[Path, Path]:
+    """(the cached library, its SHA-256 file) of ``source`` compiled with ``flags``."""
+    key = cache_key(source, flags, compiler or c_compiler())
+    folder = cache_dir() / "jit" / key[:2]
+    return folder / f"{key}{_LIB_SUFFIX}", folder / f"{key}.sha256"
+
+
+def is_cached(source: str, flags: Sequence[str], compiler: str | None = None) -> bool:
+    """True when the library of ``source`` with ``flags`` is in the disk cache, intact."""
+    lib, check = library_path(source, flags, compiler)
+    try:
+        return lib.is_file() and check.is_file() and check.read_text().strip() == _digest(lib)
+    except OSError:
+        return False
+
+
 def compile_library(source: str, name: str, flags: Sequence[str] = ("-O1",)) -> str:
     """Path of the shared library compiled from the C ``source`` (cached on disk).
 
     ``name`` only labels messages. A cached entry whose SHA-256 does not match is compiled again
     with a ``JITCacheWarning``. Raises ``ToolboxError`` when compilation fails."""
     compiler = c_compiler()
-    key = cache_key(source, flags, compiler)
-    folder = cache_dir() / "jit" / key[:2]
-    lib = folder / f"{key}{_LIB_SUFFIX}"
-    check = folder / f"{key}.sha256"
+    lib, check = library_path(source, flags, compiler)
+    folder = lib.parent
     if lib.is_file() and check.is_file():
-        try:
-            if check.read_text().strip() == _digest(lib):
-                STATS["loaded"] += 1
-                return str(lib)
-        except OSError:
-            pass
+        if is_cached(source, flags, compiler):
+            STATS["loaded"] += 1
+            return str(lib)
         warnings.warn(f"ocp-toolbox: cached library of {name} ({lib}) is corrupt: compiling "
                       "it again", JITCacheWarning, stacklevel=2)
     folder.mkdir(parents=True, exist_ok=True)
@@ -313,17 +325,24 @@ def compile_function(fn: ca.Function, flags: Sequence[str] = ("-O2",)) -> ca.Fun
     hit = _COMPILED.get(key)
     if hit is not None:
         return hit
+    source, name = function_source(fn)
+    try:
+        out = external_function(source, name, flags)
+    except InvalidInputError as exc:
+        raise ToolboxError(f"JIT compilation of {fn.name()} failed: {exc}") from exc
+    _COMPILED[key] = out
+    return out
+
+
+def function_source(fn: ca.Function) -> tuple[str, str]:
+    """(the generated C source, the compiled Function's name: ``fn``'s + ``_jit``) of the
+    Function ``fn``, as ``compile_function`` compiles it."""
     name = fn.name() + "_jit"
     ins: Any = fn.sx_in() if fn.is_a("SXFunction") else fn.mx_in()
     renamed = ca.Function(name, ins, fn.call(ins), fn.name_in(), fn.name_out())
     cg = ca.CodeGenerator(name, {"with_header": False})
     cg.add(renamed)
-    try:
-        out = external_function(cg.dump(), name, flags)
-    except InvalidInputError as exc:
-        raise ToolboxError(f"JIT compilation of {fn.name()} failed: {exc}") from exc
-    _COMPILED[key] = out
-    return out
+    return cg.dump(), name
 
 
 def external_function(source: str, name: str, flags: Sequence[str] = ("-O1",)) -> ca.Function:
