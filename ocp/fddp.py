@@ -17,16 +17,20 @@ constraint besides the initial state, no soft constraint, no input-rate terms. O
 
 Options (``OCPSolver``'s keyword arguments): ``tol`` (1e-8: the stopping test of
 ``solvers.fddp``, on the defects, the reduced gradient and the model's decrease),
-``max_iter`` (200), ``verbose``, ``jit`` (None: the mapped stage Functions run compiled
-when a C compiler is found, one iteration evaluates at least ``JIT_MIN_WORK`` SX
-instructions in them and the stage holds at most ``solvers.strategy.STAGE_JIT_MAX_SIZE``:
-loaded from the disk cache, or, the first time, run in the VM while a detached process
-compiles them into the cache for the next build (``solvers.background_compile``: a first solve
-never waits for gcc; the Kinova reach solves in 0.33 s in the VM, 0.10 s compiled, for 0.9 s
-of gcc); ``True`` compiles them before the first solve, ``False`` never; ``OCP_JIT`` as for
-IPOPT; ``stats["raw"]["jit"]`` says which), ``jit_flags`` (default
-``solvers.strategy.STAGE_JIT_FLAGS``, -O0: on Crocoddyl's Kinova reach gcc takes 1.2 s on a
-cold cache and a solve 95 ms; -O1 3.1 s and 56 ms), ``use_c`` (the C backward pass; True).
+``max_iter`` (200), ``verbose``, ``jit``, ``jit_flags``, ``use_c`` (the C backward pass;
+True).
+
+``jit=None`` (the default): the mapped stage Functions run compiled when a C compiler is
+found, one iteration evaluates at least ``JIT_MIN_WORK`` SX instructions in them and the
+stage holds at most ``solvers.strategy.STAGE_JIT_MAX_SIZE``. They are loaded from the disk
+cache, or, the first time, run in CasADi's VM while one detached process compiles them into
+the cache (``solvers.background_compile``); the solves after it has finished, in this process
+or a later one, run compiled. So a first solve never waits for gcc: Crocoddyl's Kinova reach
+solves in 0.5 s in the VM and 0.10 s compiled, for 0.9 s of gcc. ``jit=True`` compiles them
+before the first solve, ``jit=False`` never; ``OCP_JIT`` as for IPOPT;
+``stats["raw"]["jit"]`` says which. ``jit_flags``: default
+``solvers.strategy.STAGE_JIT_FLAGS`` (-O0; on the Kinova reach -O1 takes 3.1 s of gcc for
+a 56 ms solve).
 
 The NLP multipliers are not computed: the ``NLPResult`` of ``OCPSolver.solve_nlp`` carries
 empty ``lam_x`` / ``lam_g``, and a warm start reuses the primal point only.
@@ -44,10 +48,10 @@ from ocp.errors import InvalidInputError, SolverError, UnknownNameError
 from ocp.mpc.inputs import stage_matrix
 from ocp.mpc.stages import Stages, build_stages
 from ocp.sqp_riccati import check_supported as check_shooting
+from solvers.background_compile import cached, compiled_or_later
 from solvers.checks import boolean, integer, positive
 from solvers.fddp import FDDP, FDDPFunctions, FDDPResult
 from solvers.jit import compile_function, jit_available
-from solvers.background_compile import compiled_or_later
 from solvers.nlp import NLPResult
 from solvers.nlp_stages import gauss_newton_hessian
 from solvers.strategy import JIT_ENV, STAGE_JIT_FLAGS, STAGE_JIT_MAX_SIZE
@@ -173,6 +177,7 @@ class FDDPSolver:
             raise InvalidInputError(f"jit_flags: expected compiler flags (str), got "
                                     f"{options.get('jit_flags')!r}")
         self.jit = "compiled" if want else "VM"
+        self._pending_flags: tuple[str, ...] | None = None
         compile_fn: Any = None
         if want and jit is None:          # automatic: never wait for gcc (module docstring)
             compile_fn = self._compiled_or_vm(flags)
@@ -195,14 +200,25 @@ class FDDPSolver:
             out = compiled_or_later(fns, flags)
             if any(f is None for f in out):
                 self.jit = "VM (compiling into the disk cache in the background)"
+                self._pending_flags = flags
             return [fn if c is None else c for fn, c in zip(fns, out)]
         return compiled
+
+    def _swap_if_compiled(self) -> None:
+        """Once the background compile has put every library in the cache, solve with them."""
+        if self._pending_flags is None:
+            return
+        ready = cached(self.fddp.stage_functions, self._pending_flags)
+        if ready is not None:
+            self.fddp.use_functions(*ready)
+            self.jit, self._pending_flags = "compiled", None
 
     def solve(self, w0: np.ndarray, *, p: np.ndarray, best_iterate: bool = False,
               **_ignored: Any) -> NLPResult:
         """Solve from the NLP point ``w0`` (n_w,) with the NLP parameters ``p``; the NLP's
         bounds and multiplier guesses are not read (the problem has no bounds). Raises
         ``SolverError`` unless converged or ``best_iterate``."""
+        self._swap_if_compiled()
         st = self.st
         x_init = self.problem.x_initial.astype(float)
         P = stage_matrix(st, p[:st.n_p], p[st.n_p:], np.zeros((st.N + 1, 0)), x_init,

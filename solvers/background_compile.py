@@ -67,6 +67,17 @@ def compiled_or_later(fns: Sequence[ca.Function], flags: Sequence[str]
     return out
 
 
+def cached(fns: Sequence[ca.Function], flags: Sequence[str]) -> list[ca.Function] | None:
+    """The compiled copies of all ``fns`` when every library is in the disk cache (loaded),
+    else None; never starts a compile."""
+    if not jit_available():
+        return None
+    sources = [function_source(fn) for fn in fns]
+    if not all(is_cached(source, flags) for source, _ in sources):
+        return None
+    return [external_function(source, name, flags) for source, name in sources]
+
+
 def _pending(source: str, flags: Sequence[str]) -> Path | None:
     """The source written beside its future library with a marker, or None when another
     compile of it is under way (or the cache folder cannot be written)."""

@@ -163,6 +163,8 @@ class FDDP:
                                  f"nonzeros (dense), got {got}")
         mapped = stage.map(N)
         rollout = _rollout_function(functions.step, N, nx, nu, nP)
+        self.stage_functions = [mapped, rollout]
+        """The mapped derivative and rollout Functions as built (before ``compile``)."""
         terminal = functions.terminal
         if compile is not None:
             mapped, rollout = compile([mapped, rollout])
@@ -177,18 +179,15 @@ class FDDP:
         self.l, self.g, self.H = np.zeros(N), np.zeros((N, nz)), np.zeros((N, nz * nz))
         self.m, self.gN, self.HN = np.zeros(1), np.zeros(nx), np.zeros(nx * nx)
         self._xs, self._us, self._ps = np.zeros(N * nx), np.zeros(N * nu), np.zeros(N * nP)
-        self._derivs = BoundBuffers(mapped, [self._xs, self._us, self._ps], [
-            self.F.reshape(-1), self.A.reshape(-1), self.B.reshape(-1), self.l,
-            self.g.reshape(-1), self.H.reshape(-1)])
-        self._xN, self._pN = np.zeros(nx), np.zeros(nP)
-        self._terminal = BoundBuffers(terminal, [self._xN, self._pN], [self.m, self.gN,
-                                                                         self.HN])
+        self._derivs = self._rollout = None     # bound by use_functions
         self._x0 = np.zeros(nx)
         self.D = np.zeros((N, 2 * nx + 2 * nu + nu * nx + nP + 1))
         self._next, self._roll = np.zeros((N, nx)), np.zeros((N, nz + 1))
         self._end = self._next[N - 1]
-        self._rollout = BoundBuffers(rollout, [self._x0, self.D.reshape(-1)],
-                                     [self._next.reshape(-1), self._roll.reshape(-1)])
+        self.use_functions(mapped, rollout)
+        self._xN, self._pN = np.zeros(nx), np.zeros(nP)
+        self._terminal = BoundBuffers(terminal, [self._xN, self._pN], [self.m, self.gN,
+                                                                         self.HN])
         self._trial_m = BoundBuffers(value, [np.zeros(nx), self._pN],
                                      [np.zeros(1)] + [np.zeros(int(value.nnz_out(i)))
                                                       for i in range(1, value.n_out())])
@@ -196,6 +195,16 @@ class FDDP:
         self.kff, self.K = np.zeros((N, nu)), np.zeros((N, nu * nx))
         self.Vx, self.Vxx = np.zeros((N + 1, nx)), np.zeros((N + 1, nx * nx))
         self.grad_u = np.zeros((N, nu))
+
+    def use_functions(self, mapped: ca.Function, rollout: ca.Function) -> None:
+        """Evaluate with these mapped derivative and rollout Functions from now on (e.g.
+        their compiled copies, once built: the same inputs and outputs as
+        ``stage_functions``)."""
+        self._derivs = BoundBuffers(mapped, [self._xs, self._us, self._ps], [
+            self.F.reshape(-1), self.A.reshape(-1), self.B.reshape(-1), self.l,
+            self.g.reshape(-1), self.H.reshape(-1)])
+        self._rollout = BoundBuffers(rollout, [self._x0, self.D.reshape(-1)],
+                                     [self._next.reshape(-1), self._roll.reshape(-1)])
 
     # ------------------------------------------------------------------ evaluations
     def _evaluate(self, x0: np.ndarray) -> tuple[float, bool]:

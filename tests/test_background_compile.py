@@ -11,7 +11,7 @@ import pytest
 
 import ocp.fddp
 from ocp import OCPSolver
-from solvers import jit, background_compile
+from solvers import background_compile, jit
 from tests.test_fddp import pendulum_problem
 
 pytestmark = pytest.mark.skipif(jit.find_compiler() is None, reason="needs a C compiler")
@@ -46,9 +46,13 @@ def test_fddp_runs_in_the_vm_until_its_library_is_cached(
     monkeypatch.setenv("OCP_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(ocp.fddp, "JIT_MIN_WORK", 0)        # this small problem qualifies
     background_compile.STARTED.clear()
-    first = OCPSolver(pendulum_problem(), solver="fddp").solve()
+    solver = OCPSolver(pendulum_problem(), solver="fddp")
+    first = solver.solve()
     assert first.stats["raw"]["jit"].startswith("VM (compiling")
     background_compile.wait(120)
+    again = solver.solve()                 # the same solver swaps in the compiled copies
+    assert again.stats["raw"]["jit"] == "compiled"
+    assert again.cost == pytest.approx(first.cost, rel=1e-10)
     second = OCPSolver(pendulum_problem(), solver="fddp").solve()
     assert second.stats["raw"]["jit"] == "compiled"
     assert second.stats["iterations"] == first.stats["iterations"]
