@@ -48,6 +48,7 @@ from ocp.errors import InvalidInputError, SolverError, UnknownNameError
 from ocp.mpc.inputs import stage_matrix
 from ocp.mpc.stages import Stages, build_stages
 from ocp.sqp_riccati import check_supported as check_shooting
+from ocp.sqp_riccati import node_layout
 from solvers.background_compile import cached, compiled_or_later
 from solvers.checks import boolean, integer, positive
 from solvers.fddp import FDDP, FDDPFunctions, FDDPResult
@@ -158,14 +159,7 @@ class FDDPSolver:
             raise InvalidInputError(f"{WHAT}: got {rows} constraint rows in the stages; use "
                                     "solver='ipopt' (or 'auto')")
         self.st, self.problem = st, problem
-        idx = ocp_solver.indices()
-        self.xi, self.ui = idx["x"], idx["u"]
-        self.x_scale, self.u_scale = idx["x_scale"], idx["u_scale"]
-        self.n_w = int(ocp_solver.n_w)
-        if self.n_w != self.xi.size + self.ui.size or self.ui.shape[0] != st.N:
-            raise InvalidInputError(f"solver='fddp': expected an NLP of node states and "
-                                    f"interval controls ({self.xi.size + self.ui.size} "
-                                    f"variables), got {self.n_w}")
+        self.layout = node_layout(ocp_solver, st.N, FDDP_NAME)
         functions = stage_functions(st)
         jit = options.get("jit")
         want = _want_jit(jit, functions, st.N)
@@ -223,13 +217,8 @@ class FDDPSolver:
         x_init = self.problem.x_initial.astype(float)
         P = stage_matrix(st, p[:st.n_p], p[st.n_p:], np.zeros((st.N + 1, 0)), x_init,
                          self.problem.t0).T
-        x = w0[self.xi] * self.x_scale
-        u = w0[self.ui] * self.u_scale
-        res = self.fddp.solve(x, u, x_init, P)
-        w = np.zeros(self.n_w)
-        w[self.xi] = res.x / self.x_scale
-        w[self.ui] = res.u / self.u_scale
-        return self._result(res, w, p, best_iterate)
+        res = self.fddp.solve(*self.layout.split(w0), x_init, P)
+        return self._result(res, self.layout.join(res.x, res.u), p, best_iterate)
 
     def _result(self, res: FDDPResult, w: np.ndarray, p: np.ndarray,
                 best_iterate: bool) -> NLPResult:

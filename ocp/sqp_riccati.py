@@ -114,6 +114,41 @@ def check_supported(problem: Any, transcription: Any, multiphase: bool) -> None:
         raise InvalidInputError(f"{what}: got input-rate terms (OCP.rate_bounds / rate_cost)")
 
 
+@dataclass
+class NodeLayout:
+    """Where a shooting NLP keeps its node states and interval controls (``OCPSolver.indices``
+    of phase 0): physical x_k = w[xi[k]] * x_scale, u_k = w[ui[k]] * u_scale."""
+
+    xi: np.ndarray
+    ui: np.ndarray
+    x_scale: np.ndarray
+    u_scale: np.ndarray
+    n_w: int
+
+    def split(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(states (N+1, nx), controls (N, nu)) of the NLP point ``w``."""
+        return w[self.xi] * self.x_scale, w[self.ui] * self.u_scale
+
+    def join(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The NLP point of states ``x`` and controls ``u``."""
+        w = np.zeros(self.n_w)
+        w[self.xi], w[self.ui] = x / self.x_scale, u / self.u_scale
+        return w
+
+
+def node_layout(ocp_solver: Any, N: int, solver: str) -> NodeLayout:
+    """The ``NodeLayout`` of ``ocp_solver``'s NLP, or ``InvalidInputError`` (naming
+    ``solver``) when its variables are not exactly the node states and N interval controls."""
+    idx = ocp_solver.indices()
+    layout = NodeLayout(idx["x"], idx["u"], idx["x_scale"], idx["u_scale"],
+                        int(ocp_solver.n_w))
+    if layout.n_w != layout.xi.size + layout.ui.size or layout.ui.shape[0] != N:
+        raise InvalidInputError(f"solver={solver!r}: expected an NLP of node states and "
+                                f"interval controls ({layout.xi.size + layout.ui.size} "
+                                f"variables), got {layout.n_w}")
+    return layout
+
+
 class RiccatiSQP:
     """The SQP of the module docstring for the one phase of ``ocp_solver`` (an
     ``OCPSolver`` whose transcription is built); ``solve`` has ``NLPSolver.solve``'s
@@ -145,14 +180,9 @@ class RiccatiSQP:
         st = build_stages(problem, reference=None, transcription=tr, input_rate=None,
                           soft_states=(), soft_constraints=())
         self.st, self.problem = st, problem
-        idx = ocp_solver.indices()
-        self.xi, self.ui = idx["x"], idx["u"]
-        self.w_x_scale, self.w_u_scale = idx["x_scale"], idx["u_scale"]
-        self.n_w = int(ocp_solver.n_w)
-        if self.n_w != self.xi.size + self.ui.size or self.ui.shape[0] != st.N:
-            raise InvalidInputError(f"solver='riccati-sqp': expected an NLP of node states and "
-                                    f"interval controls ({self.xi.size + self.ui.size} "
-                                    f"variables), got {self.n_w}")
+        layout = node_layout(ocp_solver, st.N, RICCATI_SQP)
+        self.xi, self.ui, self.n_w = layout.xi, layout.ui, layout.n_w
+        self.w_x_scale, self.w_u_scale = layout.x_scale, layout.u_scale
         qp_options = {"tol": qp_tol, "max_iter": 100}
         self.engine = SparseEngine(st, soft_weight=1.0, regularization=1e-8, exact_hessian=True,
                                    **engine_options("riccati", None, qp_options, "sqp", 1,
