@@ -179,7 +179,8 @@ class FDDP:
         self.l, self.g, self.H = np.zeros(N), np.zeros((N, nz)), np.zeros((N, nz * nz))
         self.m, self.gN, self.HN = np.zeros(1), np.zeros(nx), np.zeros(nx * nx)
         self._xs, self._us, self._ps = np.zeros(N * nx), np.zeros(N * nu), np.zeros(N * nP)
-        self._derivs = self._rollout = None     # bound by use_functions
+        self._derivs: BoundBuffers
+        self._rollout: BoundBuffers
         self._x0 = np.zeros(nx)
         self.D = np.zeros((N, 2 * nx + 2 * nu + nu * nx + nP + 1))
         self._next, self._roll = np.zeros((N, nx)), np.zeros((N, nz + 1))
