@@ -47,8 +47,7 @@ import numpy as np
 from ocp.errors import InvalidInputError, SolverError, UnknownNameError
 from ocp.mpc.inputs import stage_matrix
 from ocp.mpc.stages import Stages, build_stages
-from ocp.sqp_riccati import check_supported as check_shooting
-from ocp.sqp_riccati import node_layout
+from ocp.stagewise import check_supported, node_layout
 from solvers.background_compile import cached, compiled_or_later
 from solvers.checks import boolean, integer, positive
 from solvers.fddp import FDDP, FDDPFunctions, FDDPResult
@@ -69,9 +68,9 @@ WHAT = ("solver='fddp' solves single-phase OCPs with a fixed T on a multiple-sho
 def unsupported(problem: Any, transcription: Any, multiphase: bool) -> str | None:
     """Why FDDP cannot take the problem (a sentence naming it), or None when it can."""
     try:
-        check_shooting(problem, transcription, multiphase)
+        check_supported(problem, transcription, multiphase, FDDP_NAME)
     except InvalidInputError as exc:
-        return str(exc).replace("solver='riccati-sqp'", "solver='fddp'")
+        return str(exc)
     if np.any(problem.p_free):
         return f"{WHAT}: got free model parameters"
     bounded = [name for name, lb, ub in (("state", problem.x_lb, problem.x_ub),

@@ -13,6 +13,7 @@ library at a time: a marker file beside the library (``.pending``, ignored after
 
 from __future__ import annotations
 
+import atexit
 import os
 import subprocess
 import sys
@@ -101,6 +102,15 @@ def wait(timeout: float | None = None) -> None:
     for process in STARTED:
         process.wait(timeout)
     STARTED.clear()
+
+
+@atexit.register
+def _release() -> None:
+    """The compiles still running outlive this process on purpose (they finish the cache
+    entries): forget them without ``Popen``'s "still running" ResourceWarning."""
+    for process in STARTED:
+        if process.poll() is None:
+            process.returncode = 0
 
 
 def _main(arguments: Sequence[str]) -> int:

@@ -22,7 +22,7 @@ def test_a_missing_library_is_compiled_once_in_the_background(
     monkeypatch.setenv("OCP_CACHE_DIR", str(tmp_path))
     x = ca.SX.sym("x", 3)
     fn = ca.Function("bg_test", [x], [ca.sin(x) * ca.sumsqr(x)])
-    background_compile.STARTED.clear()
+    background_compile.wait(120)         # earlier tests' compiles (a clean count)
     assert background_compile.compiled_or_later([fn], ("-O0",)) == [None]
     assert background_compile.compiled_or_later([fn], ("-O0",)) == [None]   # marker: no 2nd
     assert len(background_compile.STARTED) == 1
@@ -45,7 +45,7 @@ def test_fddp_runs_in_the_vm_until_its_library_is_cached(
         monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setenv("OCP_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(ocp.fddp, "JIT_MIN_WORK", 0)        # this small problem qualifies
-    background_compile.STARTED.clear()
+    background_compile.wait(120)         # earlier tests' compiles (a clean count)
     solver = OCPSolver(pendulum_problem(), solver="fddp")
     first = solver.solve()
     assert first.stats["raw"]["jit"].startswith("VM (compiling")

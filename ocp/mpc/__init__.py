@@ -16,8 +16,32 @@
     closed_loop       ``closed_loop`` against a plant, ``ClosedLoopLog``
 """
 
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from ocp.mpc.closed_loop import ClosedLoopLog, closed_loop
-from ocp.mpc.controller import MPC, StepInfo
-from ocp.mpc.health import StepChecks
+
+if TYPE_CHECKING:
+    from ocp.mpc.controller import MPC, StepInfo
+    from ocp.mpc.health import StepChecks
+
+_LAZY = {"MPC": "ocp.mpc.controller", "StepInfo": "ocp.mpc.controller",
+         "StepChecks": "ocp.mpc.health"}
+"""Names imported on first use (PEP 562): the controller loads every QP engine (scipy.sparse),
+which ``ocp.mpc.stages`` / ``ocp.mpc.inputs`` users (``ocp.fddp``) need not."""
+
+
+def __getattr__(name: str) -> Any:
+    """A lazy name of ``_LAZY``: its module imported on first use and the name kept here."""
+    if name not in _LAZY:
+        raise AttributeError(f"module 'ocp.mpc' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_LAZY[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = ["MPC", "StepInfo", "StepChecks", "ClosedLoopLog", "closed_loop"]

@@ -28,13 +28,12 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any, TypeGuard, cast
 
 import numpy as np
 
 from models.simulate import SimulationError
 from ocp.errors import DimensionError, InvalidInputError
-from ocp.mpc.controller import MPC
 from ocp.trajectory import Trajectory
 from solvers.buffers import FastFunction
 from solvers.checks import float_array, positive
@@ -44,11 +43,19 @@ if TYPE_CHECKING:      # ocp.estimation loads scipy.sparse: imported where an es
     from ocp.estimation.disturbance import DisturbanceModel
     from ocp.estimation.loop import SensedState
     from ocp.estimation.measurement import Measurement
+    from ocp.mpc.controller import MPC  # the MPC's engines too: imported on use (_is_mpc)
 
 Policy = Callable[[float, np.ndarray], Any]
 """A feedback law u = policy(t, x_measured)."""
 
 STATUS_OK, STATUS_NOT_CONVERGED, STATUS_FALLBACK = 0, 1, 2
+
+
+def _is_mpc(controller: Any) -> TypeGuard[MPC]:
+    """True for an ``ocp.mpc.MPC`` (its module imported here, on use: it loads the QP
+    engines, which ``ocp.mpc.stages`` users need not)."""
+    from ocp.mpc.controller import MPC
+    return isinstance(controller, MPC)
 
 
 class ClosedLoopLog(Trajectory):
@@ -200,7 +207,7 @@ def closed_loop(
         else {int(k) for k in keep_predictions}
     rec = _Record(steps, nx, nu)
     rec.X[0] = xk
-    limits = controller.rate_limits if isinstance(controller, MPC) else None   # at the start
+    limits = controller.rate_limits if _is_mpc(controller) else None   # at the start
     bar = _progress_bar(progress, steps)
     for k in range(steps):
         t = k * dt
@@ -228,7 +235,7 @@ def _final_log(controller: Any, rec: _Record, plant: Any, p_plant: Any, dt: floa
                sensed: SensedState | None, limits: Any) -> ClosedLoopLog:
     """The run's log, carrying the MPC's rate limits as they were at the start (u_{-1} the
     input held before t = 0), so validation checks the applied inputs' rate."""
-    log = rec.log(plant, p_plant, dt, isinstance(controller, MPC),
+    log = rec.log(plant, p_plant, dt, _is_mpc(controller),
                   sensed.extras() if sensed is not None else None)
     return log if limits is None else cast(ClosedLoopLog, log.with_reports(rate_limits=limits))
 
@@ -261,7 +268,7 @@ def _advance(step_fn: FastFunction, xk: np.ndarray, u: np.ndarray, t: float, dt:
 def _last_reference(controller: Any, rec: _Record, reference: Any, steps: int,
                     dt: float) -> None:
     """The reference at the final sample, so the log's reference has K+1 rows."""
-    if isinstance(controller, MPC) and rec.refs:
+    if _is_mpc(controller) and rec.refs:
         last = controller.reference_at(_reference_at(reference, steps, steps * dt, dt),
                                        steps * dt)
         if last is not None:
@@ -318,7 +325,7 @@ def _initial_state(plant: Any, x0: Any, integrator: Any) -> np.ndarray:
 
 def _period(controller: Any, dt: float | None, duration: float, plant: Any) -> tuple[float, int]:
     """The control period (s) and the number of steps, checked against the controller."""
-    is_mpc = isinstance(controller, MPC)
+    is_mpc = _is_mpc(controller)
     duration = positive(duration, "duration (s)")
     if dt is None:
         if not is_mpc:
@@ -386,7 +393,7 @@ class _Record:
 def _control(controller: Any, rec: _Record, k: int, t: float, xm: np.ndarray, xk: np.ndarray,
              ref_k: Any, parameters: Any, keep: bool, noisy: bool) -> np.ndarray:
     """Step the controller at sample k on the measurement ``xm`` and record what it did."""
-    if not isinstance(controller, MPC):
+    if not _is_mpc(controller):
         start = time.perf_counter()
         u = np.asarray(controller(t, xm.copy()), dtype=float).reshape(-1)
         rec.solve_t[k] = rec.fb_t[k] = time.perf_counter() - start
