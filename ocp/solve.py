@@ -112,17 +112,19 @@ class OCPSolver:
         self.solver_name = solver
         stages = self.blocks[0].stage_terms if len(self.blocks) == 1 else None
 
-        def nlp_solver(name: str) -> NLPSolver:
+        def nlp_solver(name: str, options: Mapping[str, Any] = nlp_options) -> NLPSolver:
             return NLPSolver(self._nlp, name, lbg=self.lbg, ubg=self.ubg,
                              name=f"ocp_{getattr(problem, 'name', 'ocp')}", stages=stages,
-                             **nlp_options)
+                             **options)
         self.nlp: NLPSolver | RiccatiSQP | FDDPSolver | AutoSolver
         if solver == "riccati-sqp":
             self.nlp = _riccati_sqp(self, nlp_options)
         elif solver == "fddp":
             from ocp.fddp import AutoSolver, FDDPSolver
             fddp = FDDPSolver(self, **nlp_options)
-            self.nlp = AutoSolver(fddp, lambda: nlp_solver("ipopt")) if auto else fddp
+            ipopt_options = {k: v for k, v in nlp_options.items() if k != "use_c"}
+            self.nlp = AutoSolver(fddp, lambda: nlp_solver("ipopt", ipopt_options)) \
+                if auto else fddp
         else:
             self.nlp = nlp_solver(solver)
         self.last: NLPResult | None = None

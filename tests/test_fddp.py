@@ -232,6 +232,9 @@ def test_auto_hands_a_non_converged_fddp_to_ipopt_and_says_so() -> None:
     assert not traj.converged and not traj.ok
     with pytest.raises(SolverError, match="fddp did not converge .*max_iter"):
         solve(pendulum_problem(), solver="fddp", max_iter=2)
+    # FDDP's own options do not reach IPOPT: the fallback solves with the shared ones
+    fallback = solve(pendulum_problem(), max_iter=2, use_c=False, best_iterate=True)
+    assert fallback.stats["solver"] == "ipopt"
 
 
 def test_fddp_refuses_what_it_does_not_solve() -> None:
