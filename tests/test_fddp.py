@@ -317,3 +317,16 @@ def test_fddp_class_checks_its_arguments() -> None:
     P = np.zeros((6, solver.nlp.st.nP))
     with pytest.raises(InvalidInputError, match="u expected shape \\(5, 1\\)"):
         fddp.solve(np.zeros((6, 2)), np.zeros((4, 1)), np.zeros(2), P)
+
+
+def test_problem_parameters_reach_the_stages() -> None:
+    ocp = pendulum_problem()
+    target = ocp.parameter("target", 2, [np.pi, 0.0])
+    ocp.terminal_cost(80.0 * ca.sumsqr(ocp.x - target))
+    fddp = OCPSolver(ocp)
+    assert fddp.solver_name == "fddp"
+    ipopt = OCPSolver(ocp, solver="ipopt")
+    for value in ([np.pi, 0.0], [2.0, 0.0]):
+        mine, theirs = fddp.solve(params={"target": value}), ipopt.solve(params={"target": value})
+        assert mine.converged and mine.cost == pytest.approx(theirs.cost, rel=1e-6)
+        np.testing.assert_allclose(mine.x[-1], theirs.x[-1], atol=1e-4)
