@@ -44,10 +44,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ocp.errors import InvalidInputError, SolverError, UnknownNameError
+from ocp.errors import InvalidInputError, SolverError
 from ocp.mpc.inputs import stage_matrix
 from ocp.mpc.stages import Stages, build_stages
-from ocp.stagewise import check_supported, node_layout
+from ocp.stagewise import check_options, check_supported, node_layout
 from solvers.background_compile import cached, compiled_or_later
 from solvers.checks import boolean, integer, positive
 from solvers.fddp import FDDP, FDDPFunctions, FDDPResult
@@ -143,10 +143,7 @@ class FDDPSolver:
     solver = FDDP_NAME
 
     def __init__(self, ocp_solver: Any, **options: Any) -> None:
-        unknown = sorted(set(options) - set(OPTIONS))
-        if unknown:
-            raise UnknownNameError(f"solver='fddp': unknown options {unknown}; expected some "
-                                   f"of {list(OPTIONS)}")
+        check_options(options, OPTIONS, FDDP_NAME)
         problem, tr = ocp_solver.problem, ocp_solver.transcriptions[0]
         why = unsupported(problem, tr, ocp_solver.multiphase)
         if why is not None:

@@ -45,12 +45,12 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ocp.errors import SolverError, UnknownNameError
+from ocp.errors import SolverError
 from ocp.mpc.engine_gn import engine_options
 from ocp.mpc.engine_sparse import SparseEngine
 from ocp.mpc.inputs import stage_matrix
 from ocp.mpc.stages import Stages, build_stages
-from ocp.stagewise import check_supported, node_layout
+from ocp.stagewise import check_options, check_supported, node_layout
 from solvers.buffers import BoundBuffers
 from solvers.checks import boolean, integer, positive
 from solvers.jit import compile_function
@@ -102,10 +102,7 @@ class RiccatiSQP:
     solver = RICCATI_SQP
 
     def __init__(self, ocp_solver: Any, **options: Any) -> None:
-        unknown = sorted(set(options) - set(OPTIONS))
-        if unknown:
-            raise UnknownNameError(f"solver='riccati-sqp': unknown options {unknown}; "
-                                   f"expected some of {list(OPTIONS)}")
+        check_options(options, OPTIONS, RICCATI_SQP)
         problem, tr = ocp_solver.problem, ocp_solver.transcriptions[0]
         check_supported(problem, tr, ocp_solver.multiphase)
         self.tol = positive(options.get("tol", 1e-8), "tol")

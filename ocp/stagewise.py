@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ocp.errors import InvalidInputError
+from ocp.errors import InvalidInputError, UnknownNameError
 from ocp.transcription.shooting import MultipleShooting
 
 
@@ -76,3 +76,11 @@ def node_layout(ocp_solver: Any, N: int, solver: str) -> NodeLayout:
                                 f"interval controls ({layout.xi.size + layout.ui.size} "
                                 f"variables), got {layout.n_w}")
     return layout
+
+
+def check_options(options: Any, allowed: tuple[str, ...], solver: str) -> None:
+    """``UnknownNameError`` naming the options of ``solver`` not in ``allowed``."""
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise UnknownNameError(f"solver={solver!r}: unknown options {unknown}; expected some "
+                               f"of {list(allowed)}")
