@@ -233,7 +233,7 @@ class FDDPSolver:
         hint = ("raise max_iter or give a better guess" if res.status == "max_iter" else
                 "the backward pass needed more regularisation than allowed, or a value was "
                 "not finite: give a better guess or use solver='ipopt'")
-        raise SolverError(f"fddp did not converge ({res.status}: scaled gradient "
+        raise SolverError(f"fddp did not converge ({res.status}: reduced gradient "
                           f"{res.stationarity:.2e}, largest defect {res.gap:.2e}, tol "
                           f"{self.fddp.tol:g}, after {res.iterations} iterations)",
                           status=res.status, stats=stats, hint=hint)

@@ -18,7 +18,8 @@ One iteration:
 3. the stopping test: every defect at most ``tol`` and either the largest reduced gradient
    |∂J/∂u_k| (the cost's gradient through the rollout) at most ``tol``, or, once it has not
    fallen for ``STALL`` iterations, the model's predicted decrease of a full step
-   -(d1 + ½ d2) at most ``tol`` |J| (scipy's ``least_squares`` ``ftol`` test). On an unstable
+   -(d1 + ½ d2) at most ``tol`` |J| (scipy's ``least_squares`` ``ftol`` test) with the
+   reduced gradient at most √``tol`` and ρ at most ``FLAT_REG``. On an unstable
    system the reduced gradient has a rounding floor (a pendulum's swing-up: 3e-8 to 7e-8 for
    100 iterations at the optimum to 10 digits, after 1e4 at the first step); the second test
    then leaves the cost exact to about ``tol`` relative and the controls to about √``tol``;
@@ -62,6 +63,10 @@ STEP_GOOD, STEP_BAD = 0.5, 0.01
 STALL = 5
 """Iterations without a smaller reduced gradient after which a negligible model decrease
 stops the solve (step 3)."""
+FLAT_REG = 1e-6
+"""The second stopping test needs ρ at most this: a heavily regularised model predicts
+small decreases anywhere (measured on a cost with |u|: ρ = 1e8 and a predicted decrease of
+2e-7 at J = 11.10, where the optimum is 9.68)."""
 
 
 @dataclass
@@ -271,7 +276,8 @@ class FDDP:
                       f"reg {reg:.1e} model decrease {decrease:.2e}")
             if gap <= self.tol and stat < best_grad:
                 best_grad, best_at = stat, it
-            flat = decrease <= self.tol * abs(cost) and it - best_at >= STALL
+            flat = (decrease <= self.tol * abs(cost) and it - best_at >= STALL
+                    and stat <= np.sqrt(self.tol) and reg <= FLAT_REG)
             if gap <= self.tol and (stat <= self.tol or flat):
                 status = "converged"
                 break

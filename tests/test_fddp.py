@@ -330,3 +330,18 @@ def test_problem_parameters_reach_the_stages() -> None:
         mine, theirs = fddp.solve(params={"target": value}), ipopt.solve(params={"target": value})
         assert mine.converged and mine.cost == pytest.approx(theirs.cost, rel=1e-6)
         np.testing.assert_allclose(mine.x[-1], theirs.x[-1], atol=1e-4)
+
+
+def test_a_non_smooth_cost_is_not_called_converged() -> None:
+    """min Σ |u_k| + x_k², x⁺ = x + 0.1 u, x_0 = 1: convex, its optimum J = 9.6842105 (scipy's
+    SLSQP on the epigraph form, u = (-7.37, 0, ..., 0)); FDDP's Gauss-Newton model of |u| has
+    no curvature, the regularisation climbs to 1e8 and the model's predicted decrease falls
+    to 2e-7 at J = 11.10: that must not pass as converged."""
+    x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    ocp = OCP(Model.discrete("l1", x, u, x + 0.1 * u, dt=0.1), N=20, T=2.0)
+    ocp.stage_cost(ca.fabs(ocp.u) + ocp.x ** 2)
+    ocp.initial_state([1.0])
+    traj = solve(ocp, solver="fddp", best_iterate=True)
+    assert traj.converged is False or traj.cost <= 9.6842105 + 1e-6
+    with pytest.raises(SolverError):
+        solve(ocp, solver="fddp")
