@@ -345,3 +345,30 @@ def test_a_non_smooth_cost_is_not_called_converged() -> None:
     assert traj.converged is False or traj.cost <= 9.6842105 + 1e-6
     with pytest.raises(SolverError):
         solve(ocp, solver="fddp")
+
+
+def random_problem(seed: int) -> OCP:
+    """A random smooth discrete problem: x⁺ = x + 0.1 (A x + sin(B x) + C u), least-squares
+    costs on u, sin(x) and the final state."""
+    rng = np.random.default_rng(seed)
+    nx, nu, N = int(rng.integers(2, 6)), int(rng.integers(1, 3)), int(rng.integers(10, 40))
+    A, B, C = rng.normal(size=(nx, nx)) * 0.5, rng.normal(size=(nx, nx)), rng.normal(size=(nx, nu))
+    x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
+    step = x + 0.1 * (ca.mtimes(A, x) + ca.sin(ca.mtimes(B, x)) + ca.mtimes(C, u))
+    ocp = OCP(Model.discrete(f"random {seed}", x, u, step, dt=0.1), N=N, T=N * 0.1)
+    target = rng.normal(size=nx)
+    ocp.stage_cost(0.1 * ca.sumsqr(ocp.u) + 0.1 * ca.sumsqr(ca.sin(ocp.x) - 0.5 * target))
+    ocp.terminal_cost(10.0 * ca.sumsqr(ocp.x - target))
+    ocp.initial_state(rng.normal(size=nx))
+    return ocp
+
+
+@pytest.mark.parametrize("seed", [0, 2, 7, 11, 16, 19])
+def test_what_fddp_calls_converged_is_stationary_for_ipopt(seed: int) -> None:
+    """IPOPT started at FDDP's answer stops at once with the same cost (measured over 20
+    seeds: 0 or 1 iterations; 15 reach IPOPT's own optimum, 5 another local one)."""
+    fddp = solve(random_problem(seed))
+    assert fddp.stats["solver"] == "fddp" and fddp.converged
+    check = OCPSolver(random_problem(seed), solver="ipopt").solve(guess=fddp)
+    assert check.stats["iterations"] <= 3
+    assert check.cost == pytest.approx(fddp.cost, rel=1e-7)
