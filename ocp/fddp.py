@@ -48,10 +48,10 @@ from ocp.errors import InvalidInputError, SolverError
 from ocp.mpc.inputs import stage_matrix
 from ocp.mpc.stages import Stages, build_stages
 from ocp.stagewise import check_options, check_supported, node_layout
-from solvers.background_compile import cached, compiled_or_later
+from solvers.background_compile import cached, sources_compiled_or_later
 from solvers.checks import boolean, integer, positive
 from solvers.fddp import FDDP, FDDPFunctions, FDDPResult
-from solvers.jit import compile_function, jit_available
+from solvers.jit import compile_function, function_source, jit_available
 from solvers.nlp import NLPResult
 from solvers.nlp_stages import gauss_newton_hessian
 from solvers.strategy import JIT_ENV, STAGE_JIT_FLAGS, STAGE_JIT_MAX_SIZE
@@ -60,6 +60,9 @@ FDDP_NAME = "fddp"
 """The ``OCPSolver`` solver name of FDDP."""
 OPTIONS = ("tol", "max_iter", "jit", "jit_flags", "verbose", "use_c")
 """The options of ``solver="fddp"``."""
+FDDP_ONLY = ("use_c",)
+"""Those of ``OPTIONS`` that IPOPT (``solvers.nlp.NLPSolver``) does not take: left out of
+``solver="auto"``'s fallback."""
 WHAT = ("solver='fddp' solves single-phase OCPs with a fixed T on a multiple-shooting step, "
         "a numeric initial state and no inequality constraints (no finite bounds, path or "
         "boundary constraints)")
@@ -160,14 +163,14 @@ class FDDPSolver:
         jit = options.get("jit")
         want = _want_jit(jit, functions, st.N)
         given = options.get("jit_flags")
-        flags = (given,) if isinstance(given, str) else tuple(given) \
-            if isinstance(given, (list, tuple)) else STAGE_JIT_FLAGS
-        if given is not None and not (isinstance(given, (str, list, tuple))
-                                      and all(isinstance(flag, str) for flag in flags)):
-            raise InvalidInputError(f"jit_flags: expected compiler flags (str), got "
-                                    f"{options.get('jit_flags')!r}")
+        flags = STAGE_JIT_FLAGS if given is None else (given,) if isinstance(given, str) \
+            else given
+        if not isinstance(flags, (list, tuple)) or not all(isinstance(f, str) for f in flags):
+            raise InvalidInputError(f"jit_flags: expected compiler flags (str), got {given!r}")
+        flags = tuple(flags)
         self.jit = "compiled" if want else "VM"
-        self._pending_flags: tuple[str, ...] | None = None
+        self._pending: tuple[list[tuple[str, str]], tuple[str, ...]] | None = None
+        """(the generated sources, the flags) of libraries compiling in the background."""
         compile_fn: Any = None
         if want and jit is None:          # automatic: never wait for gcc (module docstring)
             compile_fn = self._compiled_or_vm(flags)
@@ -187,21 +190,22 @@ class FDDPSolver:
         else the Functions themselves (the VM) while one detached process compiles them
         (``solvers.background_compile``); ``self.jit`` says which."""
         def compiled(fns: list[ca.Function]) -> list[ca.Function]:
-            out = compiled_or_later(fns, flags)
+            sources = [function_source(fn) for fn in fns]     # generated once (~40 ms)
+            out = sources_compiled_or_later(sources, flags)
             if any(f is None for f in out):
                 self.jit = "VM (compiling into the disk cache in the background)"
-                self._pending_flags = flags
+                self._pending = (sources, flags)
             return [fn if c is None else c for fn, c in zip(fns, out)]
         return compiled
 
     def _swap_if_compiled(self) -> None:
         """Once the background compile has put every library in the cache, solve with them."""
-        if self._pending_flags is None:
+        if self._pending is None:
             return
-        ready = cached(self.fddp.stage_functions, self._pending_flags)
+        ready = cached(*self._pending)
         if ready is not None:
             self.fddp.use_functions(*ready)
-            self.jit, self._pending_flags = "compiled", None
+            self.jit, self._pending = "compiled", None
 
     def solve(self, w0: np.ndarray, *, p: np.ndarray, best_iterate: bool = False,
               **_ignored: Any) -> NLPResult:
@@ -222,8 +226,7 @@ class FDDPSolver:
                  "iter_count": res.iterations, "t_wall_total": res.stats["t_wall"],
                  "stationarity": res.stationarity, "gap": res.gap, "jit": self.jit,
                  **res.stats}
-        cost = res.cost if np.isfinite(res.cost) else float("nan")
-        result = NLPResult(x=w, f=cost, g=np.asarray(self._g(w, p)).reshape(-1),
+        result = NLPResult(x=w, f=res.cost, g=np.asarray(self._g(w, p)).reshape(-1),
                            lam_x=np.zeros(0), lam_g=np.zeros(0), status=res.status,
                            success=res.success, converged=res.success,
                            iterations=res.iterations, solve_time=res.stats["t_wall"],

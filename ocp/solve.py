@@ -120,9 +120,9 @@ class OCPSolver:
         if solver == "riccati-sqp":
             self.nlp = _riccati_sqp(self, nlp_options)
         elif solver == "fddp":
-            from ocp.fddp import AutoSolver, FDDPSolver
+            from ocp.fddp import FDDP_ONLY, AutoSolver, FDDPSolver
             fddp = FDDPSolver(self, **nlp_options)
-            ipopt_options = {k: v for k, v in nlp_options.items() if k != "use_c"}
+            ipopt_options = {k: v for k, v in nlp_options.items() if k not in FDDP_ONLY}
             self.nlp = AutoSolver(fddp, lambda: nlp_solver("ipopt", ipopt_options)) \
                 if auto else fddp
         else:

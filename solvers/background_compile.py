@@ -25,12 +25,12 @@ import casadi as ca
 
 from solvers.errors import ToolboxError
 from solvers.jit import (
+    cached_library,
     compile_library,
-    external_function,
     function_source,
-    is_cached,
     jit_available,
     library_path,
+    load_function,
 )
 
 PENDING_TIMEOUT = 600.0
@@ -45,14 +45,21 @@ def compiled_or_later(fns: Sequence[ca.Function], flags: Sequence[str]
     with a C compiler, the missing ones are compiled one after the other by one detached
     process (one core for the compiler, the others for the caller's solve; see the module
     docstring)."""
-    out: list[ca.Function | None] = [None] * len(fns)
+    return sources_compiled_or_later([function_source(fn) for fn in fns], flags)
+
+
+def sources_compiled_or_later(sources: Sequence[tuple[str, str]], flags: Sequence[str]
+                              ) -> list[ca.Function | None]:
+    """``compiled_or_later`` for the generated (source, name) pairs of
+    ``solvers.jit.function_source``."""
+    out: list[ca.Function | None] = [None] * len(sources)
     if not jit_available():
         return out
     missing: list[str] = []
-    for i, fn in enumerate(fns):
-        source, name = function_source(fn)
-        if is_cached(source, flags):
-            out[i] = external_function(source, name, flags)
+    for i, (source, name) in enumerate(sources):
+        path = cached_library(source, flags)
+        if path is not None:
+            out[i] = load_function(name, path)
             continue
         code = _pending(source, flags)
         if code is not None:
@@ -68,15 +75,16 @@ def compiled_or_later(fns: Sequence[ca.Function], flags: Sequence[str]
     return out
 
 
-def cached(fns: Sequence[ca.Function], flags: Sequence[str]) -> list[ca.Function] | None:
-    """The compiled copies of all ``fns`` when every library is in the disk cache (loaded),
-    else None; never starts a compile."""
+def cached(sources: Sequence[tuple[str, str]], flags: Sequence[str]
+           ) -> list[ca.Function] | None:
+    """The compiled Functions of all (source, name) ``sources`` when every library is in the
+    disk cache (loaded), else None; never starts a compile."""
     if not jit_available():
         return None
-    sources = [function_source(fn) for fn in fns]
-    if not all(is_cached(source, flags) for source, _ in sources):
+    paths = [cached_library(source, flags) for source, _ in sources]
+    if any(path is None for path in paths):
         return None
-    return [external_function(source, name, flags) for source, name in sources]
+    return [load_function(name, str(path)) for (_, name), path in zip(sources, paths)]
 
 
 def _pending(source: str, flags: Sequence[str]) -> Path | None:

@@ -168,8 +168,6 @@ class FDDP:
                                  f"nonzeros (dense), got {got}")
         mapped = stage.map(N)
         rollout = _rollout_function(functions.step, N, nx, nu, nP)
-        self.stage_functions = [mapped, rollout]
-        """The mapped derivative and rollout Functions as built (before ``compile``)."""
         terminal = functions.terminal
         if compile is not None:
             mapped, rollout = compile([mapped, rollout])
@@ -204,8 +202,8 @@ class FDDP:
 
     def use_functions(self, mapped: ca.Function, rollout: ca.Function) -> None:
         """Evaluate with these mapped derivative and rollout Functions from now on (e.g.
-        their compiled copies, once built: the same inputs and outputs as
-        ``stage_functions``)."""
+        their compiled copies, once built: the same inputs and outputs as the ones given
+        to ``compile``)."""
         self._derivs = BoundBuffers(mapped, [self._xs, self._us, self._ps], [
             self.F.reshape(-1), self.A.reshape(-1), self.B.reshape(-1), self.l,
             self.g.reshape(-1), self.H.reshape(-1)])

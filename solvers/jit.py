@@ -221,13 +221,20 @@ def library_path(source: str, flags: Sequence[str], compiler: str | None = None
     return folder / f"{key}{_LIB_SUFFIX}", folder / f"{key}.sha256"
 
 
-def is_cached(source: str, flags: Sequence[str], compiler: str | None = None) -> bool:
-    """True when the library of ``source`` with ``flags`` is in the disk cache, intact."""
-    lib, check = library_path(source, flags, compiler)
+def _intact(lib: Path, check: Path) -> bool:
+    """True when the library ``lib`` matches the SHA-256 stored in ``check``."""
     try:
         return lib.is_file() and check.is_file() and check.read_text().strip() == _digest(lib)
     except OSError:
         return False
+
+
+def cached_library(source: str, flags: Sequence[str], compiler: str | None = None
+                   ) -> str | None:
+    """Path of the library of ``source`` with ``flags`` when it is in the disk cache, intact;
+    else None (nothing is compiled)."""
+    lib, check = library_path(source, flags, compiler)
+    return str(lib) if _intact(lib, check) else None
 
 
 def compile_library(source: str, name: str, flags: Sequence[str] = ("-O1",)) -> str:
@@ -239,7 +246,7 @@ def compile_library(source: str, name: str, flags: Sequence[str] = ("-O1",)) -> 
     lib, check = library_path(source, flags, compiler)
     folder = lib.parent
     if lib.is_file() and check.is_file():
-        if is_cached(source, flags, compiler):
+        if _intact(lib, check):
             STATS["loaded"] += 1
             return str(lib)
         warnings.warn(f"ocp-toolbox: cached library of {name} ({lib}) is corrupt: compiling "
@@ -349,10 +356,10 @@ def external_function(source: str, name: str, flags: Sequence[str] = ("-O1",)) -
     """The Function ``name`` of the C ``source`` (CasADi's external-function interface),
     compiled by ``compile_library`` (cached on disk) and loaded with ``casadi.external``.
     Raises ``ToolboxError`` when compilation or loading fails."""
-    return _load(name, compile_library(source, name, flags))
+    return load_function(name, compile_library(source, name, flags))
 
 
-def _load(name: str, path: str) -> ca.Function:
+def load_function(name: str, path: str) -> ca.Function:
     """The Function ``name`` of the shared library ``path``."""
     try:
         return ca.external(name, path)
