@@ -26,8 +26,10 @@ they are in the JIT disk cache: ``--cold-cache`` gives every row a fresh one), t
 solve and of build + solve, and "one run" (what one run of the example costs its user: build +
 the first solve; Crocoddyl's first solve is its median: each is on a fresh solver) with our
 validation (the default ``solve``'s) in brackets, and "one run + imports" (each tool's import
-in a fresh process added: ``compare.import_s``). The configurations run one after the other in
-each row (a fresh process and, with ``--cold-cache``, a fresh cache each).
+in a fresh process added: ``compare.import_s``), and each process's peak resident memory
+(``resource``'s ``ru_maxrss``: the interpreter and its libraries included). The
+configurations run one after the other in each row (a fresh process and, with
+``--cold-cache``, a fresh cache each).
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ import argparse
 import importlib.util
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -104,7 +107,8 @@ def ours_here(stem: str, start: str, repeats: int, config: str = "default") -> d
     return {"solve_time_median_s": float(np.median(times)), "first_solve_s": times[0],
             "build_s": build_s, "validate_s": time.perf_counter() - begin, "cost": traj.cost,
             "iterations": traj.stats["iterations"], "converged": bool(traj.converged),
-            "solver": traj.stats["solver"]}
+            "solver": traj.stats["solver"],
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
 def ours(stem: str, start: str, repeats: int, cold_cache: bool, config: str = "default") -> dict:
@@ -138,8 +142,8 @@ def main() -> None:
           "ours cost (it.) | "
           "Crocoddyl solve [s] | ours solve [s] | Crocoddyl build [s] | ours build [s] | "
           "solve ratio | build + solve ratio | one run ratio (with validate) | imports [s]: "
-          "Crocoddyl, ours | one run + imports ratio |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "Crocoddyl, ours | one run + imports ratio | peak RSS [MB]: Crocoddyl, ours |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     peers: dict = {}
     for (stem, peer_start, our_start, what), config in (
             (row, c) for row in ROWS for c in configs):
@@ -159,8 +163,8 @@ def main() -> None:
               f"{theirs['build_s']:.2f} | {mine['build_s']:.2f} | {solve_ratio:.2f} | "
               f"{total_ratio:.2f} | {one_run / peer_total:.2f} "
               f"({(one_run + mine['validate_s']) / peer_total:.2f}) | {peer_import:.2f}, "
-              f"{our_import:.2f} | {(one_run + our_import) / (peer_total + peer_import):.2f} |",
-              flush=True)
+              f"{our_import:.2f} | {(one_run + our_import) / (peer_total + peer_import):.2f} | "
+              f"{theirs['peak_rss_mb']:.0f}, {mine['peak_rss_mb']:.0f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ and zero controls clipped into their bounds, here unbounded).
 from __future__ import annotations
 
 import json
+import resource
 import sys
 import time
 from collections.abc import Callable
@@ -67,7 +68,8 @@ def solve_and_report(name: str, make_problem: Callable[[], Any],
            "example": name, "start": start, "cost": solver.cost, "iterations": solver.iter,
            "converged": bool(converged), "stop": solver.stop,
            "x": np.array(solver.xs).tolist(), "u": np.array(solver.us).tolist(),
-           "solve_time_median_s": float(np.median(times)), "build_s": build_s}
+           "solve_time_median_s": float(np.median(times)), "build_s": build_s,
+           "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
     out.update(extra(solver) if extra else {})
     json.dump(out, sys.stdout)
     print()
